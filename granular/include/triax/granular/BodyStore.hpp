@@ -1,0 +1,66 @@
+#pragma once
+// The bodies of a granular system, as a structure of arrays.
+//
+// Every body is a sphere. Storage order is not identity: the neighbour search re-sorts the
+// arrays for locality, so a body is known by its id (stable, unique, what files and contact
+// histories use). Kinds of body:
+//   - a free grain: translates and rotates under its forces;
+//   - a non-rotating body (inverse inertia 0): translates, its spin never changes (membrane nodes);
+//   - a fixed body (inverse mass and inverse inertia 0): keeps the velocity and spin it was given
+//     and moves with them; forces on it are still summed (so they can be read).
+// Velocities are the leap-frog half-step values v(t - dt/2); positions and forces are at t.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "triax/granular/Quaternion.hpp"
+#include "triax/granular/Vec3.hpp"
+
+namespace triax {
+
+struct SphereSpec {
+  std::int64_t id = 0;
+  Vec3 position;          // [m]
+  double radius = 0.0;    // [m]
+  double density = 0.0;   // [kg/m^3]
+  Vec3 velocity;          // [m/s]
+  Vec3 angular_velocity;  // [rad/s]
+  bool fixed = false;     // kinematic: not accelerated by forces
+  bool rotates = true;    // false: spin stays as given (membrane nodes)
+  std::int32_t group = -1;  // bodies of one non-negative group never touch (one membrane's nodes)
+};
+
+class BodyStore {
+ public:
+  std::vector<std::int64_t> id;
+  std::vector<Vec3> position;          // [m]
+  std::vector<Vec3> velocity;          // [m/s], half step behind position
+  std::vector<Vec3> angular_velocity;  // [rad/s], ground frame, half step behind
+  std::vector<Quaternion> orientation;
+  std::vector<double> radius;       // [m]
+  std::vector<double> density;      // [kg/m^3]
+  std::vector<double> mass;         // [kg]
+  std::vector<double> inv_mass;     // [1/kg], 0 for fixed bodies
+  std::vector<double> inv_inertia;  // [1/(kg m^2)], 0 for fixed and non-rotating bodies
+  std::vector<std::uint8_t> fixed;
+  std::vector<std::uint8_t> rotates;
+  std::vector<std::int32_t> group;  // exclusion group, -1 for none
+  std::vector<Vec3> force;   // [N], total at the current positions
+  std::vector<Vec3> torque;  // [N m], about the body centre, ground frame
+  std::vector<std::int32_t> contacts;  // touching partners (bodies and walls) at the last force pass
+
+  std::size_t size() const { return id.size(); }
+
+  // Appends a sphere; throws InputError on a non-positive radius or density, or a non-finite value.
+  void add(const SphereSpec& spec);
+
+  // Reorders every array: new index k holds the body that was at old index order[k].
+  void permute(std::span<const std::uint32_t> order);
+
+  // Throws InputError naming the first id that occurs twice.
+  void checkUniqueIds() const;
+
+  SphereSpec spec(std::size_t i) const;
+};
+
+}  // namespace triax

@@ -1,0 +1,21 @@
+#pragma once
+// Time integration of one body (the paper's scheme): leap-frog Verlet for translation,
+// explicit Euler on the unit quaternion for rotation, with the spin updated first so the
+// orientation step uses omega(t + dt/2).
+//   v(t + dt/2) = v(t - dt/2) + dt (F(t)/m + g)       x(t + dt) = x(t) + dt v(t + dt/2)
+//   w(t + dt/2) = w(t - dt/2) + dt T(t)/I              q(t + dt) = Euler(q(t), w(t + dt/2))
+// Fixed bodies keep their velocity and spin; non-rotating ones keep their spin.
+#include "triax/granular/BodyStore.hpp"
+
+namespace triax {
+
+inline void integrateBody(BodyStore& b, std::size_t i, double dt, const Vec3& gravity) {
+  if (!b.fixed[i]) {
+    b.velocity[i] += dt * (b.inv_mass[i] * b.force[i] + gravity);
+    b.angular_velocity[i] += (dt * b.inv_inertia[i]) * b.torque[i];
+  }
+  b.position[i] += dt * b.velocity[i];
+  if (b.rotates[i]) b.orientation[i] = advanceOrientation(b.orientation[i], b.angular_velocity[i], dt);
+}
+
+}  // namespace triax

@@ -1,0 +1,46 @@
+#pragma once
+// What a granular run is: the contact law, the time step, gravity, the neighbour skin and
+// the walls. Fixed for the run (walls' current positions are state, in Simulation).
+#include <optional>
+#include <vector>
+
+#include "triax/granular/ContactLaw.hpp"
+#include "triax/granular/Walls.hpp"
+
+namespace triax {
+
+// How the tangential dashpot is integrated (docs/model.md, "The tangential dashpot").
+enum class TangentialDamping {
+  Explicit,         // g_t as given: unstable for the paper's g_t at dt = 1e-6 s
+  ImplicitPair,     // linearly implicit per contact, M = the pair's own mobility
+  ImplicitNetwork,  // linearly implicit, M scaled by each body's contact count (default)
+};
+
+struct Model {
+  ContactParams contact;
+  TangentialDamping tangential_damping = TangentialDamping::ImplicitNetwork;
+  double dt = 1e-6;     // [s]
+  Vec3 gravity;         // [m/s^2]
+  double skin = 1e-4;   // neighbour-list skin [m]
+  std::vector<PlaneWall> planes;
+  std::optional<CylinderWall> cylinder;
+
+  // Throws InputError naming the first impossible value.
+  void validate() const;
+};
+
+// Tangential mobility of one body in a contact's implicit dashpot [1/kg]: how fast a
+// tangential force at its surface changes the contact point's velocity, 1/m + r^2/I,
+// scaled by the scheme (see TangentialDamping).
+inline double dampingMobility(TangentialDamping scheme, double inv_mass, double inv_inertia,
+                              double radius, int contacts) {
+  const double own = inv_mass + radius * radius * inv_inertia;
+  switch (scheme) {
+    case TangentialDamping::Explicit: return 0.0;
+    case TangentialDamping::ImplicitPair: return own;
+    case TangentialDamping::ImplicitNetwork: return own * (contacts > 1 ? contacts : 1);
+  }
+  return own;
+}
+
+}  // namespace triax

@@ -1,0 +1,82 @@
+#include "triax/granular/BodyStore.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <unordered_set>
+
+#include "triax/granular/Error.hpp"
+
+namespace triax {
+namespace {
+
+template <class T>
+void applyOrder(std::vector<T>& values, std::span<const std::uint32_t> order) {
+  std::vector<T> sorted(values.size());
+  for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = values[order[k]];
+  values.swap(sorted);
+}
+
+}  // namespace
+
+void BodyStore::add(const SphereSpec& s) {
+  const std::string who = "body " + std::to_string(s.id);
+  if (!(s.radius > 0.0) || !std::isfinite(s.radius))
+    throw InputError(who + ": radius must be positive and finite, got " + std::to_string(s.radius));
+  if (!(s.density > 0.0) || !std::isfinite(s.density))
+    throw InputError(who + ": density must be positive and finite, got " + std::to_string(s.density));
+  if (!isFinite(s.position) || !isFinite(s.velocity) || !isFinite(s.angular_velocity))
+    throw InputError(who + ": position, velocity and angular velocity must be finite");
+
+  const double m = s.density * 4.0 / 3.0 * std::numbers::pi * s.radius * s.radius * s.radius;
+  const double inertia = 0.4 * m * s.radius * s.radius;  // solid sphere
+  id.push_back(s.id);
+  position.push_back(s.position);
+  velocity.push_back(s.velocity);
+  angular_velocity.push_back(s.angular_velocity);
+  orientation.push_back({});
+  radius.push_back(s.radius);
+  density.push_back(s.density);
+  mass.push_back(m);
+  inv_mass.push_back(s.fixed ? 0.0 : 1.0 / m);
+  inv_inertia.push_back(s.fixed || !s.rotates ? 0.0 : 1.0 / inertia);
+  fixed.push_back(s.fixed ? 1 : 0);
+  rotates.push_back(s.rotates ? 1 : 0);
+  group.push_back(s.group);
+  force.push_back({});
+  torque.push_back({});
+  contacts.push_back(0);
+}
+
+void BodyStore::permute(std::span<const std::uint32_t> order) {
+  applyOrder(id, order);
+  applyOrder(position, order);
+  applyOrder(velocity, order);
+  applyOrder(angular_velocity, order);
+  applyOrder(orientation, order);
+  applyOrder(radius, order);
+  applyOrder(density, order);
+  applyOrder(mass, order);
+  applyOrder(inv_mass, order);
+  applyOrder(inv_inertia, order);
+  applyOrder(fixed, order);
+  applyOrder(rotates, order);
+  applyOrder(group, order);
+  applyOrder(force, order);
+  applyOrder(torque, order);
+  applyOrder(contacts, order);
+}
+
+void BodyStore::checkUniqueIds() const {
+  std::unordered_set<std::int64_t> seen;
+  seen.reserve(id.size());
+  for (const auto i : id)
+    if (!seen.insert(i).second) throw InputError("duplicate body id " + std::to_string(i));
+}
+
+SphereSpec BodyStore::spec(std::size_t i) const {
+  return {id[i], position[i], radius[i], density[i], velocity[i], angular_velocity[i],
+          fixed[i] != 0, rotates[i] != 0, group[i]};
+}
+
+}  // namespace triax

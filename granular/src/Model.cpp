@@ -1,0 +1,44 @@
+#include "triax/granular/Model.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "triax/granular/Error.hpp"
+
+namespace triax {
+namespace {
+
+void requirePositive(double v, const char* name) {
+  if (!(v > 0.0) || !std::isfinite(v)) throw InputError(std::string(name) + " must be positive, got " + std::to_string(v));
+}
+void requireNonNegative(double v, const char* name) {
+  if (!(v >= 0.0) || !std::isfinite(v))
+    throw InputError(std::string(name) + " must be zero or positive, got " + std::to_string(v));
+}
+void requireUnit(const Vec3& v, const std::string& name) {
+  if (!isFinite(v) || std::abs(norm(v) - 1.0) > 1e-9) throw InputError(name + " must be a unit vector");
+}
+
+}  // namespace
+
+void Model::validate() const {
+  requirePositive(contact.kn, "contact.kn");
+  requireNonNegative(contact.gamma_n, "contact.gamma_n");
+  requirePositive(contact.kt, "contact.kt");
+  requireNonNegative(contact.gamma_t, "contact.gamma_t");
+  requireNonNegative(contact.mu, "contact.mu");
+  requirePositive(dt, "time.dt");
+  requireNonNegative(skin, "neighbor.skin");
+  if (!isFinite(gravity)) throw InputError("gravity.g must be finite");
+  for (const auto& p : planes) {
+    requireUnit(p.normal, "plane '" + p.name + "' normal");
+    if (!isFinite(p.point) || !isFinite(p.velocity)) throw InputError("plane '" + p.name + "' must be finite");
+  }
+  if (cylinder) {
+    requirePositive(cylinder->radius, "cylinder.radius");
+    requireUnit(cylinder->axis, "cylinder.axis");
+    if (!isFinite(cylinder->center)) throw InputError("cylinder.center must be finite");
+  }
+}
+
+}  // namespace triax

@@ -1,0 +1,89 @@
+#include "triax/granular/ReferenceSimulation.hpp"
+
+#include <algorithm>
+
+#include "triax/granular/ContactGeometry.hpp"
+#include "triax/granular/Integrator.hpp"
+
+namespace triax {
+
+ReferenceSimulation::ReferenceSimulation(Model model, BodyStore bodies)
+    : model_(std::move(model)), bodies_(std::move(bodies)), planes_(model_.planes) {
+  model_.validate();
+  bodies_.checkUniqueIds();
+  computeForces(0.0);
+}
+
+void ReferenceSimulation::advance(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s) {
+    for (std::size_t i = 0; i < bodies_.size(); ++i) integrateBody(bodies_, i, model_.dt, model_.gravity);
+    for (auto& p : planes_) p.point += model_.dt * p.velocity;
+    computeForces(model_.dt);
+  }
+}
+
+void ReferenceSimulation::computeForces(double dt_history) {
+  BodyStore& b = bodies_;
+  const std::size_t n = b.size();
+  std::vector<double> mobility(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    mobility[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i], b.contacts[i]);
+    b.force[i] = {};
+    b.torque[i] = {};
+    b.contacts[i] = 0;
+  }
+  auto kin = [&](std::size_t i) {
+    return SphereKinematics{b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
+  };
+  touching_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i || b.id[i] > b.id[j]) continue;  // each pair once, i the lower id
+      if (b.group[i] >= 0 && b.group[i] == b.group[j]) continue;
+      const auto key = std::make_pair(b.id[i], b.id[j]);
+      Touch t;
+      if (!touchSpheres(kin(i), kin(j), t)) {
+        pair_history_.erase(key);
+        continue;
+      }
+      t.input.mobility = mobility[i] + mobility[j];
+      Vec3& s = pair_history_[key];
+      const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, t.input, s);
+      if (s == Vec3{}) pair_history_.erase(key);
+      b.force[i] += f.force_on_i;
+      b.force[j] -= f.force_on_i;
+      b.torque[i] -= t.lever_i * cross(t.input.normal, f.tangential);
+      b.torque[j] -= t.lever_j * cross(t.input.normal, f.tangential);
+      ++b.contacts[i];
+      ++b.contacts[j];
+      touching_.push_back(key);
+    }
+  for (std::size_t i = 0; i < n; ++i) {
+    auto wall = [&](bool touches, const Touch& t, std::size_t w) {
+      const auto key = std::make_pair(w, b.id[i]);
+      if (!touches) {
+        wall_history_.erase(key);
+        return;
+      }
+      ContactInput in = t.input;
+      in.mobility = mobility[i];
+      const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, in, wall_history_[key]);
+      b.force[i] += f.force_on_i;
+      b.torque[i] -= t.lever_i * cross(in.normal, f.tangential);
+      ++b.contacts[i];
+    };
+    for (std::size_t w = 0; w < planes_.size(); ++w) {
+      Touch t;
+      const bool touches = touchPlane(kin(i), planes_[w], t);
+      wall(touches, t, w);
+    }
+    if (model_.cylinder) {
+      Touch t;
+      const bool touches = touchCylinder(kin(i), *model_.cylinder, t);
+      wall(touches, t, planes_.size());
+    }
+  }
+  std::sort(touching_.begin(), touching_.end());
+}
+
+}  // namespace triax

@@ -1,0 +1,23 @@
+#pragma once
+// A progress line on stderr for long runs: how far, how fast, how long to go.
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+namespace triax::cli {
+
+class Progress {
+ public:
+  Progress(std::int64_t total_steps, bool quiet);
+  // Prints at most about once a second; extra is appended (e.g. "strain 1.2 %").
+  void update(std::int64_t steps_done, const std::string& extra = {});
+  void finish(std::int64_t steps_done);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::int64_t total_;
+  bool quiet_;
+  Clock::time_point start_, last_;
+};
+
+}  // namespace triax::cli

@@ -1,0 +1,37 @@
+// triax: DEM triaxial shear tests. `triax <command> --help` describes each command.
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include "Commands.hpp"
+#include "triax/granular/Error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"triax " TRIAX_VERSION ": DEM simulation of triaxial shear tests on granular media"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "triax " TRIAX_VERSION);
+  std::map<const CLI::App*, triax::cli::Runner> runners;
+  auto add = [&](triax::cli::Runner (*make)(CLI::App&)) {
+    const auto before = app.get_subcommands({}).size();
+    auto runner = make(app);
+    runners[app.get_subcommands({}).at(before)] = std::move(runner);
+  };
+  add(triax::cli::addSimCommand);
+  add(triax::cli::addBenchCommand);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (const auto& [command, run] : runners)
+      if (command->parsed()) return run();
+  } catch (const triax::InputError& e) {
+    std::fprintf(stderr, "triax: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "triax: failed: %s\n", e.what());
+    return 1;
+  }
+  return 1;
+}

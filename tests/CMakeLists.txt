@@ -1,0 +1,30 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# Tests of the granular core, one file per subject: the physics against analytic and
+# independent results, and the file formats.
+function(triax_test_executable name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE triax_granular Catch2::Catch2WithMain triax_warnings)
+  target_compile_definitions(${name} PRIVATE TRIAX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  catch_discover_tests(${name})
+endfunction()
+
+triax_test_executable(triax_tests_physics
+  granular/test_contact_law.cpp
+  granular/test_collision.cpp
+  granular/test_oblique_impact.cpp
+  granular/test_drag.cpp
+  granular/test_momentum.cpp
+  granular/test_neighbor_list.cpp
+  granular/test_threads.cpp
+  granular/test_dashpot.cpp
+)
+triax_test_executable(triax_tests_io
+  granular/test_config.cpp
+  granular/test_particle_csv.cpp
+)
+
+# The command line, end to end.
+add_test(NAME cli_sim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sim.sh $<TARGET_FILE:triax>
+         ${CMAKE_CURRENT_SOURCE_DIR}/data)
