@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -182,6 +183,20 @@ WallLoad Simulation::computeWallForces(std::size_t i, double dt_history, std::ve
     else cylinder_history_[i] = {};
   }
   return cylinder;
+}
+
+std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs() const {
+  const BodyStore& b = bodies_;
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
+      const auto j = list_.partners[e];
+      Touch t;
+      if (touchSpheres(kinematics(b, i), kinematics(b, j), t))
+        pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
+    }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
 }
 
 double Simulation::calcKineticEnergy() const {

@@ -1,1 +1,117 @@
+// The contact law alone and one pair in the engine: the battery every law runs
+// (no force without overlap, Newton's third law, the Coulomb cap, objectivity).
 #include <catch2/catch.hpp>
+#include <random>
+
+#include "TestSystems.hpp"
+#include "triax/granular/ContactGeometry.hpp"
+
+using namespace triax;
+using namespace triax::test;
+
+namespace {
+
+Vec3 randomVec(std::mt19937_64& rng, double scale) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  return {scale * u(rng), scale * u(rng), scale * u(rng)};
+}
+
+// Rotation by angle about a unit axis (Rodrigues).
+Vec3 rotateAbout(const Vec3& v, const Vec3& axis, double angle) {
+  return std::cos(angle) * v + std::sin(angle) * cross(axis, v) + (1.0 - std::cos(angle)) * dot(axis, v) * axis;
+}
+
+}  // namespace
+
+TEST_CASE("Hertz normal force at rest is k_n d^1.5, and spheres apart feel nothing", "[contact]") {
+  const ContactParams p;
+  Vec3 s;
+  const double d = 1e-5;
+  const ContactForce f = evaluateContact(p, 1e-6, 1e-6, {{0, 0, 1}, d, {}, 0.0}, s);
+  CHECK(f.normal == Approx(p.kn * d * std::sqrt(d)).epsilon(1e-15));
+  CHECK(f.force_on_i.z == Approx(f.normal).epsilon(1e-15));
+
+  BodyStore b;
+  b.add(sphere(1, {0, 0, 0}, kRadius, {1e-3, 0, 0}, {0, 5, 0}));
+  b.add(sphere(2, {2 * kRadius + 1e-9, 0, 0}, kRadius, {-1e-3, 0, 0}));
+  Simulation sim(Model{}, std::move(b));
+  for (std::size_t i = 0; i < 2; ++i) {
+    CHECK(sim.bodies().force[i] == Vec3{});
+    CHECK(sim.bodies().torque[i] == Vec3{});
+    CHECK(sim.bodies().contacts[i] == 0);
+  }
+}
+
+TEST_CASE("The normal force is never attractive", "[contact]") {
+  const ContactParams p;
+  Vec3 s{1e-7, 0, 0};
+  // Separating fast at a small overlap: k_n d < g_n v_n.
+  const ContactForce f = evaluateContact(p, 1e-6, 1e-6, {{0, 0, 1}, 1e-8, {0.3, 0, 10.0}, 0.0}, s);
+  CHECK(f.normal == 0.0);
+  CHECK(f.force_on_i == Vec3{});
+  CHECK(s == Vec3{});  // no friction without load: |s| <= mu F_n / k_t = 0
+}
+
+TEST_CASE("Coulomb: |F_t| <= mu F_n and |s| <= mu F_n / k_t for any contact", "[contact]") {
+  const ContactParams p;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int sliding = 0;
+  for (int k = 0; k < 10000; ++k) {
+    const Vec3 n = [&] { const Vec3 v = randomVec(rng, 1.0); return (1.0 / norm(v)) * v; }();
+    Vec3 s = randomVec(rng, 3e-6);
+    const double d = 2e-5 * u(rng);
+    const double mobility = 1e6 * u(rng);
+    const ContactForce f = evaluateContact(p, 1e-6, 1e-6, {n, d, randomVec(rng, 0.05), mobility}, s);
+    REQUIRE(norm(f.tangential) <= p.mu * f.normal * (1 + 1e-14));
+    REQUIRE(norm(s) <= p.mu * f.normal / p.kt * (1 + 1e-14));
+    REQUIRE(std::abs(dot(f.tangential, n)) <= 1e-12 * (norm(f.tangential) + 1e-30));
+    if (norm(f.tangential) > p.mu * f.normal * (1 - 1e-12)) ++sliding;
+  }
+  CHECK(sliding > 1000);  // the cap was exercised
+}
+
+TEST_CASE("Newton's third law and the torque balance of one pair", "[contact]") {
+  std::mt19937_64 rng(11);
+  for (int k = 0; k < 100; ++k) {
+    BodyStore b;
+    const Vec3 xi = randomVec(rng, 1e-3);
+    const Vec3 dir = [&] { const Vec3 v = randomVec(rng, 1.0); return (1.0 / norm(v)) * v; }();
+    const double ri = 0.45e-3, rj = 0.40e-3;
+    const Vec3 xj = xi + (ri + rj - 1.5e-5) * dir;
+    b.add(sphere(1, xi, ri, randomVec(rng, 0.05), randomVec(rng, 100.0)));
+    b.add(sphere(2, xj, rj, randomVec(rng, 0.05), randomVec(rng, 100.0)));
+    Simulation sim(Model{}, std::move(b));
+    sim.advance(3);  // builds up a tangential displacement
+    const BodyStore& s = sim.bodies();
+    REQUIRE(s.contacts[0] == 1);
+    CHECK(s.force[0] == -s.force[1]);
+    // Total torque about the origin vanishes: both forces act at one contact point.
+    const Vec3 total = cross(s.position[0], s.force[0]) + cross(s.position[1], s.force[1]) + s.torque[0] + s.torque[1];
+    const double scale = norm(s.force[0]) * 1e-3 + norm(s.torque[0]);
+    CHECK(norm(total) <= 1e-14 * scale);
+  }
+}
+
+TEST_CASE("Frame objectivity: rotating the whole pair rotates the forces", "[contact]") {
+  std::mt19937_64 rng(5);
+  for (int k = 0; k < 50; ++k) {
+    const Vec3 axis = [&] { const Vec3 v = randomVec(rng, 1.0); return (1.0 / norm(v)) * v; }();
+    const double angle = 3.0 * std::uniform_real_distribution<double>(0, 1)(rng);
+    const Vec3 xi = randomVec(rng, 1e-3), vi = randomVec(rng, 0.02), wi = randomVec(rng, 50.0);
+    const Vec3 dir = [&] { const Vec3 v = randomVec(rng, 1.0); return (1.0 / norm(v)) * v; }();
+    const Vec3 xj = xi + (2 * kRadius - 1e-5) * dir, vj = randomVec(rng, 0.02), wj = randomVec(rng, 50.0);
+    auto run = [&](auto R) {
+      BodyStore b;
+      b.add(sphere(1, R(xi), kRadius, R(vi), R(wi)));
+      b.add(sphere(2, R(xj), kRadius, R(vj), R(wj)));
+      Simulation sim(Model{}, std::move(b));
+      sim.advance(20);
+      return std::make_pair(sim.bodies().force[0], sim.bodies().torque[0]);
+    };
+    const auto [f0, t0] = run([](const Vec3& v) { return v; });
+    const auto [f1, t1] = run([&](const Vec3& v) { return rotateAbout(v, axis, angle); });
+    CHECK(norm(f1 - rotateAbout(f0, axis, angle)) <= 1e-9 * norm(f0));
+    CHECK(norm(t1 - rotateAbout(t0, axis, angle)) <= 1e-9 * norm(t0) + 1e-20);
+  }
+}

@@ -1,1 +1,40 @@
+// A fixed sphere pressed into a plane that is dragged past it: the tangential force grows as
+// k_t v t + g_t v until it reaches the Coulomb limit, then stays at mu F_n with |s| = mu F_n / k_t.
 #include <catch2/catch.hpp>
+
+#include "TestSystems.hpp"
+
+using namespace triax;
+using namespace triax::test;
+
+TEST_CASE("A sphere pressed on a dragged wall: stick, then slide at mu F_n", "[drag]") {
+  Model model;
+  const double overlap = 1e-5, speed = 1e-3;
+  model.planes = {PlaneWall{"wall", {0, 0, 0}, {0, 0, 1}, {speed, 0, 0}}};
+  BodyStore b;
+  SphereSpec s = sphere(1, {0, 0, kRadius - overlap}, kRadius);
+  s.fixed = true;
+  b.add(s);
+  Simulation sim(model, std::move(b), 1);
+  const ContactParams& p = model.contact;
+  const double fn = p.kn * overlap * std::sqrt(overlap);
+  const double coulomb = p.mu * fn;
+
+  // Sticking: s = -v k dt after k steps; the fixed sphere has no mobility, so g_t acts unchanged.
+  std::int64_t k = 0;
+  for (; k < 100; ++k) sim.advance(1);
+  CHECK(sim.bodies().force[0].z == Approx(fn).epsilon(1e-12));
+  CHECK(sim.bodies().force[0].x == Approx(p.kt * speed * 100 * model.dt + p.gamma_t * speed).epsilon(1e-9));
+  CHECK(sim.planeLoads()[0].force.x == -sim.bodies().force[0].x);
+
+  // Sliding: the force stays on the Coulomb limit.
+  sim.advance(3000);
+  CHECK(sim.bodies().force[0].x == Approx(coulomb).epsilon(1e-12));
+  CHECK(sim.bodies().force[0].y == 0.0);
+
+  // Stop the wall: the dashpot falls away and the spring alone is left, k_t |s| = mu F_n.
+  sim.setPlaneMotion(0, sim.planes()[0].point, {});
+  sim.advance(1);
+  CHECK(sim.bodies().force[0].x == Approx(coulomb).epsilon(1e-12));
+  CHECK(sim.bodies().contacts[0] == 1);
+}

@@ -1,1 +1,44 @@
+// Results do not depend on the thread count, bit for bit.
 #include <catch2/catch.hpp>
+#include <cstring>
+
+#include "TestSystems.hpp"
+
+using namespace triax;
+using namespace triax::test;
+
+namespace {
+
+template <class T>
+bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("1, 2 and 3 threads give bitwise identical states after 1000 steps", "[threads]") {
+  PackedSystem sys = lowerPacking(3.8e-3, 0.01);  // about 2000 grains, dense, confined
+  REQUIRE(sys.bodies.size() > 1900);
+  auto run = [&](int threads) {
+    Simulation sim(sys.model, sys.bodies, threads);
+    sim.advance(1000);
+    return sim;
+  };
+  const Simulation one = run(1);
+  CHECK(one.neighborList().slabCount() > 2);
+  for (int threads : {2, 3}) {
+    const Simulation many = run(threads);
+    const BodyStore& a = one.bodies();
+    const BodyStore& b = many.bodies();
+    INFO(threads << " threads");
+    CHECK(sameBits(a.id, b.id));
+    CHECK(sameBits(a.position, b.position));
+    CHECK(sameBits(a.velocity, b.velocity));
+    CHECK(sameBits(a.angular_velocity, b.angular_velocity));
+    CHECK(sameBits(a.orientation, b.orientation));
+    CHECK(sameBits(a.force, b.force));
+    CHECK(sameBits(a.torque, b.torque));
+    CHECK(sameBits(a.contacts, b.contacts));
+    CHECK(std::memcmp(&one.planeLoads()[1], &many.planeLoads()[1], sizeof(WallLoad)) == 0);
+  }
+}

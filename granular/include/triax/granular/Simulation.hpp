@@ -15,6 +15,7 @@
 // every sum is taken in an order fixed by the state alone. Results are bitwise identical for
 // any thread count.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "triax/granular/BodyStore.hpp"
@@ -53,6 +54,9 @@ class Simulation {
 
   // Touching body pairs at the last force pass.
   std::size_t pairContactCount() const { return pair_contacts_; }
+  // Overlapping body pairs at the current positions, from the neighbour list, as
+  // (lower id, higher id), sorted.
+  std::vector<std::pair<std::int64_t, std::int64_t>> calcTouchingPairs() const;
   std::vector<PairHistory> pairHistories() const { return list_.exportHistories(bodies_.id); }
   const NeighborList& neighborList() const { return list_; }
 

@@ -1,0 +1,41 @@
+#pragma once
+// Small systems the physics tests share.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "triax/granular/BodyStore.hpp"
+#include "triax/granular/PackingFile.hpp"
+#include "triax/granular/Simulation.hpp"
+
+namespace triax::test {
+
+constexpr double kDensity = 7500.0;   // the paper's grains [kg/m^3]
+constexpr double kRadius = 0.45e-3;   // mean grain radius [m]
+
+inline SphereSpec sphere(std::int64_t id, Vec3 position, double radius, Vec3 velocity = {}, Vec3 spin = {}) {
+  SphereSpec s;
+  s.id = id;
+  s.position = position;
+  s.radius = radius;
+  s.density = kDensity;
+  s.velocity = velocity;
+  s.angular_velocity = spin;
+  return s;
+}
+
+inline const Packing& benchmarkPacking() {
+  static const Packing p = readPacking(std::string(TRIAX_TEST_DATA) + "/packing-27000.txt");
+  return p;
+}
+
+// The lowest grains of the benchmark packing, wholly below top_z, in their cylinder with a
+// fixed bottom plane and a top plane at top_z moving down at top_speed.
+inline PackedSystem lowerPacking(double top_z, double top_speed, const Model& base = Model{}) {
+  return makePackedSystem(benchmarkPacking(), base, kDensity, top_speed, top_z);
+}
+
+inline double sphereMass(double radius) { return kDensity * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }
+
+}  // namespace triax::test
