@@ -5,6 +5,8 @@ add_library(triax_granular
   src/NeighborList.cpp
   src/Simulation.cpp
   src/ReferenceSimulation.cpp
+  src/PairKernelPortable.cpp
+  src/PairKernelAvx512.cpp
   src/Config.cpp
   src/ParticleCsv.cpp
   src/PackingFile.cpp
@@ -14,3 +16,10 @@ target_include_directories(triax_granular PUBLIC include)
 target_link_libraries(triax_granular
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE tomlplusplus::tomlplusplus triax_warnings)
+
+# Only this file is built for AVX-512; it runs only where the CPU reports it (runtime check).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mavx512f -mavx512dq -mavx512vl -mfma" TRIAX_COMPILER_HAS_AVX512)
+if(TRIAX_COMPILER_HAS_AVX512)
+  set_source_files_properties(src/PairKernelAvx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
+endif()

@@ -32,8 +32,9 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads) {
   const double total = std::max(p.total(), 1e-30);
   std::printf("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
               static_cast<double>(n) * static_cast<double>(steps) / seconds);
-  std::printf("  split: pairs %.1f %%, walls %.1f %%, integration %.1f %%, neighbour list %.1f %% (%zu rebuilds)\n",
-              100 * p.pairs / total, 100 * p.walls / total, 100 * p.integrate / total, 100 * p.neighbor / total,
+  std::printf("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
+              "neighbour list %.1f %% (%zu rebuilds)\n",
+              100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
               sim.neighborList().builds() - builds_before);
   std::printf("  end: %zu grain-grain contacts, kinetic energy %.4e J, top plane force %.6e N\n",
               sim.pairContactCount(), sim.calcKineticEnergy(), sim.planeLoads().at(1).force.z);

@@ -40,6 +40,7 @@ Runner addSimCommand(CLI::App& app) {
     if (o->steps < -1) throw InputError("--steps must be zero or positive");
     ParticleFile input = readParticleCsv(o->particles, config.density);
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
+    omp_set_num_threads(threads);  // also for the library's loops that take no thread count
 
     Simulation sim(config.model, std::move(input.bodies), threads);
     Progress progress(steps, o->quiet);

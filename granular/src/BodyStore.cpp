@@ -8,17 +8,6 @@
 #include "triax/granular/Error.hpp"
 
 namespace triax {
-namespace {
-
-template <class T>
-void applyOrder(std::vector<T>& values, std::span<const std::uint32_t> order) {
-  std::vector<T> sorted(values.size());
-  for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = values[order[k]];
-  values.swap(sorted);
-}
-
-}  // namespace
-
 void BodyStore::add(const SphereSpec& s) {
   const std::string who = "body " + std::to_string(s.id);
   if (!(s.radius > 0.0) || !std::isfinite(s.radius))
@@ -43,9 +32,7 @@ void BodyStore::add(const SphereSpec& s) {
   fixed.push_back(s.fixed ? 1 : 0);
   rotates.push_back(s.rotates ? 1 : 0);
   group.push_back(s.group);
-  force.push_back({});
-  torque.push_back({});
-  contacts.push_back(0);
+  wrench.push_back({});
 }
 
 void BodyStore::permute(std::span<const std::uint32_t> order) {
@@ -62,9 +49,7 @@ void BodyStore::permute(std::span<const std::uint32_t> order) {
   applyOrder(fixed, order);
   applyOrder(rotates, order);
   applyOrder(group, order);
-  applyOrder(force, order);
-  applyOrder(torque, order);
-  applyOrder(contacts, order);
+  applyOrder(wrench, order);
 }
 
 void BodyStore::checkUniqueIds() const {

@@ -30,6 +30,7 @@ void Model::validate() const {
   requirePositive(dt, "time.dt");
   requireNonNegative(skin, "neighbor.skin");
   if (!isFinite(gravity)) throw InputError("gravity.g must be finite");
+  if (planes.size() > 15) throw InputError("at most 15 planes, got " + std::to_string(planes.size()));
   for (const auto& p : planes) {
     requireUnit(p.normal, "plane '" + p.name + "' normal");
     if (!isFinite(p.point) || !isFinite(p.velocity)) throw InputError("plane '" + p.name + "' must be finite");

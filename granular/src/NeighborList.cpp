@@ -27,7 +27,7 @@ HistoryMap toIdFrame(const NeighborList& list, std::span<const std::int64_t> ids
   HistoryMap map;
   for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
     for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
-      const Vec3& s = list.history[e];
+      const Vec3 s = list.history(e);
       if (s == Vec3{}) continue;
       const auto a = ids[i], b = ids[list.partners[e]];
       if (a < b) map[{a, b}] = s;
@@ -41,7 +41,7 @@ void fromIdFrame(NeighborList& list, std::span<const std::int64_t> ids, const Hi
     for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
       const auto a = ids[i], b = ids[list.partners[e]];
       const auto it = map.find(a < b ? PairKey{a, b} : PairKey{b, a});
-      list.history[e] = it == map.end() ? Vec3{} : (a < b ? it->second : -it->second);
+      list.setHistory(e, it == map.end() ? Vec3{} : (a < b ? it->second : -it->second));
     }
 }
 
@@ -87,7 +87,7 @@ Grid makeGrid(const BodyStore& b, double skin) {
 
 }  // namespace
 
-void NeighborList::build(BodyStore& b, double skin, std::span<std::vector<Vec3>* const> per_body) {
+std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
   const std::size_t n = b.size();
   const HistoryMap kept = toIdFrame(*this, b.id);
 
@@ -101,11 +101,6 @@ void NeighborList::build(BodyStore& b, double skin, std::span<std::vector<Vec3>*
     return cell[p] != cell[q] ? cell[p] < cell[q] : b.id[p] < b.id[q];
   });
   b.permute(order);
-  for (auto* values : per_body) {
-    std::vector<Vec3> sorted(n);
-    for (std::size_t k = 0; k < n; ++k) sorted[k] = (*values)[order[k]];
-    values->swap(sorted);
-  }
 
   const std::size_t cells = static_cast<std::size_t>(grid.nx * grid.ny * grid.nz);
   std::vector<std::uint32_t> cell_begin(cells + 1, 0);
@@ -119,6 +114,7 @@ void NeighborList::build(BodyStore& b, double skin, std::span<std::vector<Vec3>*
   // Half stencil in ascending cell order: the own cell (j > i), then the 13 forward cells.
   offsets.assign(n + 1, 0);
   partners.clear();
+  owners.clear();
   for (std::size_t i = 0; i < n; ++i) {
     const std::int64_t c = grid.cellOf(b.position[i]);
     const std::int64_t ix = c % grid.nx, iy = (c / grid.nx) % grid.ny, iz = c / (grid.nx * grid.ny);
@@ -132,23 +128,21 @@ void NeighborList::build(BodyStore& b, double skin, std::span<std::vector<Vec3>*
           for (std::uint32_t j = first; j < cell_begin[cj + 1]; ++j) {
             if (b.group[i] >= 0 && b.group[i] == b.group[j]) continue;
             const double reach = b.radius[i] + b.radius[j] + skin;
-            if (norm2(b.position[i] - b.position[j]) < reach * reach) partners.push_back(j);
+            if (norm2(b.position[i] - b.position[j]) < reach * reach) {
+              partners.push_back(j);
+              owners.push_back(static_cast<std::uint32_t>(i));
+            }
           }
         }
     offsets[i + 1] = static_cast<std::uint32_t>(partners.size());
   }
-  history.assign(partners.size(), Vec3{});
+  history_x.assign(partners.size(), 0.0);
+  history_y.assign(partners.size(), 0.0);
+  history_z.assign(partners.size(), 0.0);
   fromIdFrame(*this, b.id, kept);
   build_position_ = b.position;
   ++builds_;
-}
-
-double NeighborList::maxDisplacement2(std::span<const Vec3> positions) const {
-  double worst = 0.0;
-#pragma omp parallel for reduction(max : worst) schedule(static)
-  for (std::size_t i = 0; i < positions.size(); ++i)
-    worst = std::max(worst, norm2(positions[i] - build_position_[i]));
-  return worst;
+  return order;
 }
 
 std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int64_t> ids) const {

@@ -17,6 +17,8 @@ namespace triax {
 namespace {
 
 const std::vector<std::string> kRequired{"id", "x", "y", "z", "r", "vx", "vy", "vz", "wx", "wy", "wz"};
+// Columns the writer adds; a file written by triax can be read back, and these are ignored.
+const std::vector<std::string> kDerived{"fx", "fy", "fz", "tx", "ty", "tz", "contacts"};
 
 std::vector<std::string> splitFields(const std::string& line) {
   std::vector<std::string> out;
@@ -53,7 +55,8 @@ ParticleFile readParticleCsv(const std::string& path, double default_density) {
   for (std::size_t k = 0; k < header.size(); ++k) {
     const auto& name = header[k];
     const bool known = std::find(kRequired.begin(), kRequired.end(), name) != kRequired.end() ||
-                       name == "density" || name == "fixed";
+                       std::find(kDerived.begin(), kDerived.end(), name) != kDerived.end() || name == "density" ||
+                       name == "fixed";
     if (!known) throw InputError(path + ":1: unknown column '" + name + "'");
     if (!column.emplace(name, k).second) throw InputError(path + ":1: column '" + name + "' appears twice");
   }
@@ -118,9 +121,9 @@ void writeParticleCsv(const std::string& path, const BodyStore& b, bool with_den
     putVec(b.angular_velocity[i]);
     if (with_density) put(b.density[i]);
     if (with_fixed) out << ',' << int(b.fixed[i]);
-    putVec(b.force[i]);
-    putVec(b.torque[i]);
-    out << ',' << b.contacts[i] << '\n';
+    putVec(b.wrench[i].force);
+    putVec(b.wrench[i].torque);
+    out << ',' << b.contactCount(i) << '\n';
   }
   file.commit();
 }

@@ -27,10 +27,10 @@ void ReferenceSimulation::computeForces(double dt_history) {
   const std::size_t n = b.size();
   std::vector<double> mobility(n);
   for (std::size_t i = 0; i < n; ++i) {
-    mobility[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i], b.contacts[i]);
-    b.force[i] = {};
-    b.torque[i] = {};
-    b.contacts[i] = 0;
+    mobility[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i], b.wrench[i].contacts);
+    b.wrench[i].force = {};
+    b.wrench[i].torque = {};
+    b.wrench[i].contacts = 0;
   }
   auto kin = [&](std::size_t i) {
     return SphereKinematics{b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
@@ -50,12 +50,12 @@ void ReferenceSimulation::computeForces(double dt_history) {
       Vec3& s = pair_history_[key];
       const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, t.input, s);
       if (s == Vec3{}) pair_history_.erase(key);
-      b.force[i] += f.force_on_i;
-      b.force[j] -= f.force_on_i;
-      b.torque[i] -= t.lever_i * cross(t.input.normal, f.tangential);
-      b.torque[j] -= t.lever_j * cross(t.input.normal, f.tangential);
-      ++b.contacts[i];
-      ++b.contacts[j];
+      b.wrench[i].force += f.force_on_i;
+      b.wrench[j].force -= f.force_on_i;
+      b.wrench[i].torque -= t.lever_i * cross(t.input.normal, f.tangential);
+      b.wrench[j].torque -= t.lever_j * cross(t.input.normal, f.tangential);
+      ++b.wrench[i].contacts;
+      ++b.wrench[j].contacts;
       touching_.push_back(key);
     }
   for (std::size_t i = 0; i < n; ++i) {
@@ -68,9 +68,9 @@ void ReferenceSimulation::computeForces(double dt_history) {
       ContactInput in = t.input;
       in.mobility = mobility[i];
       const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, in, wall_history_[key]);
-      b.force[i] += f.force_on_i;
-      b.torque[i] -= t.lever_i * cross(in.normal, f.tangential);
-      ++b.contacts[i];
+      b.wrench[i].force += f.force_on_i;
+      b.wrench[i].torque -= t.lever_i * cross(in.normal, f.tangential);
+      ++b.wrench[i].contacts;
     };
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       Touch t;

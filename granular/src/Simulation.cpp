@@ -24,24 +24,42 @@ SphereKinematics kinematics(const BodyStore& b, std::size_t i) {
   return {b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
 }
 
+constexpr std::uint16_t kCylinderBit = 1u << 15;
+
 }  // namespace
 
-Simulation::Simulation(Model model, BodyStore bodies, int threads)
+Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel kernel)
     : model_(std::move(model)), bodies_(std::move(bodies)), planes_(model_.planes) {
   model_.validate();
   bodies_.checkUniqueIds();
   setThreads(threads);
-  plane_history_.assign(planes_.size(), std::vector<Vec3>(bodies_.size()));
-  cylinder_history_.assign(bodies_.size(), Vec3{});
-  mobility_.assign(bodies_.size(), 0.0);
+  setPairKernel(kernel);
+  const std::size_t n = bodies_.size();
+  plane_history_.assign(planes_.size(), std::vector<Vec3>(n));
+  cylinder_history_.assign(n, Vec3{});
+  wall_touch_.assign(n, 0);
+  mobility_.assign(n, 0.0);
+  kin_.resize(n + 1);
+  spin_.resize(n + 1);
+  // The padding record: far from everything, so a padded vector lane never touches.
+  kin_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
   plane_loads_.assign(planes_.size(), WallLoad{});
   rebuildNeighbors();
-  computeForces(0.0);
+  updateBodies(false, 0.0);
+  addPairForces(0.0);
 }
 
 void Simulation::setThreads(int threads) {
   if (threads < 1) throw InputError("thread count must be at least 1, got " + std::to_string(threads));
   threads_ = threads;
+}
+
+PairKernel Simulation::setPairKernel(PairKernel kernel) {
+  if (kernel == PairKernel::Avx512 && !detail::avx512Available())
+    throw InputError("the AVX-512 contact loop needs a CPU with AVX-512 F, DQ and VL");
+  if (kernel == PairKernel::Auto) kernel = detail::avx512Available() ? PairKernel::Avx512 : PairKernel::Portable;
+  kernel_ = kernel;
+  return kernel_;
 }
 
 void Simulation::setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& velocity) {
@@ -51,150 +69,167 @@ void Simulation::setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& ve
 
 void Simulation::advance(std::int64_t steps) {
   for (std::int64_t s = 0; s < steps; ++s) {
-    auto t0 = Clock::now();
-    integrate();
     for (auto& p : planes_) p.point += model_.dt * p.velocity;
+    updateBodies(true, model_.dt);
     time_ = static_cast<double>(step_ + 1) * model_.dt;
     ++step_;
-    times_.integrate += secondsSince(t0);
-
-    const double half_skin = 0.5 * model_.skin;
-    t0 = Clock::now();
-    if (list_.maxDisplacement2(bodies_.position) > half_skin * half_skin) rebuildNeighbors();
-    times_.neighbor += secondsSince(t0);
-
-    computeForces(model_.dt);
+    addPairForces(model_.dt);
   }
 }
 
 void Simulation::rebuildNeighbors() {
-  std::vector<std::vector<Vec3>*> per_body;
-  for (auto& h : plane_history_) per_body.push_back(&h);
-  per_body.push_back(&cylinder_history_);
-  list_.build(bodies_, model_.skin, per_body);
+  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin);
+  for (auto& h : plane_history_) applyOrder(h, order);
+  applyOrder(cylinder_history_, order);
+  applyOrder(wall_touch_, order);
+  applyOrder(mobility_, order);
 }
 
-void Simulation::integrate() {
-  const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
-  int bad = -1;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : bad)
-  for (std::int64_t i = 0; i < n; ++i) {
-    integrateBody(bodies_, static_cast<std::size_t>(i), model_.dt, model_.gravity);
-    if (!isFinite(bodies_.position[i]) || !isFinite(bodies_.velocity[i])) bad = std::max(bad, static_cast<int>(i));
+inline void Simulation::packRecord(std::size_t i) {
+  const BodyStore& b = bodies_;
+  const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
+  kin_[i] = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility_[i]};
+  spin_[i] = {w.x, w.y, w.z, 0.0};
+}
+
+void Simulation::updateBodies(bool integrate, double dt_history) {
+  const auto t0 = Clock::now();
+  BodyStore& b = bodies_;
+  const std::size_t n = b.size();
+  const std::int64_t blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
+  const std::size_t per_block = planes_.size() + 1;
+  block_loads_.assign(static_cast<std::size_t>(blocks) * per_block, WallLoad{});
+  const std::vector<Vec3>& built_at = list_.buildPositions();
+  double moved2 = 0.0;
+  std::int64_t bad = -1;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : moved2, bad)
+  for (std::int64_t k = 0; k < blocks; ++k) {
+    WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
+    const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
+    // Separate sweeps over the block (it stays in cache): each loop is short and branch-free.
+    for (std::size_t i = begin; i < end; ++i) {
+      // The damping mobility counts the contacts of the pass that is ending.
+      mobility_[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i],
+                                     b.wrench[i].contacts);
+      if (integrate) {
+        integrateBody(b, i, model_.dt, model_.gravity);
+        // A non-finite velocity makes the position non-finite in the same step: one test for both.
+        const double d2 = norm2(b.position[i] - built_at[i]);
+        if (!(d2 < 1e300)) bad = std::max(bad, static_cast<std::int64_t>(i));
+        moved2 = std::max(moved2, d2);
+      }
+      b.wrench[i] = {};
+    }
+    addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
+    for (std::size_t i = begin; i < end; ++i) packRecord(i);
   }
   if (bad >= 0)
-    throw std::runtime_error("body " + std::to_string(bodies_.id[bad]) + " has a non-finite state at step " +
+    throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
                              std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
+  plane_loads_.assign(planes_.size(), WallLoad{});
+  cylinder_load_ = {};
+  for (std::int64_t k = 0; k < blocks; ++k) {
+    const WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
+    for (std::size_t w = 0; w < planes_.size(); ++w) plane_loads_[w] += loads[w];
+    cylinder_load_ += loads[per_block - 1];
+  }
+  times_.bodies += secondsSince(t0);
+
+  const double half_skin = 0.5 * model_.skin;
+  if (integrate && moved2 > half_skin * half_skin) {
+    const auto t1 = Clock::now();
+    rebuildNeighbors();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) packRecord(static_cast<std::size_t>(i));
+    times_.neighbor += secondsSince(t1);
+  }
 }
 
-void Simulation::computeForces(double dt_history) {
-  BodyStore& b = bodies_;
-  const std::int64_t n = static_cast<std::int64_t>(b.size());
-
-  auto t0 = Clock::now();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    mobility_[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i],
-                                   b.contacts[i]);
-    b.force[i] = {};
-    b.torque[i] = {};
-    b.contacts[i] = 0;
-  }
+void Simulation::addPairForces(double dt_history) {
+  const auto t0 = Clock::now();
+  const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+                                    bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
+  const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
   const std::int64_t slabs = static_cast<std::int64_t>(list_.slabCount());
   for (std::int64_t parity = 0; parity < 2; ++parity) {
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1)
-    for (std::int64_t k = parity; k < slabs; k += 2) computePairForces(static_cast<std::size_t>(k), dt_history);
-  }
-  std::size_t touching = 0;
-  for (std::int64_t i = 0; i < n; ++i) touching += static_cast<std::size_t>(b.contacts[i]);
-  pair_contacts_ = touching / 2;
-  times_.pairs += secondsSince(t0);
-
-  t0 = Clock::now();
-  std::vector<std::vector<WallLoad>> slab_planes(slabs, std::vector<WallLoad>(planes_.size()));
-  std::vector<WallLoad> slab_cylinder(slabs);
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 1)
-  for (std::int64_t k = 0; k < slabs; ++k)
-    for (auto i = list_.slabBegin(k); i < list_.slabEnd(k); ++i)
-      slab_cylinder[k] += computeWallForces(i, dt_history, slab_planes[k]);
-  plane_loads_.assign(planes_.size(), WallLoad{});
-  cylinder_load_ = {};
-  for (std::int64_t k = 0; k < slabs; ++k) {
-    for (std::size_t w = 0; w < planes_.size(); ++w) plane_loads_[w] += slab_planes[k][w];
-    cylinder_load_ += slab_cylinder[k];
-  }
-  times_.walls += secondsSince(t0);
-}
-
-void Simulation::computePairForces(std::size_t slab, double dt_history) {
-  BodyStore& b = bodies_;
-  const ContactParams& law = model_.contact;
-  for (auto i = list_.slabBegin(slab); i < list_.slabEnd(slab); ++i) {
-    const SphereKinematics ki = kinematics(b, i);
-    Vec3 force_i, torque_i;
-    int contacts_i = 0;
-    for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
-      const auto j = list_.partners[e];
-      Touch t;
-      if (!touchSpheres(ki, kinematics(b, j), t)) {
-        list_.history[e] = {};
-        continue;
-      }
-      t.input.mobility = mobility_[i] + mobility_[j];
-      const ContactForce f = evaluateContact(law, model_.dt, dt_history, t.input, list_.history[e]);
-      const Vec3 n_x_ft = cross(t.input.normal, f.tangential);
-      force_i += f.force_on_i;
-      torque_i -= t.lever_i * n_x_ft;
-      b.force[j] -= f.force_on_i;
-      b.torque[j] -= t.lever_j * n_x_ft;
-      ++contacts_i;
-      ++b.contacts[j];
+    for (std::int64_t k = parity; k < slabs; k += 2) {
+      const detail::PairRange range{list_.owners.data(), list_.partners.data(), list_.history_x.data(),
+                                    list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
+                                    list_.slabEntryEnd(k)};
+      kernel(context, range);
     }
-    b.force[i] += force_i;
-    b.torque[i] += torque_i;
-    b.contacts[i] += contacts_i;
+  }
+  times_.pairs += secondsSince(t0);
+}
+
+void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
+                               WallLoad& cylinder_load) {
+  const BodyStore& b = bodies_;
+  // Cheap distance tests for every body; the contact law only where a wall is touched.
+  for (std::size_t w = 0; w < planes_.size(); ++w) {
+    const PlaneWall& plane = planes_[w];
+    const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
+    for (std::size_t i = begin; i < end; ++i) {
+      Touch t;
+      if (dot(b.position[i] - plane.point, plane.normal) < b.radius[i] && touchPlane(kinematics(b, i), plane, t)) {
+        addWallContact(i, t, dt_history, plane_history_[w][i], plane.point, plane_loads[w]);
+        wall_touch_[i] |= bit;
+      } else if (wall_touch_[i] & bit) {
+        plane_history_[w][i] = {};
+        wall_touch_[i] &= static_cast<std::uint16_t>(~bit);
+      }
+    }
+  }
+  if (!model_.cylinder) return;
+  const CylinderWall& c = *model_.cylinder;
+  for (std::size_t i = begin; i < end; ++i) {
+    const Vec3 rel = b.position[i] - c.center;
+    const double inner = c.radius - b.radius[i];
+    Touch t;
+    if ((inner <= 0.0 || norm2(rel - dot(rel, c.axis) * c.axis) > inner * inner) &&
+        touchCylinder(kinematics(b, i), c, t)) {
+      addWallContact(i, t, dt_history, cylinder_history_[i], c.center, cylinder_load);
+      wall_touch_[i] |= kCylinderBit;
+    } else if (wall_touch_[i] & kCylinderBit) {
+      cylinder_history_[i] = {};
+      wall_touch_[i] &= static_cast<std::uint16_t>(~kCylinderBit);
+    }
   }
 }
 
-WallLoad Simulation::computeWallForces(std::size_t i, double dt_history, std::vector<WallLoad>& plane_loads) {
-  BodyStore& b = bodies_;
-  const SphereKinematics ki = kinematics(b, i);
-  auto apply = [&](const Touch& t, Vec3& s, const Vec3& reference, WallLoad& load) {
-    ContactInput in = t.input;
-    in.mobility = mobility_[i];
-    const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, in, s);
-    b.force[i] += f.force_on_i;
-    b.torque[i] -= t.lever_i * cross(in.normal, f.tangential);
-    ++b.contacts[i];
-    const Vec3 contact_point = ki.position - t.lever_i * in.normal;
-    load.force -= f.force_on_i;
-    load.torque -= cross(contact_point - reference, f.force_on_i);
-    ++load.contacts;
-  };
-  for (std::size_t w = 0; w < planes_.size(); ++w) {
-    Touch t;
-    if (touchPlane(ki, planes_[w], t)) apply(t, plane_history_[w][i], planes_[w].point, plane_loads[w]);
-    else plane_history_[w][i] = {};
-  }
-  WallLoad cylinder;
-  if (model_.cylinder) {
-    Touch t;
-    if (touchCylinder(ki, *model_.cylinder, t)) apply(t, cylinder_history_[i], model_.cylinder->center, cylinder);
-    else cylinder_history_[i] = {};
-  }
-  return cylinder;
+void Simulation::addWallContact(std::size_t i, const Touch& t, double dt_history, Vec3& s, const Vec3& reference,
+                                WallLoad& load) {
+  ContactInput in = t.input;
+  in.mobility = mobility_[i];
+  const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, in, s);
+  Wrench& wrench = bodies_.wrench[i];
+  wrench.force += f.force_on_i;
+  wrench.torque -= t.lever_i * cross(in.normal, f.tangential);
+  wrench.contacts += 1.0;
+  const Vec3 contact_point = bodies_.position[i] - t.lever_i * in.normal;
+  load.force -= f.force_on_i;
+  load.torque -= cross(contact_point - reference, f.force_on_i);
+  ++load.contacts;
+}
+
+std::size_t Simulation::pairContactCount() const {
+  double touching = 0.0;
+  for (const auto& w : bodies_.wrench) touching += w.contacts;
+  std::size_t wall = static_cast<std::size_t>(cylinder_load_.contacts);
+  for (const auto& l : plane_loads_) wall += static_cast<std::size_t>(l.contacts);
+  return (static_cast<std::size_t>(touching) - wall) / 2;
 }
 
 std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs() const {
   const BodyStore& b = bodies_;
   std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
-  for (std::size_t i = 0; i < b.size(); ++i)
-    for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
-      const auto j = list_.partners[e];
-      Touch t;
-      if (touchSpheres(kinematics(b, i), kinematics(b, j), t))
-        pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
-    }
+  for (std::size_t e = 0; e < list_.entryCount(); ++e) {
+    const auto i = list_.owners[e], j = list_.partners[e];
+    Touch t;
+    if (touchSpheres(kinematics(b, i), kinematics(b, j), t))
+      pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
+  }
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }
@@ -213,13 +248,13 @@ double Simulation::calcElasticEnergy() const {
   const BodyStore& b = bodies_;
   const ContactParams& law = model_.contact;
   double e = 0.0;
+  for (std::size_t k = 0; k < list_.entryCount(); ++k) {
+    Touch t;
+    if (touchSpheres(kinematics(b, list_.owners[k]), kinematics(b, list_.partners[k]), t))
+      e += contactElasticEnergy(law, t.input.overlap, list_.history(k));
+  }
   for (std::size_t i = 0; i < b.size(); ++i) {
     const SphereKinematics ki = kinematics(b, i);
-    for (auto k = list_.offsets[i]; k < list_.offsets[i + 1]; ++k) {
-      Touch t;
-      if (touchSpheres(ki, kinematics(b, list_.partners[k]), t))
-        e += contactElasticEnergy(law, t.input.overlap, list_.history[k]);
-    }
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       Touch t;
       if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, plane_history_[w][i]);

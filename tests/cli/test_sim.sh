@@ -1,2 +1,184 @@
 #!/usr/bin/env bash
-exit 0
+# End-to-end tests of the command line: `triax sim` on a tiny system, and its handling of
+# bad input. Run by ctest as: bash tests/cli/test_sim.sh <triax binary> <tests/data>
+set -euo pipefail
+
+if [[ $# -ne 2 ]]; then
+  echo "usage: $0 TRIAX_BINARY TEST_DATA_DIR" >&2
+  exit 2
+fi
+triax=$(realpath "$1")
+data=$2
+if [[ ! -x $triax ]]; then
+  echo "not an executable: $triax" >&2
+  exit 2
+fi
+if [[ ! -d $data ]]; then
+  echo "not a directory: $data" >&2
+  exit 2
+fi
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+passed=0
+failed=0
+pass() { passed=$((passed + 1)); echo "ok: $1"; }
+fail() {
+  failed=$((failed + 1))
+  echo "FAILED: $1" >&2
+  if [[ -n ${2:-} && -f $2 ]]; then sed 's/^/    | /' "$2" >&2; fi
+}
+
+# run LOG ARGS...: runs triax with ARGS, stdout and stderr to LOG, exit status to $rc
+# (124: killed after $RUN_TIMEOUT seconds).
+rc=0
+RUN_TIMEOUT=120
+run() {
+  local log=$1
+  shift
+  rc=0
+  timeout "$RUN_TIMEOUT" "$triax" "$@" >"$log" 2>&1 || rc=$?
+}
+
+# expect_ok NAME LOG: the last run succeeded.
+expect_ok() {
+  if [[ $rc -eq 0 ]]; then pass "$1"; else fail "$1: exit status $rc" "$2"; fi
+}
+
+# expect_error NAME LOG OUTPUT TEXT...: the last run failed with a message (not a crash),
+# its output mentions every TEXT, and the OUTPUT file was not written.
+expect_error() {
+  local name=$1 log=$2 out=$3
+  shift 3
+  if [[ $rc -eq 0 ]]; then fail "$name: exit status 0, expected an error" "$log"; return; fi
+  if [[ $rc -eq 124 || $rc -ge 128 ]]; then fail "$name: timed out or killed (exit status $rc)" "$log"; return; fi
+  local text
+  for text in "$@"; do
+    if ! grep -qF -- "$text" "$log"; then fail "$name: message does not contain '$text'" "$log"; return; fi
+  done
+  if [[ -e $out ]]; then fail "$name: output file $out was written" "$log"; return; fi
+  if compgen -G '*.tmp.*' >/dev/null; then fail "$name: a temporary file was left behind" "$log"; return; fi
+  pass "$name"
+}
+
+# check NAME COMMAND...: COMMAND succeeds.
+check() {
+  local name=$1
+  shift
+  if "$@"; then pass "$name"; else fail "$name"; fi
+}
+
+header_in='id,x,y,z,r,vx,vy,vz,wx,wy,wz'
+header_out='id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz,contacts'
+
+# --- help ---------------------------------------------------------------------------------
+run help.log --help
+expect_ok "triax --help exits 0" help.log
+check "triax --help prints usage" grep -q 'Usage' help.log
+check "triax --help lists sim and bench" bash -c "grep -qw sim help.log && grep -qw bench help.log"
+run sim-help.log sim --help
+expect_ok "triax sim --help exits 0" sim-help.log
+check "triax sim --help prints usage" grep -q 'Usage' sim-help.log
+check "triax sim --help lists its options" bash -c "grep -qF -- '--particles' sim-help.log && grep -qF -- '--force' sim-help.log"
+run bench-help.log bench --help
+expect_ok "triax bench --help exits 0" bench-help.log
+check "triax bench --help prints usage" grep -q 'Usage' bench-help.log
+run none.log
+if [[ $rc -ne 0 && $rc -lt 128 ]]; then pass "triax without a command fails"; else fail "triax without a command: exit status $rc" none.log; fi
+
+# --- two spheres, head on -------------------------------------------------------------------
+# r = 0.45 mm, 7500 kg/m^3 (the default), 0.1 mm apart, approaching at 0.1 m/s each: they
+# touch after 0.5 ms, bounce (Hertz contact, ~0.1 ms) and are flying apart at 2 ms.
+cat >pair.csv <<EOF
+$header_in
+1,-0.0005,0,0,0.00045,0.1,0,0,0,0,0
+2,0.0005,0,0,0.00045,-0.1,0,0,0,0,0
+EOF
+run pair.log sim --particles pair.csv --out pair-out.csv --steps 2000 --threads 1
+expect_ok "sim of two spheres runs" pair.log
+if [[ -f pair-out.csv ]]; then pass "sim writes the output file"; else fail "sim writes the output file" pair.log; fi
+check "output header is $header_out" test "$(head -n 1 pair-out.csv)" = "$header_out"
+check "output has 2 rows" test "$(tail -n +2 pair-out.csv | grep -c .)" -eq 2
+check "output rows have 18 fields" awk -F, '{ if (NF != 18) exit 1 }' pair-out.csv
+# Sphere 1 came from -x moving +x, sphere 2 the mirror image: after the bounce both move
+# outwards, slower than before (damping) but not much (gamma_n = 1 is light).
+check "spheres rebounded (velocities reversed)" awk -F, '
+  NR == 2 { ok1 = ($1 == 1 && $6 < 0); v1 = -$6; x1 = $2 }
+  NR == 3 { ok2 = ($1 == 2 && $6 > 0); v2 = $6; x2 = $2 }
+  END { exit !(ok1 && ok2) }' pair-out.csv
+check "rebound speeds are physical and symmetric" awk -F, '
+  NR == 2 { v1 = -$6; x1 = $2; rest1 = $7 * $7 + $8 * $8 + $9 * $9 + $10 * $10 + $11 * $11 }
+  NR == 3 { v2 = $6; x2 = $2; rest2 = $7 * $7 + $8 * $8 + $9 * $9 + $10 * $10 + $11 * $11 }
+  END { d = v1 - v2; if (d < 0) d = -d
+        exit !(v1 > 0.05 && v1 < 0.1 && d < 1e-12 && x1 < -0.0005 && x2 > 0.0005 && rest1 == 0 && rest2 == 0) }' \
+  pair-out.csv
+check "spheres are apart at the end (no contacts, no force)" awk -F, '
+  NR > 1 { if ($18 != 0 || $12 != 0) exit 1 }' pair-out.csv
+
+# --- no overwrite without --force ---------------------------------------------------------
+# The refusal must come before the run: with a billion steps, a run that only notices at the
+# end would time out.
+before=$(md5sum <pair-out.csv)
+RUN_TIMEOUT=30 run again.log sim --particles pair.csv --out pair-out.csv --steps 1000000000 --threads 1
+if [[ $rc -ne 0 && $rc -ne 124 && $rc -lt 128 ]] && grep -qF -- '--force' again.log; then
+  pass "existing output is refused up front without --force"
+else
+  fail "existing output is refused up front without --force (exit status $rc)" again.log
+fi
+check "refused run leaves the old file unchanged" test "$(md5sum <pair-out.csv)" = "$before"
+run force.log sim --particles pair.csv --out pair-out.csv --steps 10 --threads 1 --force
+expect_ok "--force overwrites" force.log
+check "--force replaced the file" test "$(md5sum <pair-out.csv)" != "$before"
+check "no temporary files left behind" bash -c "! compgen -G '*.tmp.*' >/dev/null"
+
+# --- bad inputs -----------------------------------------------------------------------------
+run missing.log sim --particles no-such-file.csv --out missing-out.csv --steps 10 --threads 1
+expect_error "missing particle file" missing.log missing-out.csv "no-such-file.csv"
+
+printf '%s\n%s\n%s\n' "$header_in" '1,0,0,0,0.00045,0,0,0,0,0,0' '2,0.001,0,0,-0.00045,0,0,0,0,0,0' >neg-r.csv
+run neg-r.log sim --particles neg-r.csv --out neg-r-out.csv --steps 10 --threads 1
+expect_error "negative radius" neg-r.log neg-r-out.csv "neg-r.csv:3:" "radius"
+
+printf '%s\n%s\n' "$header_in" '1,0,nan,0,0.00045,0,0,0,0,0,0' >nan.csv
+run nan.log sim --particles nan.csv --out nan-out.csv --steps 10 --threads 1
+expect_error "NaN field" nan.log nan-out.csv "nan.csv:2:" "'y'"
+
+printf '%s\n%s\n%s\n%s\n' "$header_in" '1,0,0,0,0.00045,0,0,0,0,0,0' '2,0.001,0,0,0.00045,0,0,0,0,0,0' \
+  '1,0.002,0,0,0.00045,0,0,0,0,0,0' >dup.csv
+run dup.log sim --particles dup.csv --out dup-out.csv --steps 10 --threads 1
+expect_error "duplicate id" dup.log dup-out.csv "dup.csv:4:" "duplicate id 1"
+
+printf '[contact]\nkn = 1e6\nstiffness = 2\n' >unknown-key.toml
+run unknown-key.log sim --particles pair.csv --config unknown-key.toml --out unknown-key-out.csv --threads 1
+expect_error "config with an unknown key" unknown-key.log unknown-key-out.csv "unknown-key.toml" "contact.stiffness"
+
+printf '[time]\ndt = "small"\n' >string.toml
+run string.log sim --particles pair.csv --config string.toml --out string-out.csv --threads 1
+expect_error "config with a string for a number" string.log string-out.csv "string.toml" "time.dt"
+
+run missing-config.log sim --particles pair.csv --config no-such.toml --out missing-config-out.csv --threads 1
+expect_error "missing config file" missing-config.log missing-config-out.csv "no-such.toml"
+
+run neg-steps.log sim --particles pair.csv --out neg-steps-out.csv --steps -5 --threads 1
+expect_error "negative --steps" neg-steps.log neg-steps-out.csv "--steps"
+
+# --- the config's step count ----------------------------------------------------------------
+# 10 steps of 1 us at 0.1 m/s move sphere 1 from -0.5 mm to -0.499 mm (they do not touch yet);
+# the default 1000 steps would take it to -0.4 mm.
+printf '# ten steps\n[time]\nsteps = 10\n' >ten.toml
+run ten.log sim --particles pair.csv --config ten.toml --out ten-out.csv --threads 1
+expect_ok "sim with --config runs" ten.log
+if [[ -f ten-out.csv ]]; then pass "sim with --config writes output"; else fail "sim with --config writes output" ten.log; fi
+check "[time] steps = 10 is honoured" awk -F, '
+  NR == 2 { d = $2 + 0.000499; if (d < 0) d = -d; ok = ($1 == 1 && d < 1e-12) }
+  END { exit !ok }' ten-out.csv
+run twenty.log sim --particles pair.csv --config ten.toml --steps 20 --out twenty-out.csv --threads 1
+expect_ok "sim with --config and --steps runs" twenty.log
+check "--steps overrides [time] steps" awk -F, '
+  NR == 2 { d = $2 + 0.000498; if (d < 0) d = -d; ok = ($1 == 1 && d < 1e-12) }
+  END { exit !ok }' twenty-out.csv
+
+echo "$passed passed, $failed failed"
+if [[ $failed -ne 0 ]]; then exit 1; fi

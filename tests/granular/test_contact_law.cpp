@@ -36,9 +36,9 @@ TEST_CASE("Hertz normal force at rest is k_n d^1.5, and spheres apart feel nothi
   b.add(sphere(2, {2 * kRadius + 1e-9, 0, 0}, kRadius, {-1e-3, 0, 0}));
   Simulation sim(Model{}, std::move(b));
   for (std::size_t i = 0; i < 2; ++i) {
-    CHECK(sim.bodies().force[i] == Vec3{});
-    CHECK(sim.bodies().torque[i] == Vec3{});
-    CHECK(sim.bodies().contacts[i] == 0);
+    CHECK(sim.bodies().wrench[i].force == Vec3{});
+    CHECK(sim.bodies().wrench[i].torque == Vec3{});
+    CHECK(sim.bodies().wrench[i].contacts == 0);
   }
 }
 
@@ -84,11 +84,11 @@ TEST_CASE("Newton's third law and the torque balance of one pair", "[contact]") 
     Simulation sim(Model{}, std::move(b));
     sim.advance(3);  // builds up a tangential displacement
     const BodyStore& s = sim.bodies();
-    REQUIRE(s.contacts[0] == 1);
-    CHECK(s.force[0] == -s.force[1]);
+    REQUIRE(s.wrench[0].contacts == 1);
+    CHECK(s.wrench[0].force == -s.wrench[1].force);
     // Total torque about the origin vanishes: both forces act at one contact point.
-    const Vec3 total = cross(s.position[0], s.force[0]) + cross(s.position[1], s.force[1]) + s.torque[0] + s.torque[1];
-    const double scale = norm(s.force[0]) * 1e-3 + norm(s.torque[0]);
+    const Vec3 total = cross(s.position[0], s.wrench[0].force) + cross(s.position[1], s.wrench[1].force) + s.wrench[0].torque + s.wrench[1].torque;
+    const double scale = norm(s.wrench[0].force) * 1e-3 + norm(s.wrench[0].torque);
     CHECK(norm(total) <= 1e-14 * scale);
   }
 }
@@ -107,7 +107,7 @@ TEST_CASE("Frame objectivity: rotating the whole pair rotates the forces", "[con
       b.add(sphere(2, R(xj), kRadius, R(vj), R(wj)));
       Simulation sim(Model{}, std::move(b));
       sim.advance(20);
-      return std::make_pair(sim.bodies().force[0], sim.bodies().torque[0]);
+      return std::make_pair(sim.bodies().wrench[0].force, sim.bodies().wrench[0].torque);
     };
     const auto [f0, t0] = run([](const Vec3& v) { return v; });
     const auto [f1, t1] = run([&](const Vec3& v) { return rotateAbout(v, axis, angle); });

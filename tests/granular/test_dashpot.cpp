@@ -24,7 +24,7 @@ double shearGrowth(TangentialDamping scheme, int steps) {
   Simulation sim(model, std::move(b), 1);
   sim.advance(steps);
   const BodyStore& s = sim.bodies();
-  REQUIRE(s.contacts[0] == 1);
+  REQUIRE(s.wrench[0].contacts == 1);
   const Vec3 n = (1.0 / norm(s.position[0] - s.position[1])) * (s.position[0] - s.position[1]);
   const double lever = kRadius;
   const Vec3 v = (s.velocity[0] - lever * cross(s.angular_velocity[0], n)) -
@@ -43,9 +43,9 @@ double obliqueRebound(TangentialDamping scheme, double dt) {
   b.add(sphere(2, {2 * kRadius + 3.5 * vn * dt, 0, 0}, kRadius, {-vn / 2, -vt / 2, 0}));
   Simulation sim(model, std::move(b), 1);
   bool touched = false;
-  while (!touched || sim.bodies().contacts[0] > 0) {
+  while (!touched || sim.bodies().wrench[0].contacts > 0) {
     sim.advance(1);
-    touched = touched || sim.bodies().contacts[0] > 0;
+    touched = touched || sim.bodies().wrench[0].contacts > 0;
   }
   const BodyStore& s = sim.bodies();
   return s.angular_velocity[s.id[0] == 1 ? 0 : 1].z;

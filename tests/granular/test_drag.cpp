@@ -23,18 +23,18 @@ TEST_CASE("A sphere pressed on a dragged wall: stick, then slide at mu F_n", "[d
   // Sticking: s = -v k dt after k steps; the fixed sphere has no mobility, so g_t acts unchanged.
   std::int64_t k = 0;
   for (; k < 100; ++k) sim.advance(1);
-  CHECK(sim.bodies().force[0].z == Approx(fn).epsilon(1e-12));
-  CHECK(sim.bodies().force[0].x == Approx(p.kt * speed * 100 * model.dt + p.gamma_t * speed).epsilon(1e-9));
-  CHECK(sim.planeLoads()[0].force.x == -sim.bodies().force[0].x);
+  CHECK(sim.bodies().wrench[0].force.z == Approx(fn).epsilon(1e-12));
+  CHECK(sim.bodies().wrench[0].force.x == Approx(p.kt * speed * 100 * model.dt + p.gamma_t * speed).epsilon(1e-9));
+  CHECK(sim.planeLoads()[0].force.x == -sim.bodies().wrench[0].force.x);
 
   // Sliding: the force stays on the Coulomb limit.
   sim.advance(3000);
-  CHECK(sim.bodies().force[0].x == Approx(coulomb).epsilon(1e-12));
-  CHECK(sim.bodies().force[0].y == 0.0);
+  CHECK(sim.bodies().wrench[0].force.x == Approx(coulomb).epsilon(1e-12));
+  CHECK(sim.bodies().wrench[0].force.y == 0.0);
 
   // Stop the wall: the dashpot falls away and the spring alone is left, k_t |s| = mu F_n.
   sim.setPlaneMotion(0, sim.planes()[0].point, {});
   sim.advance(1);
-  CHECK(sim.bodies().force[0].x == Approx(coulomb).epsilon(1e-12));
-  CHECK(sim.bodies().contacts[0] == 1);
+  CHECK(sim.bodies().wrench[0].force.x == Approx(coulomb).epsilon(1e-12));
+  CHECK(sim.bodies().wrench[0].contacts == 1);
 }

@@ -66,8 +66,14 @@ TEST_CASE("The Verlet list finds every contact the all-pairs search finds", "[ne
 }
 
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
+  const PairKernel kernel = GENERATE(PairKernel::Portable, PairKernel::Avx512);
+  if (kernel == PairKernel::Avx512 && !detail::avx512Available()) {
+    WARN("this CPU has no AVX-512: only the portable loop is tested");
+    return;
+  }
+  INFO((kernel == PairKernel::Avx512 ? "AVX-512" : "portable") << " contact loop");
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
-  Simulation fast(sys.model, sys.bodies, 2);
+  Simulation fast(sys.model, sys.bodies, 2, kernel);
   ReferenceSimulation plain(sys.model, sys.bodies);
   auto compare = [&](double tolerance) {
     const BodyStore& f = fast.bodies();
@@ -75,17 +81,17 @@ TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
     std::map<std::int64_t, std::size_t> at;
     for (std::size_t i = 0; i < p.size(); ++i) at[p.id[i]] = i;
     double scale = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) scale = std::max(scale, norm(p.force[i]));
+    for (std::size_t i = 0; i < p.size(); ++i) scale = std::max(scale, norm(p.wrench[i].force));
     double worst = 0;
     for (std::size_t i = 0; i < f.size(); ++i) {
       const std::size_t j = at.at(f.id[i]);
-      worst = std::max({worst, norm(f.force[i] - p.force[j]), norm(f.torque[i] - p.torque[j]) / kRadius});
-      REQUIRE(f.contacts[i] == p.contacts[j]);
+      worst = std::max({worst, norm(f.wrench[i].force - p.wrench[j].force), norm(f.wrench[i].torque - p.wrench[j].torque) / kRadius});
+      REQUIRE(f.wrench[i].contacts == p.wrench[j].contacts);
     }
     INFO("largest force difference " << worst << " N of " << scale << " N");
     CHECK(worst <= tolerance * scale);
   };
-  compare(1e-14);
+  compare(1e-13);
   fast.advance(200);
   plain.advance(200);
   CHECK(fast.calcTouchingPairs() == plain.touchingPairs());

@@ -24,9 +24,9 @@ Rebound impactOnFloor(double vt, double vn) {
   Simulation sim(model, std::move(b), 1);
   const double e0 = sim.calcKineticEnergy();
   bool touched = false;
-  while (!touched || sim.bodies().contacts[0] > 0) {
+  while (!touched || sim.bodies().wrench[0].contacts > 0) {
     sim.advance(1);
-    touched = touched || sim.bodies().contacts[0] > 0;
+    touched = touched || sim.bodies().wrench[0].contacts > 0;
     if (sim.stepCount() > 1000000) FAIL("the sphere never left the floor");
   }
   return {v0, sim.bodies().velocity[0], sim.bodies().angular_velocity[0], e0, sim.calcKineticEnergy()};

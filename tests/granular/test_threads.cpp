@@ -17,10 +17,13 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
 }  // namespace
 
 TEST_CASE("1, 2 and 3 threads give bitwise identical states after 1000 steps", "[threads]") {
+  const PairKernel kernel = GENERATE(PairKernel::Portable, PairKernel::Avx512);
+  if (kernel == PairKernel::Avx512 && !detail::avx512Available()) return;
+  INFO((kernel == PairKernel::Avx512 ? "AVX-512" : "portable") << " contact loop");
   PackedSystem sys = lowerPacking(3.8e-3, 0.01);  // about 2000 grains, dense, confined
   REQUIRE(sys.bodies.size() > 1900);
   auto run = [&](int threads) {
-    Simulation sim(sys.model, sys.bodies, threads);
+    Simulation sim(sys.model, sys.bodies, threads, kernel);
     sim.advance(1000);
     return sim;
   };
@@ -36,9 +39,7 @@ TEST_CASE("1, 2 and 3 threads give bitwise identical states after 1000 steps", "
     CHECK(sameBits(a.velocity, b.velocity));
     CHECK(sameBits(a.angular_velocity, b.angular_velocity));
     CHECK(sameBits(a.orientation, b.orientation));
-    CHECK(sameBits(a.force, b.force));
-    CHECK(sameBits(a.torque, b.torque));
-    CHECK(sameBits(a.contacts, b.contacts));
+    CHECK(sameBits(a.wrench, b.wrench));
     CHECK(std::memcmp(&one.planeLoads()[1], &many.planeLoads()[1], sizeof(WallLoad)) == 0);
   }
 }

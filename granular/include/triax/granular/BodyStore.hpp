@@ -9,6 +9,8 @@
 //   - a fixed body (inverse mass and inverse inertia 0): keeps the velocity and spin it was given
 //     and moves with them; forces on it are still summed (so they can be read).
 // Velocities are the leap-frog half-step values v(t - dt/2); positions and forces are at t.
+// Forces and torques of a body sit in one 64-byte record (Wrench), so a vector contact loop
+// adds a pair's contribution with one load and one store.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -17,6 +19,15 @@
 #include "triax/granular/Vec3.hpp"
 
 namespace triax {
+
+// What the contacts (grains and walls) put on a body: force [N], torque about its centre [N m],
+// and the number of touching partners (a whole number, kept as a double so it adds with the rest).
+struct alignas(64) Wrench {
+  Vec3 force;
+  Vec3 torque;
+  double contacts = 0.0;
+  double unused = 0.0;
+};
 
 struct SphereSpec {
   std::int64_t id = 0;
@@ -29,6 +40,14 @@ struct SphereSpec {
   bool rotates = true;    // false: spin stays as given (membrane nodes)
   std::int32_t group = -1;  // bodies of one non-negative group never touch (one membrane's nodes)
 };
+
+// values reordered so that new index k holds what was at old index order[k].
+template <class T>
+void applyOrder(std::vector<T>& values, std::span<const std::uint32_t> order) {
+  std::vector<T> sorted(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = values[order[k]];
+  values.swap(sorted);
+}
 
 class BodyStore {
  public:
@@ -45,11 +64,10 @@ class BodyStore {
   std::vector<std::uint8_t> fixed;
   std::vector<std::uint8_t> rotates;
   std::vector<std::int32_t> group;  // exclusion group, -1 for none
-  std::vector<Vec3> force;   // [N], total at the current positions
-  std::vector<Vec3> torque;  // [N m], about the body centre, ground frame
-  std::vector<std::int32_t> contacts;  // touching partners (bodies and walls) at the last force pass
+  std::vector<Wrench> wrench;  // contact forces at the current positions
 
   std::size_t size() const { return id.size(); }
+  int contactCount(std::size_t i) const { return static_cast<int>(wrench[i].contacts); }
 
   // Appends a sphere; throws InputError on a non-positive radius or density, or a non-finite value.
   void add(const SphereSpec& spec);

@@ -9,11 +9,12 @@
 
 namespace triax {
 
+// (Fixed bodies have inverse mass and inertia 0, non-rotating ones inverse inertia 0, so the
+// updates need no branch: gravity enters as the force m g.)
 inline void integrateBody(BodyStore& b, std::size_t i, double dt, const Vec3& gravity) {
-  if (!b.fixed[i]) {
-    b.velocity[i] += dt * (b.inv_mass[i] * b.force[i] + gravity);
-    b.angular_velocity[i] += (dt * b.inv_inertia[i]) * b.torque[i];
-  }
+  const Wrench& w = b.wrench[i];
+  b.velocity[i] += (dt * b.inv_mass[i]) * (w.force + b.mass[i] * gravity);
+  b.angular_velocity[i] += (dt * b.inv_inertia[i]) * w.torque;
   b.position[i] += dt * b.velocity[i];
   if (b.rotates[i]) b.orientation[i] = advanceOrientation(b.orientation[i], b.angular_velocity[i], dt);
 }

@@ -2,7 +2,8 @@
 // Particle state files, CSV with a header line (docs/formats.md).
 // Input columns: id,x,y,z,r,vx,vy,vz,wx,wy,wz, optional density and fixed, in any order.
 // Output adds fx,fy,fz,tx,ty,tz,contacts (the contact forces and torques at the last force
-// pass, and the number of touching partners). SI units throughout.
+// pass, and the number of touching partners); reading such a file ignores those columns, so
+// one run's output is the next run's input. SI units throughout.
 #include <string>
 
 #include "triax/granular/BodyStore.hpp"

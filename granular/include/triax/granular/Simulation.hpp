@@ -3,17 +3,19 @@
 // histories, and the step that advances them (the Model is what the run is; this is the state).
 //
 // One step, from forces F(t) at positions x(t):
-//   1. integrate every body (Integrator.hpp) to v(t + dt/2), x(t + dt);
-//   2. move the planes by dt times their velocity;
+//   1. move the planes by dt times their velocity;
+//   2. one pass over the bodies: integrate each (Integrator.hpp) to v(t + dt/2), x(t + dt),
+//      then compute its wall contacts there and pack the records the contact loop reads;
 //   3. rebuild the neighbour list if any body moved more than skin/2 since the last build;
-//   4. compute the contact forces at x(t + dt) with the velocities v(t + dt/2), advancing
-//      each tangential displacement by v_t dt.
-// The constructor computes the first forces (with no tangential increment).
+//   4. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2).
+// Every contact advances its tangential displacement by v_t dt. The constructor computes the
+// first forces, with no tangential increment.
 //
-// Threads: the force loop runs over the neighbour list's slabs, even slabs in parallel, then
-// odd slabs; a pair only reaches into the next slab, so no two threads write one body, and
-// every sum is taken in an order fixed by the state alone. Results are bitwise identical for
-// any thread count.
+// Threads: the contact loop runs over the neighbour list's slabs, even slabs in parallel,
+// then odd slabs; a pair only reaches into the next slab, so no two threads write one body.
+// The body pass runs over fixed blocks of kBlock bodies, and wall loads are summed per block,
+// then in block order. Every sum is taken in an order fixed by the state alone: results are
+// bitwise identical for any thread count.
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -21,18 +23,27 @@
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Model.hpp"
 #include "triax/granular/NeighborList.hpp"
+#include "triax/granular/detail/PairKernels.hpp"
 
 namespace triax {
 
+struct Touch;
+
 // Wall-clock seconds spent in each part of the step.
 struct PhaseTimes {
-  double neighbor = 0.0, pairs = 0.0, walls = 0.0, integrate = 0.0;
-  double total() const { return neighbor + pairs + walls + integrate; }
+  double bodies = 0.0;    // integration, wall contacts, packing of the records
+  double neighbor = 0.0;  // neighbour-list rebuilds
+  double pairs = 0.0;     // grain-grain contacts
+  double total() const { return bodies + neighbor + pairs; }
 };
+
+// Which grain-grain contact loop runs: the AVX-512 one where the CPU has it (Auto), or the
+// portable scalar one. Both follow the same entry order; they agree to round-off.
+enum class PairKernel { Auto, Portable, Avx512 };
 
 class Simulation {
  public:
-  Simulation(Model model, BodyStore bodies, int threads = 1);
+  Simulation(Model model, BodyStore bodies, int threads = 1, PairKernel kernel = PairKernel::Auto);
 
   void advance(std::int64_t steps = 1);
 
@@ -43,6 +54,9 @@ class Simulation {
 
   int threads() const { return threads_; }
   void setThreads(int threads);
+  // Throws InputError for Avx512 on a CPU without it. Returns the loop in use.
+  PairKernel setPairKernel(PairKernel kernel);
+  PairKernel pairKernel() const { return kernel_; }
 
   // Current wall positions and velocities (a plane's normal is fixed by the model).
   const std::vector<PlaneWall>& planes() const { return planes_; }
@@ -53,7 +67,7 @@ class Simulation {
   const WallLoad& cylinderLoad() const { return cylinder_load_; }
 
   // Touching body pairs at the last force pass.
-  std::size_t pairContactCount() const { return pair_contacts_; }
+  std::size_t pairContactCount() const;
   // Overlapping body pairs at the current positions, from the neighbour list, as
   // (lower id, higher id), sorted.
   std::vector<std::pair<std::int64_t, std::int64_t>> calcTouchingPairs() const;
@@ -69,10 +83,15 @@ class Simulation {
   void resetPhaseTimes() { times_ = {}; }
 
  private:
-  void computeForces(double dt_history);
-  void computePairForces(std::size_t slab, double dt_history);
-  WallLoad computeWallForces(std::size_t body, double dt_history, std::vector<WallLoad>& planes);
-  void integrate();
+  static constexpr std::size_t kBlock = 512;  // bodies per block of the body pass
+
+  void updateBodies(bool integrate, double dt_history);
+  void addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
+                     WallLoad& cylinder_load);
+  void addWallContact(std::size_t body, const Touch& touch, double dt_history, Vec3& history,
+                      const Vec3& reference, WallLoad& load);
+  void addPairForces(double dt_history);
+  void packRecord(std::size_t body);
   void rebuildNeighbors();
 
   Model model_;
@@ -84,10 +103,15 @@ class Simulation {
   NeighborList list_;
   std::vector<std::vector<Vec3>> plane_history_;  // per plane, per body: s of the body relative to the wall
   std::vector<Vec3> cylinder_history_;
-  std::vector<double> mobility_;                  // per body, for the implicit dashpot
+  std::vector<std::uint16_t> wall_touch_;  // per body: bit w set if it touched plane w; bit 15: the cylinder
+  std::vector<double> mobility_;           // per body: damping mobility of this step [1/kg]
+  // Per-step packed copies for the contact loop, one padding record at the end (index N).
+  std::vector<detail::KinematicRecord> kin_;
+  std::vector<detail::SpinRecord> spin_;
+  PairKernel kernel_ = PairKernel::Portable;
+  std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<WallLoad> plane_loads_;
   WallLoad cylinder_load_;
-  std::size_t pair_contacts_ = 0;
   PhaseTimes times_;
 };
 

@@ -1,0 +1,204 @@
+// The contact loop 8 pairs at a time with AVX-512 (compiled with -mavx512f/dq/vl and -mfma;
+// called only where the CPU has them). Same law as ContactLaw.hpp, same entry order as the
+// portable loop; square roots and divisions come from the 14-bit hardware estimates refined
+// by two Newton steps (relative error near 1e-16), so results agree with the portable loop to
+// round-off, not bit for bit.
+#include "triax/granular/detail/PairKernels.hpp"
+
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+// GCC 12 warns inside its own unpack intrinsics (they start from an undefined vector).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+
+namespace triax::detail {
+namespace {
+
+// r[k] holds row k; afterwards r[k] holds column k.
+inline void transpose8x8(__m512d r[8]) {
+  const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]);
+  const __m512d t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]);
+  const __m512d t4 = _mm512_unpacklo_pd(r[4], r[5]), t5 = _mm512_unpackhi_pd(r[4], r[5]);
+  const __m512d t6 = _mm512_unpacklo_pd(r[6], r[7]), t7 = _mm512_unpackhi_pd(r[6], r[7]);
+  const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x88), u1 = _mm512_shuffle_f64x2(t0, t2, 0xdd);
+  const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x88), u3 = _mm512_shuffle_f64x2(t1, t3, 0xdd);
+  const __m512d u4 = _mm512_shuffle_f64x2(t4, t6, 0x88), u5 = _mm512_shuffle_f64x2(t4, t6, 0xdd);
+  const __m512d u6 = _mm512_shuffle_f64x2(t5, t7, 0x88), u7 = _mm512_shuffle_f64x2(t5, t7, 0xdd);
+  r[0] = _mm512_shuffle_f64x2(u0, u4, 0x88);
+  r[4] = _mm512_shuffle_f64x2(u0, u4, 0xdd);
+  r[2] = _mm512_shuffle_f64x2(u1, u5, 0x88);
+  r[6] = _mm512_shuffle_f64x2(u1, u5, 0xdd);
+  r[1] = _mm512_shuffle_f64x2(u2, u6, 0x88);
+  r[5] = _mm512_shuffle_f64x2(u2, u6, 0xdd);
+  r[3] = _mm512_shuffle_f64x2(u3, u7, 0x88);
+  r[7] = _mm512_shuffle_f64x2(u3, u7, 0xdd);
+}
+
+struct Spin8 {
+  __m512d x, y, z;
+};
+
+// Eight spin records (wx, wy, wz, -) into three vectors.
+inline Spin8 loadSpins(const SpinRecord* spin, const std::uint32_t idx[8]) {
+  auto pairOf = [&](int a, int b) {
+    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(&spin[idx[a]].wx)),
+                              _mm256_load_pd(&spin[idx[b]].wx), 1);
+  };
+  const __m512d z0 = pairOf(0, 1), z1 = pairOf(2, 3), z2 = pairOf(4, 5), z3 = pairOf(6, 7);
+  const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);
+  const __m512i zz = _mm512_setr_epi64(2, 6, 10, 14, 2, 6, 10, 14);
+  const __m512d a = _mm512_permutex2var_pd(z0, xy, z1), b = _mm512_permutex2var_pd(z2, xy, z3);
+  const __m512d c = _mm512_permutex2var_pd(z0, zz, z1), d = _mm512_permutex2var_pd(z2, zz, z3);
+  return {_mm512_shuffle_f64x2(a, b, 0x44), _mm512_shuffle_f64x2(a, b, 0xee), _mm512_shuffle_f64x2(c, d, 0x44)};
+}
+
+inline __m512d reciprocalSqrt(__m512d x) {
+  const __m512d half = _mm512_set1_pd(0.5), three_halves = _mm512_set1_pd(1.5);
+  __m512d y = _mm512_rsqrt14_pd(x);
+  for (int k = 0; k < 2; ++k) {
+    const __m512d hxy2 = _mm512_mul_pd(_mm512_mul_pd(half, x), _mm512_mul_pd(y, y));
+    y = _mm512_mul_pd(y, _mm512_sub_pd(three_halves, hxy2));
+  }
+  return y;
+}
+
+inline __m512d reciprocal(__m512d x) {
+  const __m512d two = _mm512_set1_pd(2.0);
+  __m512d y = _mm512_rcp14_pd(x);
+  for (int k = 0; k < 2; ++k) y = _mm512_mul_pd(y, _mm512_fnmadd_pd(x, y, two));
+  return y;
+}
+
+inline __m512d dot3(__m512d ax, __m512d ay, __m512d az, __m512d bx, __m512d by, __m512d bz) {
+  return _mm512_fmadd_pd(ax, bx, _mm512_fmadd_pd(ay, by, _mm512_mul_pd(az, bz)));
+}
+
+}  // namespace
+
+bool avx512Available() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512vl");
+}
+
+void pairForcesAvx512(const PairContext& c, const PairRange& r) {
+  const __m512d kn = _mm512_set1_pd(c.law.kn), gn = _mm512_set1_pd(c.law.gamma_n);
+  const __m512d kt = _mm512_set1_pd(c.law.kt), gt = _mm512_set1_pd(c.law.gamma_t);
+  const __m512d mu = _mm512_set1_pd(c.law.mu), inv_kt = _mm512_set1_pd(1.0 / c.law.kt);
+  const __m512d dt_gt = _mm512_set1_pd(c.dt * c.law.gamma_t), dth = _mm512_set1_pd(c.dt_history);
+  const __m512d one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
+  const __m512d tiny = _mm512_set1_pd(1e-300);
+  const __m256i dummy = _mm256_set1_epi32(static_cast<int>(c.dummy));
+
+  for (std::size_t e = r.begin; e < r.end; e += 8) {
+    const std::size_t left = r.end - e;
+    const __mmask8 valid = left >= 8 ? __mmask8(0xff) : __mmask8((1u << left) - 1);
+    alignas(32) std::uint32_t ii[8], jj[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ii), _mm256_mask_loadu_epi32(dummy, valid, r.owner + e));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(jj), _mm256_mask_loadu_epi32(dummy, valid, r.partner + e));
+
+    __m512d a[8], b[8];
+    for (int l = 0; l < 8; ++l) {
+      a[l] = _mm512_load_pd(&c.kin[ii[l]].x);
+      b[l] = _mm512_load_pd(&c.kin[jj[l]].x);
+    }
+    transpose8x8(a);  // x, y, z, radius, vx, vy, vz, mobility of the i sides
+    transpose8x8(b);
+    const __m512d dx = _mm512_sub_pd(a[0], b[0]), dy = _mm512_sub_pd(a[1], b[1]), dz = _mm512_sub_pd(a[2], b[2]);
+    const __m512d d2 = dot3(dx, dy, dz, dx, dy, dz);
+    const __m512d reach = _mm512_add_pd(a[3], b[3]);
+    const __mmask8 touch = _mm512_mask_cmp_pd_mask(valid, d2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ);
+    if (!touch) {
+      _mm512_mask_storeu_pd(r.sx + e, valid, zero);
+      _mm512_mask_storeu_pd(r.sy + e, valid, zero);
+      _mm512_mask_storeu_pd(r.sz + e, valid, zero);
+      continue;
+    }
+    const Spin8 wi = loadSpins(c.spin, ii), wj = loadSpins(c.spin, jj);
+
+    const __m512d inv_dist = reciprocalSqrt(_mm512_max_pd(d2, tiny));
+    const __m512d nx = _mm512_mul_pd(dx, inv_dist), ny = _mm512_mul_pd(dy, inv_dist), nz = _mm512_mul_pd(dz, inv_dist);
+    const __m512d overlap = _mm512_sub_pd(reach, _mm512_mul_pd(d2, inv_dist));
+    const __m512d lever_i = _mm512_fnmadd_pd(half, overlap, a[3]);
+    const __m512d lever_j = _mm512_fnmadd_pd(half, overlap, b[3]);
+
+    // Relative velocity of the contact point: (v_i - a_i w_i x n) - (v_j + a_j w_j x n).
+    const __m512d cix = _mm512_fmsub_pd(wi.y, nz, _mm512_mul_pd(wi.z, ny));
+    const __m512d ciy = _mm512_fmsub_pd(wi.z, nx, _mm512_mul_pd(wi.x, nz));
+    const __m512d ciz = _mm512_fmsub_pd(wi.x, ny, _mm512_mul_pd(wi.y, nx));
+    const __m512d cjx = _mm512_fmsub_pd(wj.y, nz, _mm512_mul_pd(wj.z, ny));
+    const __m512d cjy = _mm512_fmsub_pd(wj.z, nx, _mm512_mul_pd(wj.x, nz));
+    const __m512d cjz = _mm512_fmsub_pd(wj.x, ny, _mm512_mul_pd(wj.y, nx));
+    const __m512d vx = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, cix, a[4]), _mm512_fmadd_pd(lever_j, cjx, b[4]));
+    const __m512d vy = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, ciy, a[5]), _mm512_fmadd_pd(lever_j, cjy, b[5]));
+    const __m512d vz = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, ciz, a[6]), _mm512_fmadd_pd(lever_j, cjz, b[6]));
+    const __m512d vn = dot3(vx, vy, vz, nx, ny, nz);
+    const __m512d vtx = _mm512_fnmadd_pd(vn, nx, vx), vty = _mm512_fnmadd_pd(vn, ny, vy), vtz = _mm512_fnmadd_pd(vn, nz, vz);
+
+    // Hertz with damping, never attractive.
+    const __m512d safe_overlap = _mm512_max_pd(overlap, tiny);
+    const __m512d root_d = _mm512_mul_pd(safe_overlap, reciprocalSqrt(safe_overlap));
+    const __m512d fn = _mm512_max_pd(zero, _mm512_mul_pd(root_d, _mm512_fmsub_pd(kn, overlap, _mm512_mul_pd(gn, vn))));
+
+    // Tangential displacement: into the tangent plane, advanced, limited to mu F_n / k_t.
+    __m512d sx = _mm512_maskz_loadu_pd(valid, r.sx + e), sy = _mm512_maskz_loadu_pd(valid, r.sy + e),
+            sz = _mm512_maskz_loadu_pd(valid, r.sz + e);
+    const __m512d sn = dot3(sx, sy, sz, nx, ny, nz);
+    sx = _mm512_fmadd_pd(dth, vtx, _mm512_fnmadd_pd(sn, nx, sx));
+    sy = _mm512_fmadd_pd(dth, vty, _mm512_fnmadd_pd(sn, ny, sy));
+    sz = _mm512_fmadd_pd(dth, vtz, _mm512_fnmadd_pd(sn, nz, sz));
+    const __m512d friction = _mm512_mul_pd(mu, fn);
+    const __m512d s_max = _mm512_mul_pd(friction, inv_kt);
+    const __m512d s2 = dot3(sx, sy, sz, sx, sy, sz);
+    // (No branch on the clip masks: sliding lanes come at random and would defeat prediction.)
+    const __mmask8 clip_s = _mm512_cmp_pd_mask(s2, _mm512_mul_pd(s_max, s_max), _CMP_GT_OQ);
+    const __m512d fs = _mm512_mask_mov_pd(one, clip_s, _mm512_mul_pd(s_max, reciprocalSqrt(_mm512_max_pd(s2, tiny))));
+    sx = _mm512_mul_pd(sx, fs); sy = _mm512_mul_pd(sy, fs); sz = _mm512_mul_pd(sz, fs);
+
+    // Spring-dashpot with the linearly implicit dashpot, then the Coulomb cap.
+    const __m512d g_eff = _mm512_mul_pd(gt, reciprocal(_mm512_fmadd_pd(dt_gt, _mm512_add_pd(a[7], b[7]), one)));
+    __m512d ftx = _mm512_fnmadd_pd(kt, sx, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vtx));
+    __m512d fty = _mm512_fnmadd_pd(kt, sy, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vty));
+    __m512d ftz = _mm512_fnmadd_pd(kt, sz, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vtz));
+    const __m512d ft2 = dot3(ftx, fty, ftz, ftx, fty, ftz);
+    const __mmask8 clip_f = _mm512_cmp_pd_mask(ft2, _mm512_mul_pd(friction, friction), _CMP_GT_OQ);
+    const __m512d ff = _mm512_mask_mov_pd(one, clip_f, _mm512_mul_pd(friction, reciprocalSqrt(_mm512_max_pd(ft2, tiny))));
+    ftx = _mm512_mul_pd(ftx, ff); fty = _mm512_mul_pd(fty, ff); ftz = _mm512_mul_pd(ftz, ff);
+    _mm512_mask_storeu_pd(r.sx + e, valid, _mm512_maskz_mov_pd(touch, sx));
+    _mm512_mask_storeu_pd(r.sy + e, valid, _mm512_maskz_mov_pd(touch, sy));
+    _mm512_mask_storeu_pd(r.sz + e, valid, _mm512_maskz_mov_pd(touch, sz));
+
+    // Wrenches on i and j, zero where the pair does not touch, one record per lane.
+    const __m512d fx = _mm512_maskz_mov_pd(touch, _mm512_fmadd_pd(fn, nx, ftx));
+    const __m512d fy = _mm512_maskz_mov_pd(touch, _mm512_fmadd_pd(fn, ny, fty));
+    const __m512d fz = _mm512_maskz_mov_pd(touch, _mm512_fmadd_pd(fn, nz, ftz));
+    const __m512d qx = _mm512_maskz_mov_pd(touch, _mm512_fmsub_pd(ny, ftz, _mm512_mul_pd(nz, fty)));
+    const __m512d qy = _mm512_maskz_mov_pd(touch, _mm512_fmsub_pd(nz, ftx, _mm512_mul_pd(nx, ftz)));
+    const __m512d qz = _mm512_maskz_mov_pd(touch, _mm512_fmsub_pd(nx, fty, _mm512_mul_pd(ny, ftx)));
+    const __m512d count = _mm512_maskz_mov_pd(touch, one);
+    __m512d wi_rec[8] = {fx, fy, fz, _mm512_sub_pd(zero, _mm512_mul_pd(lever_i, qx)),
+                         _mm512_sub_pd(zero, _mm512_mul_pd(lever_i, qy)), _mm512_sub_pd(zero, _mm512_mul_pd(lever_i, qz)),
+                         count, zero};
+    __m512d wj_rec[8] = {_mm512_sub_pd(zero, fx), _mm512_sub_pd(zero, fy), _mm512_sub_pd(zero, fz),
+                         _mm512_sub_pd(zero, _mm512_mul_pd(lever_j, qx)), _mm512_sub_pd(zero, _mm512_mul_pd(lever_j, qy)),
+                         _mm512_sub_pd(zero, _mm512_mul_pd(lever_j, qz)), count, zero};
+    transpose8x8(wi_rec);
+    transpose8x8(wj_rec);
+    const int lanes = left >= 8 ? 8 : static_cast<int>(left);
+    for (int l = 0; l < lanes; ++l) {
+      double* wi_ptr = &c.wrench[ii[l]].force.x;
+      _mm512_store_pd(wi_ptr, _mm512_add_pd(_mm512_load_pd(wi_ptr), wi_rec[l]));
+      double* wj_ptr = &c.wrench[jj[l]].force.x;
+      _mm512_store_pd(wj_ptr, _mm512_add_pd(_mm512_load_pd(wj_ptr), wj_rec[l]));
+    }
+  }
+}
+
+}  // namespace triax::detail
+
+#else  // built without AVX-512 support in the compiler
+
+namespace triax::detail {
+bool avx512Available() { return false; }
+void pairForcesAvx512(const PairContext& c, const PairRange& r) { pairForcesPortable(c, r); }
+}  // namespace triax::detail
+
+#endif
