@@ -1,30 +1,35 @@
 #include "Progress.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
 
 namespace triax::cli {
 
 Progress::Progress(std::int64_t total_steps, bool quiet)
-    : total_(total_steps), quiet_(quiet), start_(Clock::now()), last_(start_) {}
+    : total_(total_steps), quiet_(quiet), terminal_(::isatty(2) != 0), start_(Clock::now()), last_(start_) {}
 
 void Progress::update(std::int64_t done, const std::string& extra) {
   if (quiet_) return;
   const auto now = Clock::now();
-  if (now - last_ < std::chrono::seconds(1)) return;
+  // A terminal gets one line redrawn every second; a log file a new line every 10 s.
+  if (now - last_ < std::chrono::seconds(terminal_ ? 1 : 10)) return;
   last_ = now;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
   const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
-  std::fprintf(stderr, "\rstep %lld/%lld  %.0f steps/s  %.0f s left%s%s   ", static_cast<long long>(done),
-               static_cast<long long>(total_), rate, left, extra.empty() ? "" : "  ", extra.c_str());
+  std::fprintf(stderr, "%sstep %lld/%lld  %.0f steps/s  %.0f s left%s%s%s", terminal_ ? "\r" : "",
+               static_cast<long long>(done), static_cast<long long>(total_), rate, left, extra.empty() ? "" : "  ",
+               extra.c_str(), terminal_ ? "   " : "\n");
   std::fflush(stderr);
 }
 
 void Progress::finish(std::int64_t done) {
   if (quiet_) return;
   const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
-  std::fprintf(stderr, "\r%lld steps in %.1f s (%.0f steps/s)%40s\n", static_cast<long long>(done), elapsed,
-               elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0, "");
+  std::fprintf(stderr, "%s%lld steps in %.1f s (%.0f steps/s)%s\n", terminal_ ? "\r" : "",
+               static_cast<long long>(done), elapsed, elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0,
+               terminal_ ? "                                        " : "");
 }
 
 }  // namespace triax::cli

@@ -17,6 +17,7 @@ class Progress {
   using Clock = std::chrono::steady_clock;
   std::int64_t total_;
   bool quiet_;
+  bool terminal_;  // stderr is a terminal: redraw one line
   Clock::time_point start_, last_;
 };
 

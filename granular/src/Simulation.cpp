@@ -151,8 +151,10 @@ void Simulation::addPairForces(double dt_history) {
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
   const std::int64_t slabs = static_cast<std::int64_t>(list_.slabCount());
+  // Static schedule: each thread keeps the same contiguous run of slabs in both phases (and the
+  // same bodies as in the body pass), so the data stays in its core's cache.
   for (std::int64_t parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 1)
+#pragma omp parallel for num_threads(threads_) schedule(static)
     for (std::int64_t k = parity; k < slabs; k += 2) {
       const detail::PairRange range{list_.owners.data(), list_.partners.data(), list_.history_x.data(),
                                     list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
