@@ -33,22 +33,24 @@ inline void transpose8x8(__m512d r[8]) {
   r[7] = _mm512_shuffle_f64x2(u3, u7, 0xdd);
 }
 
-struct Spin8 {
-  __m512d x, y, z;
+struct Quad {
+  __m512d a, b, c, d;  // the four fields, one vector each, lane l from record idx[l]
 };
 
-// Eight spin records (wx, wy, wz, -) into three vectors.
-inline Spin8 loadSpins(const SpinRecord* spin, const std::uint32_t idx[8]) {
-  auto pairOf = [&](int a, int b) {
-    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(&spin[idx[a]].wx)),
-                              _mm256_load_pd(&spin[idx[b]].wx), 1);
+// Four consecutive doubles at `offset` in each of eight records (records of `stride` doubles),
+// transposed into four vectors: an 8x4 transpose with a fraction of the registers of an 8x8 one.
+inline Quad load4(const double* records, std::size_t stride, std::size_t offset, const std::uint32_t idx[8]) {
+  auto pairOf = [&](int l, int m) {
+    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(records + idx[l] * stride + offset)),
+                              _mm256_load_pd(records + idx[m] * stride + offset), 1);
   };
   const __m512d z0 = pairOf(0, 1), z1 = pairOf(2, 3), z2 = pairOf(4, 5), z3 = pairOf(6, 7);
-  const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);
-  const __m512i zz = _mm512_setr_epi64(2, 6, 10, 14, 2, 6, 10, 14);
-  const __m512d a = _mm512_permutex2var_pd(z0, xy, z1), b = _mm512_permutex2var_pd(z2, xy, z3);
-  const __m512d c = _mm512_permutex2var_pd(z0, zz, z1), d = _mm512_permutex2var_pd(z2, zz, z3);
-  return {_mm512_shuffle_f64x2(a, b, 0x44), _mm512_shuffle_f64x2(a, b, 0xee), _mm512_shuffle_f64x2(c, d, 0x44)};
+  const __m512i ab = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);
+  const __m512i cd = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
+  const __m512d p = _mm512_permutex2var_pd(z0, ab, z1), q = _mm512_permutex2var_pd(z2, ab, z3);
+  const __m512d r = _mm512_permutex2var_pd(z0, cd, z1), t = _mm512_permutex2var_pd(z2, cd, z3);
+  return {_mm512_shuffle_f64x2(p, q, 0x44), _mm512_shuffle_f64x2(p, q, 0xee), _mm512_shuffle_f64x2(r, t, 0x44),
+          _mm512_shuffle_f64x2(r, t, 0xee)};
 }
 
 inline __m512d reciprocalSqrt(__m512d x) {
@@ -95,16 +97,19 @@ void pairForcesAvx512(const PairContext& c, const PairRange& r) {
     _mm256_store_si256(reinterpret_cast<__m256i*>(ii), _mm256_mask_loadu_epi32(dummy, valid, r.owner + e));
     _mm256_store_si256(reinterpret_cast<__m256i*>(jj), _mm256_mask_loadu_epi32(dummy, valid, r.partner + e));
 
-    __m512d a[8], b[8];
-    for (int l = 0; l < 8; ++l) {
-      a[l] = _mm512_load_pd(&c.kin[ii[l]].x);
-      b[l] = _mm512_load_pd(&c.kin[jj[l]].x);
-    }
-    transpose8x8(a);  // x, y, z, radius, vx, vy, vz, mobility of the i sides
-    transpose8x8(b);
-    const __m512d dx = _mm512_sub_pd(a[0], b[0]), dy = _mm512_sub_pd(a[1], b[1]), dz = _mm512_sub_pd(a[2], b[2]);
+    const double* kin = &c.kin[0].x;
+    // Prefetch the partners four vectors ahead: their records are often not in L1/L2 yet.
+    if (e + 40 <= r.end)
+      for (int l = 0; l < 8; ++l) {
+        const std::uint32_t p = r.partner[e + 32 + l];
+        _mm_prefetch(reinterpret_cast<const char*>(&c.kin[p]), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(&c.spin[p]), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(&c.wrench[p]), _MM_HINT_T0);
+      }
+    const Quad pi = load4(kin, 8, 0, ii), pj = load4(kin, 8, 0, jj);  // x, y, z, radius
+    const __m512d dx = _mm512_sub_pd(pi.a, pj.a), dy = _mm512_sub_pd(pi.b, pj.b), dz = _mm512_sub_pd(pi.c, pj.c);
     const __m512d d2 = dot3(dx, dy, dz, dx, dy, dz);
-    const __m512d reach = _mm512_add_pd(a[3], b[3]);
+    const __m512d reach = _mm512_add_pd(pi.d, pj.d);
     const __mmask8 touch = _mm512_mask_cmp_pd_mask(valid, d2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ);
     if (!touch) {
       _mm512_mask_storeu_pd(r.sx + e, valid, zero);
@@ -112,24 +117,26 @@ void pairForcesAvx512(const PairContext& c, const PairRange& r) {
       _mm512_mask_storeu_pd(r.sz + e, valid, zero);
       continue;
     }
-    const Spin8 wi = loadSpins(c.spin, ii), wj = loadSpins(c.spin, jj);
+    const Quad vi = load4(kin, 8, 4, ii), vj = load4(kin, 8, 4, jj);  // vx, vy, vz, mobility
+    const double* spin = &c.spin[0].wx;
+    const Quad wi = load4(spin, 4, 0, ii), wj = load4(spin, 4, 0, jj);  // wx, wy, wz, -
 
     const __m512d inv_dist = reciprocalSqrt(_mm512_max_pd(d2, tiny));
     const __m512d nx = _mm512_mul_pd(dx, inv_dist), ny = _mm512_mul_pd(dy, inv_dist), nz = _mm512_mul_pd(dz, inv_dist);
     const __m512d overlap = _mm512_sub_pd(reach, _mm512_mul_pd(d2, inv_dist));
-    const __m512d lever_i = _mm512_fnmadd_pd(half, overlap, a[3]);
-    const __m512d lever_j = _mm512_fnmadd_pd(half, overlap, b[3]);
+    const __m512d lever_i = _mm512_fnmadd_pd(half, overlap, pi.d);
+    const __m512d lever_j = _mm512_fnmadd_pd(half, overlap, pj.d);
 
     // Relative velocity of the contact point: (v_i - a_i w_i x n) - (v_j + a_j w_j x n).
-    const __m512d cix = _mm512_fmsub_pd(wi.y, nz, _mm512_mul_pd(wi.z, ny));
-    const __m512d ciy = _mm512_fmsub_pd(wi.z, nx, _mm512_mul_pd(wi.x, nz));
-    const __m512d ciz = _mm512_fmsub_pd(wi.x, ny, _mm512_mul_pd(wi.y, nx));
-    const __m512d cjx = _mm512_fmsub_pd(wj.y, nz, _mm512_mul_pd(wj.z, ny));
-    const __m512d cjy = _mm512_fmsub_pd(wj.z, nx, _mm512_mul_pd(wj.x, nz));
-    const __m512d cjz = _mm512_fmsub_pd(wj.x, ny, _mm512_mul_pd(wj.y, nx));
-    const __m512d vx = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, cix, a[4]), _mm512_fmadd_pd(lever_j, cjx, b[4]));
-    const __m512d vy = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, ciy, a[5]), _mm512_fmadd_pd(lever_j, cjy, b[5]));
-    const __m512d vz = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, ciz, a[6]), _mm512_fmadd_pd(lever_j, cjz, b[6]));
+    const __m512d cix = _mm512_fmsub_pd(wi.b, nz, _mm512_mul_pd(wi.c, ny));
+    const __m512d ciy = _mm512_fmsub_pd(wi.c, nx, _mm512_mul_pd(wi.a, nz));
+    const __m512d ciz = _mm512_fmsub_pd(wi.a, ny, _mm512_mul_pd(wi.b, nx));
+    const __m512d cjx = _mm512_fmsub_pd(wj.b, nz, _mm512_mul_pd(wj.c, ny));
+    const __m512d cjy = _mm512_fmsub_pd(wj.c, nx, _mm512_mul_pd(wj.a, nz));
+    const __m512d cjz = _mm512_fmsub_pd(wj.a, ny, _mm512_mul_pd(wj.b, nx));
+    const __m512d vx = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, cix, vi.a), _mm512_fmadd_pd(lever_j, cjx, vj.a));
+    const __m512d vy = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, ciy, vi.b), _mm512_fmadd_pd(lever_j, cjy, vj.b));
+    const __m512d vz = _mm512_sub_pd(_mm512_fnmadd_pd(lever_i, ciz, vi.c), _mm512_fmadd_pd(lever_j, cjz, vj.c));
     const __m512d vn = dot3(vx, vy, vz, nx, ny, nz);
     const __m512d vtx = _mm512_fnmadd_pd(vn, nx, vx), vty = _mm512_fnmadd_pd(vn, ny, vy), vtz = _mm512_fnmadd_pd(vn, nz, vz);
 
@@ -154,7 +161,7 @@ void pairForcesAvx512(const PairContext& c, const PairRange& r) {
     sx = _mm512_mul_pd(sx, fs); sy = _mm512_mul_pd(sy, fs); sz = _mm512_mul_pd(sz, fs);
 
     // Spring-dashpot with the linearly implicit dashpot, then the Coulomb cap.
-    const __m512d g_eff = _mm512_mul_pd(gt, reciprocal(_mm512_fmadd_pd(dt_gt, _mm512_add_pd(a[7], b[7]), one)));
+    const __m512d g_eff = _mm512_mul_pd(gt, reciprocal(_mm512_fmadd_pd(dt_gt, _mm512_add_pd(vi.d, vj.d), one)));
     __m512d ftx = _mm512_fnmadd_pd(kt, sx, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vtx));
     __m512d fty = _mm512_fnmadd_pd(kt, sy, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vty));
     __m512d ftz = _mm512_fnmadd_pd(kt, sz, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vtz));
