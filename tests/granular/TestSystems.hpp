@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/PackingFile.hpp"
@@ -35,6 +36,14 @@ inline const Packing& benchmarkPacking() {
 inline PackedSystem lowerPacking(double top_z, double top_speed, const Model& base = Model{}) {
   return makePackedSystem(benchmarkPacking(), base, kDensity, top_speed, top_z);
 }
+
+// The contact loops this CPU can run (the AVX-512 one where it has AVX-512).
+inline std::vector<PairKernel> availableKernels() {
+  std::vector<PairKernel> k{PairKernel::Portable};
+  if (detail::avx512Available()) k.push_back(PairKernel::Avx512);
+  return k;
+}
+inline const char* kernelName(PairKernel k) { return k == PairKernel::Avx512 ? "AVX-512" : "portable"; }
 
 inline double sphereMass(double radius) { return kDensity * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }
 

@@ -37,12 +37,12 @@ Impact integrateImpact(const ContactParams& p, double reduced_mass, double speed
 }
 
 // The engine: spheres on the x axis approaching at `speed`, first touching after a few steps.
-Impact simulateImpact(const Model& model, double r1, double r2, double speed) {
+Impact simulateImpact(const Model& model, double r1, double r2, double speed, PairKernel kernel = PairKernel::Auto) {
   BodyStore b;
   const double gap = 3.5 * speed * model.dt;
   b.add(sphere(1, {0, 0, 0}, r1, {0.5 * speed, 0, 0}));
   b.add(sphere(2, {r1 + r2 + gap, 0, 0}, r2, {-0.5 * speed, 0, 0}));
-  Simulation sim(model, std::move(b), 1);
+  Simulation sim(model, std::move(b), 1, kernel);
   auto overlap = [&] {
     const auto& s = sim.bodies();
     return s.radius[0] + s.radius[1] - norm(s.position[0] - s.position[1]);
@@ -72,9 +72,11 @@ TEST_CASE("Head-on collision: restitution and contact duration match the 1D equa
   Model model;
   const auto radii = GENERATE(std::make_pair(0.45e-3, 0.45e-3), std::make_pair(0.45e-3, 0.38e-3));
   const double speed = GENERATE(0.001, 0.01, 0.1, 1.0);
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
   const double m1 = sphereMass(radii.first), m2 = sphereMass(radii.second);
   const Impact ref = integrateImpact(model.contact, m1 * m2 / (m1 + m2), speed);
-  const Impact dem = simulateImpact(model, radii.first, radii.second, speed);
+  const Impact dem = simulateImpact(model, radii.first, radii.second, speed, kernel);
   INFO("speed " << speed << " m/s, radii " << radii.first << ", " << radii.second);
   INFO("reference e = " << ref.restitution << ", t_c = " << ref.duration);
   INFO("engine    e = " << dem.restitution << ", t_c = " << dem.duration);

@@ -72,6 +72,8 @@ TEST_CASE("Coulomb: |F_t| <= mu F_n and |s| <= mu F_n / k_t for any contact", "[
 }
 
 TEST_CASE("Newton's third law and the torque balance of one pair", "[contact]") {
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
   std::mt19937_64 rng(11);
   for (int k = 0; k < 100; ++k) {
     BodyStore b;
@@ -81,7 +83,7 @@ TEST_CASE("Newton's third law and the torque balance of one pair", "[contact]") 
     const Vec3 xj = xi + (ri + rj - 1.5e-5) * dir;
     b.add(sphere(1, xi, ri, randomVec(rng, 0.05), randomVec(rng, 100.0)));
     b.add(sphere(2, xj, rj, randomVec(rng, 0.05), randomVec(rng, 100.0)));
-    Simulation sim(Model{}, std::move(b));
+    Simulation sim(Model{}, std::move(b), 1, kernel);
     sim.advance(3);  // builds up a tangential displacement
     const BodyStore& s = sim.bodies();
     REQUIRE(s.wrench[0].contacts == 1);

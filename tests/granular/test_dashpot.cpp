@@ -4,6 +4,8 @@
 // gain energy with it.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "TestSystems.hpp"
 
 using namespace triax;
@@ -90,12 +92,23 @@ TEST_CASE("A dense packing with the paper's parameters does not gain energy", "[
   INFO("explicit: largest energy gain " << max_gain << " J");
   CHECK(max_gain > 1e-4);  // the trap is real
 
-  double previous = INFINITY;
+  // With the network scheme the energy falls at every checkpoint and the grains' spin dies
+  // out; with the per-contact scheme a collective spin mode keeps chattering (docs/model.md).
+  auto rmsSpin = [](const Simulation& sim) {
+    double sum = 0;
+    for (const auto& w : sim.bodies().angular_velocity) sum += norm2(w);
+    return std::sqrt(sum / static_cast<double>(sim.bodies().size()));
+  };
+  double previous = INFINITY, spin_at_100 = 0, spin_at_500 = 0;
   run(TangentialDamping::ImplicitNetwork, [&](const Simulation& sim, double e0) {
     const double e = sim.calcKineticEnergy() + sim.calcElasticEnergy();
     INFO("step " << sim.stepCount() << ": E - E0 = " << e - e0 << " J");
     CHECK(e < e0);
     CHECK(e < previous);
     previous = e;
+    if (sim.stepCount() == 100) spin_at_100 = rmsSpin(sim);
+    if (sim.stepCount() == 500) spin_at_500 = rmsSpin(sim);
   });
+  INFO("rms spin " << spin_at_100 << " rad/s at step 100, " << spin_at_500 << " rad/s at step 500");
+  CHECK(spin_at_500 < 0.6 * spin_at_100);
 }

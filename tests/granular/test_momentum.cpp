@@ -9,6 +9,8 @@ using namespace triax;
 using namespace triax::test;
 
 TEST_CASE("Momentum and angular momentum are conserved in a frictional cluster", "[momentum]") {
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
   // A dense piece of the benchmark packing, set moving and spinning at random, in free space.
   std::mt19937_64 rng(3);
   std::normal_distribution<double> v(0.0, 0.05), w(0.0, 200.0);
@@ -21,7 +23,7 @@ TEST_CASE("Momentum and angular momentum are conserved in a frictional cluster",
     b.add(sphere(id, x, s.radius, {v(rng), v(rng), v(rng)}, {w(rng), w(rng), w(rng)}));
   }
   REQUIRE(b.size() > 200);
-  Simulation sim(Model{}, std::move(b), 2);
+  Simulation sim(Model{}, std::move(b), 2, kernel);
   const auto& body = sim.bodies();
   auto centre = [&] {
     Vec3 c;

@@ -66,12 +66,8 @@ TEST_CASE("The Verlet list finds every contact the all-pairs search finds", "[ne
 }
 
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
-  const PairKernel kernel = GENERATE(PairKernel::Portable, PairKernel::Avx512);
-  if (kernel == PairKernel::Avx512 && !detail::avx512Available()) {
-    WARN("this CPU has no AVX-512: only the portable loop is tested");
-    return;
-  }
-  INFO((kernel == PairKernel::Avx512 ? "AVX-512" : "portable") << " contact loop");
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
   Simulation fast(sys.model, sys.bodies, 2, kernel);
   ReferenceSimulation plain(sys.model, sys.bodies);

@@ -17,9 +17,8 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
 }  // namespace
 
 TEST_CASE("1, 2 and 3 threads give bitwise identical states after 1000 steps", "[threads]") {
-  const PairKernel kernel = GENERATE(PairKernel::Portable, PairKernel::Avx512);
-  if (kernel == PairKernel::Avx512 && !detail::avx512Available()) return;
-  INFO((kernel == PairKernel::Avx512 ? "AVX-512" : "portable") << " contact loop");
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(3.8e-3, 0.01);  // about 2000 grains, dense, confined
   REQUIRE(sys.bodies.size() > 1900);
   auto run = [&](int threads) {

@@ -1,0 +1,287 @@
+#include "triax/granular/Simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "triax/granular/ContactGeometry.hpp"
+#include "triax/granular/Error.hpp"
+#include "triax/granular/Integrator.hpp"
+
+namespace triax {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+SphereKinematics kinematics(const BodyStore& b, std::size_t i) {
+  return {b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
+}
+
+constexpr std::uint16_t kCylinderBit = 1u << 15;
+
+}  // namespace
+
+Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel kernel)
+    : model_(std::move(model)), bodies_(std::move(bodies)), planes_(model_.planes) {
+  model_.validate();
+  bodies_.checkUniqueIds();
+  setThreads(threads);
+  setPairKernel(kernel);
+  const std::size_t n = bodies_.size();
+  plane_history_.assign(planes_.size(), std::vector<Vec3>(n));
+  cylinder_history_.assign(n, Vec3{});
+  wall_touch_.assign(n, 0);
+  mobility_.assign(n, 0.0);
+  kin_.resize(n + 1);
+  spin_.resize(n + 1);
+  // The padding record: far from everything, so a padded vector lane never touches.
+  kin_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
+  plane_loads_.assign(planes_.size(), WallLoad{});
+  rebuildNeighbors();
+  updateBodies(false, 0.0);
+  addPairForces(0.0);
+}
+
+void Simulation::setThreads(int threads) {
+  if (threads < 1) throw InputError("thread count must be at least 1, got " + std::to_string(threads));
+  threads_ = threads;
+}
+
+PairKernel Simulation::setPairKernel(PairKernel kernel) {
+  if (kernel == PairKernel::Avx512 && !detail::avx512Available())
+    throw InputError("the AVX-512 contact loop needs a CPU with AVX-512 F, DQ and VL");
+  if (kernel == PairKernel::Auto) kernel = detail::avx512Available() ? PairKernel::Avx512 : PairKernel::Portable;
+  kernel_ = kernel;
+  return kernel_;
+}
+
+void Simulation::setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& velocity) {
+  planes_.at(k).point = point;
+  planes_.at(k).velocity = velocity;
+}
+
+void Simulation::advance(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s) {
+    for (auto& p : planes_) p.point += model_.dt * p.velocity;
+    updateBodies(true, model_.dt);
+    time_ = static_cast<double>(step_ + 1) * model_.dt;
+    ++step_;
+    addPairForces(model_.dt);
+  }
+}
+
+void Simulation::rebuildNeighbors() {
+  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin);
+  for (auto& h : plane_history_) applyOrder(h, order);
+  applyOrder(cylinder_history_, order);
+  applyOrder(wall_touch_, order);
+  applyOrder(mobility_, order);
+}
+
+inline void Simulation::packRecord(std::size_t i) {
+  const BodyStore& b = bodies_;
+  const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
+  kin_[i] = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility_[i]};
+  spin_[i] = {w.x, w.y, w.z, 0.0};
+}
+
+void Simulation::updateBodies(bool integrate, double dt_history) {
+  const auto t0 = Clock::now();
+  BodyStore& b = bodies_;
+  const std::size_t n = b.size();
+  const std::int64_t blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
+  const std::size_t per_block = planes_.size() + 1;
+  block_loads_.assign(static_cast<std::size_t>(blocks) * per_block, WallLoad{});
+  const std::vector<Vec3>& built_at = list_.buildPositions();
+  double moved2 = 0.0;
+  std::int64_t bad = -1;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : moved2, bad)
+  for (std::int64_t k = 0; k < blocks; ++k) {
+    WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
+    const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
+    // Separate sweeps over the block (it stays in cache): each loop is short and branch-free.
+    for (std::size_t i = begin; i < end; ++i) {
+      // The damping mobility counts the contacts of the pass that is ending.
+      mobility_[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i],
+                                     b.wrench[i].contacts);
+      if (integrate) {
+        integrateBody(b, i, model_.dt, model_.gravity);
+        // A non-finite velocity makes the position non-finite in the same step: one test for both.
+        const double d2 = norm2(b.position[i] - built_at[i]);
+        if (!(d2 < 1e300)) bad = std::max(bad, static_cast<std::int64_t>(i));
+        moved2 = std::max(moved2, d2);
+      }
+      b.wrench[i] = {};
+    }
+    addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
+    for (std::size_t i = begin; i < end; ++i) packRecord(i);
+  }
+  if (bad >= 0)
+    throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
+                             std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
+  plane_loads_.assign(planes_.size(), WallLoad{});
+  cylinder_load_ = {};
+  for (std::int64_t k = 0; k < blocks; ++k) {
+    const WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
+    for (std::size_t w = 0; w < planes_.size(); ++w) plane_loads_[w] += loads[w];
+    cylinder_load_ += loads[per_block - 1];
+  }
+  times_.bodies += secondsSince(t0);
+
+  const double half_skin = 0.5 * model_.skin;
+  if (integrate && moved2 > half_skin * half_skin) {
+    const auto t1 = Clock::now();
+    rebuildNeighbors();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) packRecord(static_cast<std::size_t>(i));
+    times_.neighbor += secondsSince(t1);
+  }
+}
+
+void Simulation::addPairForces(double dt_history) {
+  const auto t0 = Clock::now();
+  const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+                                    bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
+  const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
+  const std::int64_t slabs = static_cast<std::int64_t>(list_.slabCount());
+  // Static schedule: each thread keeps the same contiguous run of slabs in both phases (and the
+  // same bodies as in the body pass), so the data stays in its core's cache.
+  for (std::int64_t parity = 0; parity < 2; ++parity) {
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t k = parity; k < slabs; k += 2) {
+      const detail::PairRange range{list_.owners.data(), list_.partners.data(), list_.history_x.data(),
+                                    list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
+                                    list_.slabEntryEnd(k)};
+      kernel(context, range);
+    }
+  }
+  times_.pairs += secondsSince(t0);
+}
+
+void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
+                               WallLoad& cylinder_load) {
+  const BodyStore& b = bodies_;
+  // Cheap distance tests for every body; the contact law only where a wall is touched.
+  for (std::size_t w = 0; w < planes_.size(); ++w) {
+    const PlaneWall& plane = planes_[w];
+    const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
+    for (std::size_t i = begin; i < end; ++i) {
+      Touch t;
+      if (dot(b.position[i] - plane.point, plane.normal) < b.radius[i] && touchPlane(kinematics(b, i), plane, t)) {
+        addWallContact(i, t, dt_history, plane_history_[w][i], plane.point, plane_loads[w]);
+        wall_touch_[i] |= bit;
+      } else if (wall_touch_[i] & bit) {
+        plane_history_[w][i] = {};
+        wall_touch_[i] &= static_cast<std::uint16_t>(~bit);
+      }
+    }
+  }
+  if (!model_.cylinder) return;
+  const CylinderWall& c = *model_.cylinder;
+  for (std::size_t i = begin; i < end; ++i) {
+    const Vec3 rel = b.position[i] - c.center;
+    const double inner = c.radius - b.radius[i];
+    Touch t;
+    if ((inner <= 0.0 || norm2(rel - dot(rel, c.axis) * c.axis) > inner * inner) &&
+        touchCylinder(kinematics(b, i), c, t)) {
+      addWallContact(i, t, dt_history, cylinder_history_[i], c.center, cylinder_load);
+      wall_touch_[i] |= kCylinderBit;
+    } else if (wall_touch_[i] & kCylinderBit) {
+      cylinder_history_[i] = {};
+      wall_touch_[i] &= static_cast<std::uint16_t>(~kCylinderBit);
+    }
+  }
+}
+
+void Simulation::addWallContact(std::size_t i, const Touch& t, double dt_history, Vec3& s, const Vec3& reference,
+                                WallLoad& load) {
+  ContactInput in = t.input;
+  in.mobility = mobility_[i];
+  const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, in, s);
+  Wrench& wrench = bodies_.wrench[i];
+  wrench.force += f.force_on_i;
+  wrench.torque -= t.lever_i * cross(in.normal, f.tangential);
+  wrench.contacts += 1.0;
+  const Vec3 contact_point = bodies_.position[i] - t.lever_i * in.normal;
+  load.force -= f.force_on_i;
+  load.torque -= cross(contact_point - reference, f.force_on_i);
+  ++load.contacts;
+}
+
+std::size_t Simulation::pairContactCount() const {
+  double touching = 0.0;
+  for (const auto& w : bodies_.wrench) touching += w.contacts;
+  std::size_t wall = static_cast<std::size_t>(cylinder_load_.contacts);
+  for (const auto& l : plane_loads_) wall += static_cast<std::size_t>(l.contacts);
+  return (static_cast<std::size_t>(touching) - wall) / 2;
+}
+
+std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs() const {
+  const BodyStore& b = bodies_;
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
+  for (std::size_t e = 0; e < list_.entryCount(); ++e) {
+    const auto i = list_.owners[e], j = list_.partners[e];
+    Touch t;
+    if (touchSpheres(kinematics(b, i), kinematics(b, j), t))
+      pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+double Simulation::calcKineticEnergy() const {
+  const BodyStore& b = bodies_;
+  double e = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
+    e += 0.5 * b.mass[i] * norm2(b.velocity[i]) + (b.rotates[i] ? 0.5 * inertia * norm2(b.angular_velocity[i]) : 0.0);
+  }
+  return e;
+}
+
+double Simulation::calcElasticEnergy() const {
+  const BodyStore& b = bodies_;
+  const ContactParams& law = model_.contact;
+  double e = 0.0;
+  for (std::size_t k = 0; k < list_.entryCount(); ++k) {
+    Touch t;
+    if (touchSpheres(kinematics(b, list_.owners[k]), kinematics(b, list_.partners[k]), t))
+      e += contactElasticEnergy(law, t.input.overlap, list_.history(k));
+  }
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const SphereKinematics ki = kinematics(b, i);
+    for (std::size_t w = 0; w < planes_.size(); ++w) {
+      Touch t;
+      if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, plane_history_[w][i]);
+    }
+    Touch t;
+    if (model_.cylinder && touchCylinder(ki, *model_.cylinder, t))
+      e += contactElasticEnergy(law, t.input.overlap, cylinder_history_[i]);
+  }
+  return e;
+}
+
+Vec3 Simulation::calcLinearMomentum() const {
+  Vec3 p;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) p += bodies_.mass[i] * bodies_.velocity[i];
+  return p;
+}
+
+Vec3 Simulation::calcAngularMomentum(const Vec3& origin) const {
+  const BodyStore& b = bodies_;
+  Vec3 l;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
+    l += b.mass[i] * cross(b.position[i] - origin, b.velocity[i]) + inertia * b.angular_velocity[i];
+  }
+  return l;
+}
+
+}  // namespace triax
