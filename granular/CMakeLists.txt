@@ -7,6 +7,8 @@ add_library(triax_granular
   src/ReferenceSimulation.cpp
   src/PairKernelPortable.cpp
   src/PairKernelAvx512.cpp
+  src/IntegrationPortable.cpp
+  src/IntegrationAvx512.cpp
   src/Config.cpp
   src/ParticleCsv.cpp
   src/PackingFile.cpp
@@ -17,9 +19,13 @@ target_link_libraries(triax_granular
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE tomlplusplus::tomlplusplus triax_warnings)
 
-# Only this file is built for AVX-512; it runs only where the CPU reports it (runtime check).
+# Only the *Avx512 files are built for AVX-512; they run only where the CPU reports it (runtime
+# check). The two integration sweeps must do identical arithmetic: no contraction into FMAs.
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mavx512f -mavx512dq -mavx512vl -mfma" TRIAX_COMPILER_HAS_AVX512)
 if(TRIAX_COMPILER_HAS_AVX512)
   set_source_files_properties(src/PairKernelAvx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
+  set_source_files_properties(src/IntegrationAvx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off")
 endif()
+set_source_files_properties(src/IntegrationPortable.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -19,6 +19,7 @@ triax_test_executable(triax_tests_physics
   granular/test_neighbor_list.cpp
   granular/test_threads.cpp
   granular/test_dashpot.cpp
+  granular/test_integration.cpp
 )
 triax_test_executable(triax_tests_io
   granular/test_config.cpp

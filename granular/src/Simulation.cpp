@@ -11,6 +11,7 @@
 #include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/Integrator.hpp"
+#include "triax/granular/detail/Integration.hpp"
 
 namespace triax {
 namespace {
@@ -106,20 +107,18 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   for (std::int64_t k = 0; k < blocks; ++k) {
     WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
     const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
-    // Separate sweeps over the block (it stays in cache): each loop is short and branch-free.
-    for (std::size_t i = begin; i < end; ++i) {
-      // The damping mobility counts the contacts of the pass that is ending.
+    // Separate sweeps over the block (it stays in cache), each short and branch-free.
+    for (std::size_t i = begin; i < end; ++i)  // the damping mobility counts the contacts of the ending pass
       mobility_[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i],
                                      b.wrench[i].contacts);
-      if (integrate) {
-        integrateBody(b, i, model_.dt, model_.gravity);
-        // A non-finite velocity makes the position non-finite in the same step: one test for both.
-        const double d2 = norm2(b.position[i] - built_at[i]);
-        if (!(d2 < 1e300)) bad = std::max(bad, static_cast<std::int64_t>(i));
-        moved2 = std::max(moved2, d2);
-      }
-      b.wrench[i] = {};
+    if (integrate) {
+      const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
+      const detail::IntegrationSweep done = sweep(b, begin, end, model_.dt, model_.gravity, built_at.data());
+      moved2 = std::max(moved2, done.moved2);
+      if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
     }
+    std::fill(b.wrench.begin() + static_cast<std::ptrdiff_t>(begin), b.wrench.begin() + static_cast<std::ptrdiff_t>(end),
+              Wrench{});
     addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
     for (std::size_t i = begin; i < end; ++i) packRecord(i);
   }

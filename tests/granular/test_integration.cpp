@@ -1,0 +1,90 @@
+// The time integration: the leap-frog and quaternion steps against their formulas, and the
+// AVX-512 sweep against the portable one, bit for bit.
+#include <catch2/catch.hpp>
+#include <cstring>
+#include <random>
+
+#include "TestSystems.hpp"
+#include "triax/granular/Integrator.hpp"
+#include "triax/granular/detail/Integration.hpp"
+
+using namespace triax;
+using namespace triax::test;
+
+namespace {
+
+BodyStore randomBodies(std::size_t n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  BodyStore b;
+  for (std::size_t k = 0; k < n; ++k) {
+    SphereSpec s = sphere(static_cast<std::int64_t>(k), {1e-2 * u(rng), 1e-2 * u(rng), 1e-2 * u(rng)},
+                          4e-4 + 1e-4 * u(rng), {0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng)},
+                          {300 * u(rng), 300 * u(rng), 300 * u(rng)});
+    s.fixed = k % 7 == 3;
+    s.rotates = k % 5 != 1;
+    b.add(s);
+    b.wrench[k].force = {1e-2 * u(rng), 1e-2 * u(rng), 1e-2 * u(rng)};
+    b.wrench[k].torque = {1e-6 * u(rng), 1e-6 * u(rng), 1e-6 * u(rng)};
+  }
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("One leap-frog step is the formula", "[integration]") {
+  BodyStore b;
+  b.add(sphere(1, {1e-3, 2e-3, 3e-3}, kRadius, {0.1, -0.2, 0.3}, {10, 20, 30}));
+  b.wrench[0].force = {1e-3, 2e-3, -3e-3};
+  b.wrench[0].torque = {1e-7, 0, 0};
+  const Vec3 g{0, 0, -9.81};
+  const double dt = 1e-6, m = b.mass[0], inertia = 0.4 * m * kRadius * kRadius;
+  integrateBody(b, 0, dt, g);
+  CHECK(b.velocity[0].x == Approx(0.1 + dt * 1e-3 / m).epsilon(1e-15));
+  CHECK(b.velocity[0].z == Approx(0.3 + dt * (-3e-3 / m - 9.81)).epsilon(1e-15));
+  CHECK(b.angular_velocity[0].x == Approx(10 + dt * 1e-7 / inertia).epsilon(1e-15));
+  CHECK(b.position[0].y == Approx(2e-3 + dt * b.velocity[0].y).epsilon(1e-15));
+  const Quaternion& q = b.orientation[0];
+  CHECK(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z == Approx(1.0).epsilon(1e-15));
+  // Small rotation: q = (1, w dt / 2) to first order.
+  CHECK(q.x == Approx(0.5 * dt * b.angular_velocity[0].x).epsilon(1e-9));
+}
+
+TEST_CASE("A body spinning at a constant rate turns by the right angle", "[integration]") {
+  BodyStore b;
+  const double omega = 500.0, dt = 1e-6;
+  b.add(sphere(1, {}, kRadius, {}, {0, 0, omega}));
+  for (int k = 0; k < 2000; ++k) integrateBody(b, 0, dt, {});
+  const Vec3 x_axis = rotate(b.orientation[0], {1, 0, 0});
+  // Explicit Euler on the quaternion turns by atan(omega dt / 2) * 2 per step: 1 rad to 1e-7.
+  CHECK(std::atan2(x_axis.y, x_axis.x) == Approx(omega * dt * 2000).epsilon(1e-7));
+}
+
+TEST_CASE("The AVX-512 integration sweep equals the portable one bit for bit", "[integration]") {
+  if (!detail::avx512Available()) {
+    WARN("no AVX-512 on this CPU");
+    return;
+  }
+  std::mt19937_64 rng(9);
+  for (std::size_t n : {8u, 29u, 1000u}) {
+    BodyStore a = randomBodies(n, rng);
+    BodyStore c = a;
+    std::vector<Vec3> built = a.position;
+    for (auto& p : built) p.x += 1e-5;
+    const Vec3 g{0.1, -0.2, -9.81};
+    const auto ra = detail::integratePortable(a, 0, n, 1e-6, g, built.data());
+    const auto rc = detail::integrateAvx512(c, 0, n, 1e-6, g, built.data());
+    INFO(n << " bodies");
+    CHECK(std::memcmp(a.position.data(), c.position.data(), n * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(a.velocity.data(), c.velocity.data(), n * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(a.angular_velocity.data(), c.angular_velocity.data(), n * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(a.orientation.data(), c.orientation.data(), n * sizeof(Quaternion)) == 0);
+    CHECK(ra.moved2 == rc.moved2);
+    CHECK(ra.first_bad == SIZE_MAX);
+    CHECK(rc.first_bad == SIZE_MAX);
+  }
+  // A non-finite state is reported at its body.
+  BodyStore bad = randomBodies(16, rng);
+  bad.wrench[11].force.y = NAN;
+  std::vector<Vec3> built = bad.position;
+  CHECK(detail::integrateAvx512(bad, 0, 16, 1e-6, {}, built.data()).first_bad == 11);
+}
