@@ -77,8 +77,9 @@ inline void storeQuaternions(double* p, const V4& q) {
 }  // namespace
 
 IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, double dt, const Vec3& gravity,
-                                 const Vec3* built_at) {
+                                 const Vec3* built_at, const WallScreen& walls, std::uint16_t* near) {
   IntegrationSweep out;
+  const CylinderWall* cyl = walls.cylinder;
   const __m512d vdt = _mm512_set1_pd(dt), h = _mm512_set1_pd(0.5 * dt);
   const __m512d gx = _mm512_set1_pd(gravity.x), gy = _mm512_set1_pd(gravity.y), gz = _mm512_set1_pd(gravity.z);
   const __m512d three_halves = _mm512_set1_pd(1.5), half = _mm512_set1_pd(0.5), huge = _mm512_set1_pd(1e300);
@@ -136,13 +137,38 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     const __mmask8 finite = _mm512_cmp_pd_mask(d2, huge, _CMP_LT_OQ);
     if (finite != 0xff && out.first_bad == SIZE_MAX) out.first_bad = i + static_cast<std::size_t>(__builtin_ctz(~finite & 0xffu));
     moved2 = _mm512_mask_max_pd(moved2, finite, moved2, d2);
+
+    // Which walls each body may touch (screenWalls for eight bodies).
+    const __m512d radius = _mm512_loadu_pd(&b.radius[i]);
+    __m512i bits = _mm512_setzero_si512();
+    for (std::size_t k = 0; k < walls.plane_count; ++k) {
+      const PlaneWall& p = walls.planes[k];
+      const __m512d dist = dot3(_mm512_sub_pd(x.x, _mm512_set1_pd(p.point.x)), _mm512_sub_pd(x.y, _mm512_set1_pd(p.point.y)),
+                                _mm512_sub_pd(x.z, _mm512_set1_pd(p.point.z)), _mm512_set1_pd(p.normal.x),
+                                _mm512_set1_pd(p.normal.y), _mm512_set1_pd(p.normal.z));
+      bits = _mm512_mask_or_epi64(bits, _mm512_cmp_pd_mask(dist, radius, _CMP_LT_OQ), bits,
+                                  _mm512_set1_epi64(std::int64_t{1} << k));
+    }
+    if (cyl) {
+      const __m512d rx = _mm512_sub_pd(x.x, _mm512_set1_pd(cyl->center.x));
+      const __m512d ry = _mm512_sub_pd(x.y, _mm512_set1_pd(cyl->center.y));
+      const __m512d rz = _mm512_sub_pd(x.z, _mm512_set1_pd(cyl->center.z));
+      const __m512d ax = _mm512_set1_pd(cyl->axis.x), ay = _mm512_set1_pd(cyl->axis.y), az = _mm512_set1_pd(cyl->axis.z);
+      const __m512d along = dot3(rx, ry, rz, ax, ay, az);
+      const __m512d px = _mm512_sub_pd(rx, _mm512_mul_pd(along, ax)), py = _mm512_sub_pd(ry, _mm512_mul_pd(along, ay)),
+                    pz = _mm512_sub_pd(rz, _mm512_mul_pd(along, az));
+      const __m512d inner = _mm512_sub_pd(_mm512_set1_pd(cyl->radius), radius);
+      const __mmask8 out_of_reach = _mm512_cmp_pd_mask(inner, _mm512_setzero_pd(), _CMP_LE_OQ) |
+                                    _mm512_cmp_pd_mask(dot3(px, py, pz, px, py, pz), _mm512_mul_pd(inner, inner), _CMP_GT_OQ);
+      bits = _mm512_mask_or_epi64(bits, out_of_reach, bits, _mm512_set1_epi64(kCylinderBit));
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(&near[i]), _mm512_cvtepi64_epi16(bits));
   }
   out.moved2 = _mm512_reduce_max_pd(moved2);
-  for (; i < end; ++i) {
-    integrateBody(b, i, dt, gravity);
-    const double d2 = norm2(b.position[i] - built_at[i]);
-    if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
-    out.moved2 = std::max(out.moved2, d2);
+  if (i < end) {
+    const IntegrationSweep rest = integratePortable(b, i, end, dt, gravity, built_at, walls, near);
+    out.moved2 = std::max(out.moved2, rest.moved2);
+    if (out.first_bad == SIZE_MAX) out.first_bad = rest.first_bad;
   }
   return out;
 }
@@ -153,8 +179,8 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
 
 namespace triax::detail {
 IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, double dt, const Vec3& gravity,
-                                 const Vec3* built_at) {
-  return integratePortable(b, begin, end, dt, gravity, built_at);
+                                 const Vec3* built_at, const WallScreen& walls, std::uint16_t* near) {
+  return integratePortable(b, begin, end, dt, gravity, built_at, walls, near);
 }
 }  // namespace triax::detail
 

@@ -89,7 +89,9 @@ Grid makeGrid(const BodyStore& b, double skin) {
 
 std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
   const std::size_t n = b.size();
-  const HistoryMap kept = toIdFrame(*this, b.id);
+  // The old list, in the old storage order, to carry its histories over.
+  const std::vector<std::uint32_t> old_offsets = std::move(offsets), old_partners = std::move(partners);
+  const std::vector<double> old_x = std::move(history_x), old_y = std::move(history_y), old_z = std::move(history_z);
 
   // Sort into cell order (z slowest), ties by id: the order depends on the state alone.
   const Grid grid = makeGrid(b, skin);
@@ -139,7 +141,21 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
   history_x.assign(partners.size(), 0.0);
   history_y.assign(partners.size(), 0.0);
   history_z.assign(partners.size(), 0.0);
-  fromIdFrame(*this, b.id, kept);
+  // A pair listed before sits in the old row of its lower old index, whose partners ascend:
+  // a binary search finds it. The stored s is of the lower storage index relative to the higher.
+  if (old_offsets.size() == n + 1)
+    for (std::size_t e = 0; e < partners.size(); ++e) {
+      const std::uint32_t a = order[owners[e]], c = order[partners[e]];
+      const std::uint32_t lo = std::min(a, c), hi = std::max(a, c);
+      const auto first = old_partners.begin() + old_offsets[lo], last = old_partners.begin() + old_offsets[lo + 1];
+      const auto it = std::lower_bound(first, last, hi);
+      if (it == last || *it != hi) continue;
+      const auto k = static_cast<std::size_t>(it - old_partners.begin());
+      const double sign = a == lo ? 1.0 : -1.0;
+      history_x[e] = sign * old_x[k];
+      history_y[e] = sign * old_y[k];
+      history_z[e] = sign * old_z[k];
+    }
   build_position_ = b.position;
   ++builds_;
   return order;

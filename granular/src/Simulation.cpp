@@ -25,7 +25,7 @@ SphereKinematics kinematics(const BodyStore& b, std::size_t i) {
   return {b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
 }
 
-constexpr std::uint16_t kCylinderBit = 1u << 15;
+using detail::kCylinderBit;
 
 }  // namespace
 
@@ -101,6 +101,8 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   const std::size_t per_block = planes_.size() + 1;
   block_loads_.assign(static_cast<std::size_t>(blocks) * per_block, WallLoad{});
   const std::vector<Vec3>& built_at = list_.buildPositions();
+  const detail::WallScreen screen{planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr};
+  near_.resize(n);
   double moved2 = 0.0;
   std::int64_t bad = -1;
 #pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : moved2, bad)
@@ -113,9 +115,12 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
                                      b.wrench[i].contacts);
     if (integrate) {
       const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
-      const detail::IntegrationSweep done = sweep(b, begin, end, model_.dt, model_.gravity, built_at.data());
+      const detail::IntegrationSweep done =
+          sweep(b, begin, end, model_.dt, model_.gravity, built_at.data(), screen, near_.data());
       moved2 = std::max(moved2, done.moved2);
       if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
+    } else {
+      for (std::size_t i = begin; i < end; ++i) near_[i] = detail::screenWalls(screen, b.position[i], b.radius[i]);
     }
     std::fill(b.wrench.begin() + static_cast<std::ptrdiff_t>(begin), b.wrench.begin() + static_cast<std::ptrdiff_t>(end),
               Wrench{});
@@ -167,30 +172,26 @@ void Simulation::addPairForces(double dt_history) {
 void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
                                WallLoad& cylinder_load) {
   const BodyStore& b = bodies_;
-  // Cheap distance tests for every body; the contact law only where a wall is touched.
-  for (std::size_t w = 0; w < planes_.size(); ++w) {
-    const PlaneWall& plane = planes_[w];
-    const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
-    for (std::size_t i = begin; i < end; ++i) {
+  // The sweep marked the walls each body may touch (near_); the law runs only there, and the
+  // history of a wall a body has left is cleared.
+  for (std::size_t i = begin; i < end; ++i) {
+    const std::uint16_t near = near_[i];
+    if ((near | wall_touch_[i]) == 0) continue;
+    const SphereKinematics ki = kinematics(b, i);
+    for (std::size_t w = 0; w < planes_.size(); ++w) {
+      const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
       Touch t;
-      if (dot(b.position[i] - plane.point, plane.normal) < b.radius[i] && touchPlane(kinematics(b, i), plane, t)) {
-        addWallContact(i, t, dt_history, plane_history_[w][i], plane.point, plane_loads[w]);
+      if ((near & bit) && touchPlane(ki, planes_[w], t)) {
+        addWallContact(i, t, dt_history, plane_history_[w][i], planes_[w].point, plane_loads[w]);
         wall_touch_[i] |= bit;
       } else if (wall_touch_[i] & bit) {
         plane_history_[w][i] = {};
         wall_touch_[i] &= static_cast<std::uint16_t>(~bit);
       }
     }
-  }
-  if (!model_.cylinder) return;
-  const CylinderWall& c = *model_.cylinder;
-  for (std::size_t i = begin; i < end; ++i) {
-    const Vec3 rel = b.position[i] - c.center;
-    const double inner = c.radius - b.radius[i];
     Touch t;
-    if ((inner <= 0.0 || norm2(rel - dot(rel, c.axis) * c.axis) > inner * inner) &&
-        touchCylinder(kinematics(b, i), c, t)) {
-      addWallContact(i, t, dt_history, cylinder_history_[i], c.center, cylinder_load);
+    if ((near & kCylinderBit) && touchCylinder(ki, *model_.cylinder, t)) {
+      addWallContact(i, t, dt_history, cylinder_history_[i], model_.cylinder->center, cylinder_load);
       wall_touch_[i] |= kCylinderBit;
     } else if (wall_touch_[i] & kCylinderBit) {
       cylinder_history_[i] = {};

@@ -71,8 +71,17 @@ TEST_CASE("The AVX-512 integration sweep equals the portable one bit for bit", "
     std::vector<Vec3> built = a.position;
     for (auto& p : built) p.x += 1e-5;
     const Vec3 g{0.1, -0.2, -9.81};
-    const auto ra = detail::integratePortable(a, 0, n, 1e-6, g, built.data());
-    const auto rc = detail::integrateAvx512(c, 0, n, 1e-6, g, built.data());
+    // Walls that some bodies touch: two planes and a cylinder.
+    const std::vector<PlaneWall> planes{{"low", {0, 0, -8e-3}, {0, 0, 1}, {}}, {"side", {5e-3, 0, 0}, {-0.6, 0.8, 0}, {}}};
+    const CylinderWall cylinder{{1e-4, 0, 0}, {0, 0.6, 0.8}, 9e-3};
+    const detail::WallScreen screen{planes.data(), planes.size(), &cylinder};
+    std::vector<std::uint16_t> near_a(n), near_c(n);
+    const auto ra = detail::integratePortable(a, 0, n, 1e-6, g, built.data(), screen, near_a.data());
+    const auto rc = detail::integrateAvx512(c, 0, n, 1e-6, g, built.data(), screen, near_c.data());
+    CHECK(near_a == near_c);
+    std::size_t flagged = 0;
+    for (auto v : near_a) flagged += v != 0;
+    CHECK(flagged > 0);
     INFO(n << " bodies");
     CHECK(std::memcmp(a.position.data(), c.position.data(), n * sizeof(Vec3)) == 0);
     CHECK(std::memcmp(a.velocity.data(), c.velocity.data(), n * sizeof(Vec3)) == 0);
@@ -86,5 +95,6 @@ TEST_CASE("The AVX-512 integration sweep equals the portable one bit for bit", "
   BodyStore bad = randomBodies(16, rng);
   bad.wrench[11].force.y = NAN;
   std::vector<Vec3> built = bad.position;
-  CHECK(detail::integrateAvx512(bad, 0, 16, 1e-6, {}, built.data()).first_bad == 11);
+  std::vector<std::uint16_t> near(16);
+  CHECK(detail::integrateAvx512(bad, 0, 16, 1e-6, {}, built.data(), {}, near.data()).first_bad == 11);
 }

@@ -21,7 +21,7 @@ struct Model {
   TangentialDamping tangential_damping = TangentialDamping::ImplicitNetwork;
   double dt = 1e-6;     // [s]
   Vec3 gravity;         // [m/s^2]
-  double skin = 1e-4;   // neighbour-list skin [m]
+  double skin = 5e-5;   // neighbour-list skin [m] (about d/18: measured fastest, docs/performance.md)
   std::vector<PlaneWall> planes;
   std::optional<CylinderWall> cylinder;
 

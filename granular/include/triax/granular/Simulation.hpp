@@ -105,6 +105,7 @@ class Simulation {
   std::vector<Vec3> cylinder_history_;
   std::vector<std::uint16_t> wall_touch_;  // per body: bit w set if it touched plane w; bit 15: the cylinder
   std::vector<double> mobility_;           // per body: damping mobility of this step [1/kg]
+  std::vector<std::uint16_t> near_;        // per body: the walls it may touch this step (body pass only)
   // Per-step packed copies for the contact loop, one padding record at the end (index N).
   std::vector<detail::KinematicRecord> kin_;
   std::vector<detail::SpinRecord> spin_;
