@@ -10,10 +10,16 @@
 
 #include <algorithm>
 
+#include "Avx512Registers.hpp"
 #include "triax/granular/Integrator.hpp"
 
 namespace triax::detail {
 namespace {
+
+using avx512::load4;
+using avx512::Quad;
+using avx512::store4;
+using avx512::transpose8x8;
 
 struct V3 {
   __m512d x, y, z;
@@ -46,51 +52,46 @@ inline void storeVec3(Vec3* p, const V3& v) {
   _mm512_storeu_pd(d + 16, c);
 }
 
-struct V4 {
-  __m512d a, b, c, d;
-};
-
-// Fields `offset`..`offset`+3 of eight consecutive records of `stride` doubles.
-inline V4 loadFields4(const double* p, std::size_t stride, std::size_t offset) {
-  auto pairOf = [&](int l) {
-    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_loadu_pd(p + l * stride + offset)),
-                              _mm256_loadu_pd(p + (l + 1) * stride + offset), 1);
-  };
-  const __m512d z0 = pairOf(0), z1 = pairOf(2), z2 = pairOf(4), z3 = pairOf(6);
-  const __m512i ab = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13), cd = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
-  const __m512d p0 = _mm512_permutex2var_pd(z0, ab, z1), q0 = _mm512_permutex2var_pd(z2, ab, z3);
-  const __m512d r0 = _mm512_permutex2var_pd(z0, cd, z1), t0 = _mm512_permutex2var_pd(z2, cd, z3);
-  return {_mm512_shuffle_f64x2(p0, q0, 0x44), _mm512_shuffle_f64x2(p0, q0, 0xee), _mm512_shuffle_f64x2(r0, t0, 0x44),
-          _mm512_shuffle_f64x2(r0, t0, 0xee)};
-}
-
-// Eight quaternions (32 consecutive doubles) from four vectors w, x, y, z.
-inline void storeQuaternions(double* p, const V4& q) {
-  const __m512i pair = _mm512_setr_epi64(0, 8, 0, 0, 1, 9, 0, 0);
-  for (int k = 0; k < 4; ++k) {
-    const __m512i lo = _mm512_add_epi64(pair, _mm512_set1_epi64(2 * k));
-    const __m512d wx = _mm512_permutex2var_pd(q.a, lo, q.b), yz = _mm512_permutex2var_pd(q.c, lo, q.d);
-    _mm512_storeu_pd(p + 8 * k, _mm512_permutex2var_pd(wx, _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13), yz));
-  }
+// Eight consecutive records of `stride` doubles, fields offset..offset+3, as four vectors.
+inline Quad loadFields4(const double* p, std::size_t stride, std::size_t offset, std::size_t first) {
+  alignas(32) std::uint32_t idx[8];
+  for (int l = 0; l < 8; ++l) idx[l] = static_cast<std::uint32_t>(first + static_cast<std::size_t>(l));
+  return load4(p, stride, offset, idx);
 }
 
 }  // namespace
 
-IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, double dt, const Vec3& gravity,
-                                 const Vec3* built_at, const WallScreen& walls, std::uint16_t* near) {
+IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& ctx) {
+  if (!ctx.move) return integratePortable(b, begin, end, ctx);
   IntegrationSweep out;
+  const double dt = ctx.dt;
+  const Vec3& gravity = ctx.gravity;
+  const Vec3* built_at = ctx.built_at;
+  const WallScreen& walls = ctx.walls;
   const CylinderWall* cyl = walls.cylinder;
+  const bool damped = ctx.scheme != TangentialDamping::Explicit;
+  const bool by_count = ctx.scheme == TangentialDamping::ImplicitNetwork;
   const __m512d vdt = _mm512_set1_pd(dt), h = _mm512_set1_pd(0.5 * dt);
   const __m512d gx = _mm512_set1_pd(gravity.x), gy = _mm512_set1_pd(gravity.y), gz = _mm512_set1_pd(gravity.z);
   const __m512d three_halves = _mm512_set1_pd(1.5), half = _mm512_set1_pd(0.5), huge = _mm512_set1_pd(1e300);
   __m512d moved2 = _mm512_setzero_pd();
   std::size_t i = begin;
   for (; i + 8 <= end; i += 8) {
-    const V4 f = loadFields4(&b.wrench[i].force.x, 8, 0);  // fx, fy, fz, tx
-    const V4 t = loadFields4(&b.wrench[i].force.x, 8, 4);  // ty, tz, contacts, -
+    const Quad f = loadFields4(&b.wrench[0].force.x, 8, 0, i);  // fx, fy, fz, tx
+    const Quad t = loadFields4(&b.wrench[0].force.x, 8, 4, i);  // ty, tz, contacts, -
     const __m512d m = _mm512_loadu_pd(&b.mass[i]);
-    const __m512d am = _mm512_mul_pd(vdt, _mm512_loadu_pd(&b.inv_mass[i]));
-    const __m512d ai = _mm512_mul_pd(vdt, _mm512_loadu_pd(&b.inv_inertia[i]));
+    const __m512d inv_m = _mm512_loadu_pd(&b.inv_mass[i]), inv_i = _mm512_loadu_pd(&b.inv_inertia[i]);
+    const __m512d radius = _mm512_loadu_pd(&b.radius[i]);
+    const __m512d am = _mm512_mul_pd(vdt, inv_m);
+    const __m512d ai = _mm512_mul_pd(vdt, inv_i);
+    // dampingMobility: (1/m + r^2 / I), times the contact count (at least 1) for the network scheme.
+    __m512d mobility = _mm512_setzero_pd();
+    if (damped) {
+      mobility = _mm512_add_pd(inv_m, _mm512_mul_pd(_mm512_mul_pd(radius, radius), inv_i));
+      if (by_count) mobility = _mm512_mul_pd(mobility, _mm512_max_pd(t.c, _mm512_set1_pd(1.0)));
+    }
+    _mm512_storeu_pd(&ctx.mobility[i], mobility);
+    for (int l = 0; l < 8; ++l) _mm512_store_pd(&b.wrench[i + static_cast<std::size_t>(l)].force.x, _mm512_setzero_pd());
     V3 v = loadVec3(&b.velocity[i]);
     v.x = _mm512_add_pd(v.x, _mm512_mul_pd(am, _mm512_add_pd(f.a, _mm512_mul_pd(gx, m))));
     v.y = _mm512_add_pd(v.y, _mm512_mul_pd(am, _mm512_add_pd(f.b, _mm512_mul_pd(gy, m))));
@@ -108,15 +109,14 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     storeVec3(&b.position[i], x);
 
     // Orientation (advanceOrientation), for the bodies that rotate.
-    double* qp = &b.orientation[i].w;
-    const V4 q = loadFields4(qp, 4, 0);  // w, x, y, z
+    const Quad q = loadFields4(&b.orientation[0].w, 4, 0, i);  // w, x, y, z
     auto dot3 = [](__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m512d b1, __m512d b2) {
       return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(a0, b0), _mm512_mul_pd(a1, b1)), _mm512_mul_pd(a2, b2));
     };
     auto cross1 = [](__m512d s, __m512d a0, __m512d b0, __m512d c0, __m512d d0, __m512d e0) {  // s a0 + b0 c0 - d0 e0
       return _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(s, a0), _mm512_mul_pd(b0, c0)), _mm512_mul_pd(d0, e0));
     };
-    V4 r{_mm512_sub_pd(q.a, _mm512_mul_pd(h, dot3(w.x, w.y, w.z, q.b, q.c, q.d))),
+    Quad r{_mm512_sub_pd(q.a, _mm512_mul_pd(h, dot3(w.x, w.y, w.z, q.b, q.c, q.d))),
          _mm512_add_pd(q.b, _mm512_mul_pd(h, cross1(w.x, q.a, w.y, q.d, w.z, q.c))),
          _mm512_add_pd(q.c, _mm512_mul_pd(h, cross1(w.y, q.a, w.z, q.b, w.x, q.d))),
          _mm512_add_pd(q.d, _mm512_mul_pd(h, cross1(w.z, q.a, w.x, q.c, w.y, q.b)))};
@@ -129,7 +129,7 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
         _mm512_set1_epi64(0xff));
     r = {_mm512_mask_mul_pd(q.a, rotates, r.a, inv), _mm512_mask_mul_pd(q.b, rotates, r.b, inv),
          _mm512_mask_mul_pd(q.c, rotates, r.c, inv), _mm512_mask_mul_pd(q.d, rotates, r.d, inv)};
-    storeQuaternions(qp, r);
+    store4(&b.orientation[i].w, r);
 
     const V3 o = loadVec3(&built_at[i]);
     const __m512d dx = _mm512_sub_pd(x.x, o.x), dy = _mm512_sub_pd(x.y, o.y), dz = _mm512_sub_pd(x.z, o.z);
@@ -139,7 +139,6 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     moved2 = _mm512_mask_max_pd(moved2, finite, moved2, d2);
 
     // Which walls each body may touch (screenWalls for eight bodies).
-    const __m512d radius = _mm512_loadu_pd(&b.radius[i]);
     __m512i bits = _mm512_setzero_si512();
     for (std::size_t k = 0; k < walls.plane_count; ++k) {
       const PlaneWall& p = walls.planes[k];
@@ -162,11 +161,17 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
                                     _mm512_cmp_pd_mask(dot3(px, py, pz, px, py, pz), _mm512_mul_pd(inner, inner), _CMP_GT_OQ);
       bits = _mm512_mask_or_epi64(bits, out_of_reach, bits, _mm512_set1_epi64(kCylinderBit));
     }
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(&near[i]), _mm512_cvtepi64_epi16(bits));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(&ctx.near[i]), _mm512_cvtepi64_epi16(bits));
+
+    // The records of the contact loop.
+    __m512d rec[8] = {x.x, x.y, x.z, radius, v.x, v.y, v.z, mobility};
+    transpose8x8(rec);
+    for (int l = 0; l < 8; ++l) _mm512_store_pd(&ctx.kin[i + static_cast<std::size_t>(l)].x, rec[l]);
+    store4(&ctx.spin[i].wx, {w.x, w.y, w.z, _mm512_setzero_pd()});
   }
   out.moved2 = _mm512_reduce_max_pd(moved2);
   if (i < end) {
-    const IntegrationSweep rest = integratePortable(b, i, end, dt, gravity, built_at, walls, near);
+    const IntegrationSweep rest = integratePortable(b, i, end, ctx);
     out.moved2 = std::max(out.moved2, rest.moved2);
     if (out.first_bad == SIZE_MAX) out.first_bad = rest.first_bad;
   }
@@ -178,9 +183,8 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
 #else
 
 namespace triax::detail {
-IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, double dt, const Vec3& gravity,
-                                 const Vec3* built_at, const WallScreen& walls, std::uint16_t* near) {
-  return integratePortable(b, begin, end, dt, gravity, built_at, walls, near);
+IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c) {
+  return integratePortable(b, begin, end, c);
 }
 }  // namespace triax::detail
 

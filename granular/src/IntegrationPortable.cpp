@@ -5,17 +5,23 @@
 
 namespace triax::detail {
 
-IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, double dt,
-                                   const Vec3& gravity, const Vec3* built_at, const WallScreen& walls,
-                                   std::uint16_t* near) {
+IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c) {
   IntegrationSweep out;
   for (std::size_t i = begin; i < end; ++i) {
-    integrateBody(b, i, dt, gravity);
-    // A non-finite velocity makes the position non-finite in the same step: one test for both.
-    const double d2 = norm2(b.position[i] - built_at[i]);
-    if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
-    out.moved2 = std::max(out.moved2, d2);
-    near[i] = screenWalls(walls, b.position[i], b.radius[i]);
+    const double mobility = dampingMobility(c.scheme, b.inv_mass[i], b.inv_inertia[i], b.radius[i], b.wrench[i].contacts);
+    if (c.move) {
+      integrateBody(b, i, c.dt, c.gravity);
+      // A non-finite velocity makes the position non-finite in the same step: one test for both.
+      const double d2 = norm2(b.position[i] - c.built_at[i]);
+      if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
+      out.moved2 = std::max(out.moved2, d2);
+    }
+    b.wrench[i] = {};
+    c.near[i] = screenWalls(c.walls, b.position[i], b.radius[i]);
+    c.mobility[i] = mobility;
+    const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
+    c.kin[i] = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility};
+    c.spin[i] = {w.x, w.y, w.z, 0.0};
   }
   return out;
 }

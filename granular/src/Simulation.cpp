@@ -101,31 +101,29 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   const std::size_t per_block = planes_.size() + 1;
   block_loads_.assign(static_cast<std::size_t>(blocks) * per_block, WallLoad{});
   const std::vector<Vec3>& built_at = list_.buildPositions();
-  const detail::WallScreen screen{planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr};
   near_.resize(n);
+  const detail::SweepContext context{integrate,
+                                     model_.dt,
+                                     model_.gravity,
+                                     built_at.data(),
+                                     {planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr},
+                                     model_.tangential_damping,
+                                     near_.data(),
+                                     mobility_.data(),
+                                     kin_.data(),
+                                     spin_.data()};
   double moved2 = 0.0;
   std::int64_t bad = -1;
 #pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : moved2, bad)
   for (std::int64_t k = 0; k < blocks; ++k) {
     WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
     const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
-    // Separate sweeps over the block (it stays in cache), each short and branch-free.
-    for (std::size_t i = begin; i < end; ++i)  // the damping mobility counts the contacts of the ending pass
-      mobility_[i] = dampingMobility(model_.tangential_damping, b.inv_mass[i], b.inv_inertia[i], b.radius[i],
-                                     b.wrench[i].contacts);
-    if (integrate) {
-      const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
-      const detail::IntegrationSweep done =
-          sweep(b, begin, end, model_.dt, model_.gravity, built_at.data(), screen, near_.data());
-      moved2 = std::max(moved2, done.moved2);
-      if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
-    } else {
-      for (std::size_t i = begin; i < end; ++i) near_[i] = detail::screenWalls(screen, b.position[i], b.radius[i]);
-    }
-    std::fill(b.wrench.begin() + static_cast<std::ptrdiff_t>(begin), b.wrench.begin() + static_cast<std::ptrdiff_t>(end),
-              Wrench{});
+    // The block stays in cache between the sweep and its wall contacts.
+    const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
+    const detail::IntegrationSweep done = sweep(b, begin, end, context);
+    moved2 = std::max(moved2, done.moved2);
+    if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
     addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
-    for (std::size_t i = begin; i < end; ++i) packRecord(i);
   }
   if (bad >= 0)
     throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +

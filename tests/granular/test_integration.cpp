@@ -59,7 +59,7 @@ TEST_CASE("A body spinning at a constant rate turns by the right angle", "[integ
   CHECK(std::atan2(x_axis.y, x_axis.x) == Approx(omega * dt * 2000).epsilon(1e-7));
 }
 
-TEST_CASE("The AVX-512 integration sweep equals the portable one bit for bit", "[integration]") {
+TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integration]") {
   if (!detail::avx512Available()) {
     WARN("no AVX-512 on this CPU");
     return;
@@ -74,11 +74,23 @@ TEST_CASE("The AVX-512 integration sweep equals the portable one bit for bit", "
     // Walls that some bodies touch: two planes and a cylinder.
     const std::vector<PlaneWall> planes{{"low", {0, 0, -8e-3}, {0, 0, 1}, {}}, {"side", {5e-3, 0, 0}, {-0.6, 0.8, 0}, {}}};
     const CylinderWall cylinder{{1e-4, 0, 0}, {0, 0.6, 0.8}, 9e-3};
-    const detail::WallScreen screen{planes.data(), planes.size(), &cylinder};
     std::vector<std::uint16_t> near_a(n), near_c(n);
-    const auto ra = detail::integratePortable(a, 0, n, 1e-6, g, built.data(), screen, near_a.data());
-    const auto rc = detail::integrateAvx512(c, 0, n, 1e-6, g, built.data(), screen, near_c.data());
+    std::vector<double> mob_a(n), mob_c(n);
+    std::vector<detail::KinematicRecord> kin_a(n), kin_c(n);
+    std::vector<detail::SpinRecord> spin_a(n), spin_c(n);
+    for (std::size_t k = 0; k < n; ++k) a.wrench[k].contacts = c.wrench[k].contacts = static_cast<double>(k % 9);
+    auto context = [&](std::vector<std::uint16_t>& near, std::vector<double>& mob, std::vector<detail::KinematicRecord>& kin,
+                       std::vector<detail::SpinRecord>& spin) {
+      return detail::SweepContext{true, 1e-6, g, built.data(), {planes.data(), planes.size(), &cylinder},
+                                  TangentialDamping::ImplicitNetwork, near.data(), mob.data(), kin.data(), spin.data()};
+    };
+    const auto ra = detail::integratePortable(a, 0, n, context(near_a, mob_a, kin_a, spin_a));
+    const auto rc = detail::integrateAvx512(c, 0, n, context(near_c, mob_c, kin_c, spin_c));
     CHECK(near_a == near_c);
+    CHECK(mob_a == mob_c);
+    CHECK(std::memcmp(kin_a.data(), kin_c.data(), n * sizeof(detail::KinematicRecord)) == 0);
+    CHECK(std::memcmp(spin_a.data(), spin_c.data(), n * sizeof(detail::SpinRecord)) == 0);
+    CHECK(std::memcmp(a.wrench.data(), c.wrench.data(), n * sizeof(Wrench)) == 0);
     std::size_t flagged = 0;
     for (auto v : near_a) flagged += v != 0;
     CHECK(flagged > 0);
@@ -96,5 +108,10 @@ TEST_CASE("The AVX-512 integration sweep equals the portable one bit for bit", "
   bad.wrench[11].force.y = NAN;
   std::vector<Vec3> built = bad.position;
   std::vector<std::uint16_t> near(16);
-  CHECK(detail::integrateAvx512(bad, 0, 16, 1e-6, {}, built.data(), {}, near.data()).first_bad == 11);
+  std::vector<double> mob(16);
+  std::vector<detail::KinematicRecord> kin(16);
+  std::vector<detail::SpinRecord> spin(16);
+  const detail::SweepContext context{true, 1e-6, {}, built.data(), {}, TangentialDamping::ImplicitNetwork,
+                                     near.data(), mob.data(), kin.data(), spin.data()};
+  CHECK(detail::integrateAvx512(bad, 0, 16, context).first_bad == 11);
 }

@@ -1,13 +1,17 @@
 #pragma once
-// The integration sweep of the body pass (Integrator.hpp) over a range of bodies, written
-// twice like the contact loop: portable, and AVX-512 over eight bodies at a time. The AVX-512
-// sweep does the same operations in the same order without fused multiply-adds, so the two give
-// bitwise identical states. Internal to the granular library.
+// The sweep of the body pass over a range of bodies: per body, the damping mobility from the
+// contact count of the pass that is ending, one step of Integrator.hpp, the displacement since
+// the last list build, a cleared wrench, the walls it may touch, and the packed records of the
+// contact loop. Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
+// time, which does the same operations in the same order without fused multiply-adds, so the two
+// give bitwise identical results. Internal to the granular library.
 #include <cstddef>
 #include <cstdint>
 
 #include "triax/granular/BodyStore.hpp"
+#include "triax/granular/Model.hpp"
 #include "triax/granular/Walls.hpp"
+#include "triax/granular/detail/PairKernels.hpp"
 
 namespace triax::detail {
 
@@ -26,12 +30,21 @@ struct WallScreen {
 // Bit w of near[i]: body i overlaps plane w after the step; bit 15: it overlaps the cylinder.
 constexpr std::uint16_t kCylinderBit = 1u << 15;
 
-IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, double dt,
-                                   const Vec3& gravity, const Vec3* built_at, const WallScreen& walls,
-                                   std::uint16_t* near);
-IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, double dt,
-                                 const Vec3& gravity, const Vec3* built_at, const WallScreen& walls,
-                                 std::uint16_t* near);
+struct SweepContext {
+  bool move = true;           // false: no integration step (the first force pass)
+  double dt = 0.0;            // [s]
+  Vec3 gravity;               // [m/s^2]
+  const Vec3* built_at = nullptr;  // positions at the last list build, per body
+  WallScreen walls;
+  TangentialDamping scheme = TangentialDamping::ImplicitNetwork;
+  std::uint16_t* near = nullptr;   // out, per body: screenWalls
+  double* mobility = nullptr;      // out, per body: the damping mobility [1/kg]
+  KinematicRecord* kin = nullptr;  // out, per body
+  SpinRecord* spin = nullptr;      // out, per body
+};
+
+IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
+IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
 
 // The same test for one body.
 inline std::uint16_t screenWalls(const WallScreen& walls, const Vec3& x, double radius) {
