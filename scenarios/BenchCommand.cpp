@@ -15,14 +15,15 @@
 namespace triax::cli {
 namespace {
 
-void runOnce(const Packing& packing, std::int64_t steps, int threads) {
+void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel kernel) {
   PackedSystem sys = makePackedSystem(packing, Model{}, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
-  Simulation sim(sys.model, std::move(sys.bodies), threads);
+  Simulation sim(sys.model, std::move(sys.bodies), threads, kernel);
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
-  std::printf("threads %d: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n", threads, n,
-              sim.pairContactCount(), wall_contacts);
+  std::printf("threads %d, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n", threads,
+              sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
+              wall_contacts);
   sim.resetPhaseTimes();
   const std::size_t builds_before = sim.neighborList().builds();
   const auto t0 = std::chrono::steady_clock::now();
@@ -47,6 +48,7 @@ Runner addBenchCommand(CLI::App& app) {
     std::string packing;
     std::int64_t steps = 10000;
     std::vector<int> threads;
+    std::string kernel = "auto";
   };
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
@@ -54,6 +56,7 @@ Runner addBenchCommand(CLI::App& app) {
   cmd->add_option("--packing", o->packing, "Packing file (tests/data/packing-27000.txt)")->required();
   cmd->add_option("--steps", o->steps, "Time steps to run (default 10000)");
   cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
+  cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
   return [o]() {
     if (o->steps < 1) throw InputError("--steps must be at least 1");
     std::vector<int> threads = o->threads;
@@ -61,8 +64,9 @@ Runner addBenchCommand(CLI::App& app) {
     threads.erase(std::unique(threads.begin(), threads.end()), threads.end());
     for (int t : threads)
       if (t < 1) throw InputError("--threads must be at least 1");
+    const PairKernel kernel = parsePairKernel(o->kernel);
     const Packing packing = readPacking(o->packing);
-    for (int t : threads) runOnce(packing, o->steps, t);
+    for (int t : threads) runOnce(packing, o->steps, t, kernel);
     return 0;
   };
 }

@@ -2,10 +2,16 @@
 // Each subcommand registers its options on the command line and returns the function that runs it.
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <string>
+
+#include "triax/granular/Simulation.hpp"
 
 namespace triax::cli {
 
 using Runner = std::function<int()>;
+
+// "auto", "portable" or "avx512"; throws InputError otherwise.
+PairKernel parsePairKernel(const std::string& name);
 
 Runner addSimCommand(CLI::App& app);
 Runner addBenchCommand(CLI::App& app);

@@ -19,6 +19,7 @@ Runner addSimCommand(CLI::App& app) {
     std::string particles, config, out;
     std::int64_t steps = -1;
     int threads = 0;
+    std::string kernel = "auto";
     bool force = false, quiet = false;
   };
   auto o = std::make_shared<Options>();
@@ -28,6 +29,7 @@ Runner addSimCommand(CLI::App& app) {
   cmd->add_option("--config", o->config, "TOML file: contact law, time step, walls (docs/config.md); paper defaults");
   cmd->add_option("--steps", o->steps, "Number of time steps (default: [time] steps of the config)");
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
   cmd->add_option("--out", o->out, "Output CSV: the input columns plus fx,fy,fz,tx,ty,tz,contacts")->required();
   cmd->add_flag("--force", o->force, "Overwrite an existing output file");
   cmd->add_flag("--quiet", o->quiet, "No progress line");
@@ -38,11 +40,11 @@ Runner addSimCommand(CLI::App& app) {
     const RunConfig config = o->config.empty() ? RunConfig{} : readConfigFile(o->config);
     const std::int64_t steps = o->steps >= 0 ? o->steps : config.steps;
     if (o->steps < -1) throw InputError("--steps must be zero or positive");
+    const PairKernel kernel = parsePairKernel(o->kernel);
     ParticleFile input = readParticleCsv(o->particles, config.density);
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
-    omp_set_num_threads(threads);  // also for the library's loops that take no thread count
 
-    Simulation sim(config.model, std::move(input.bodies), threads);
+    Simulation sim(config.model, std::move(input.bodies), threads, kernel);
     Progress progress(steps, o->quiet);
     const std::int64_t chunk = 100;
     for (std::int64_t done = 0; done < steps;) {

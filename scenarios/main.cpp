@@ -6,6 +6,17 @@
 #include "Commands.hpp"
 #include "triax/granular/Error.hpp"
 
+namespace triax::cli {
+
+PairKernel parsePairKernel(const std::string& name) {
+  if (name == "auto") return PairKernel::Auto;
+  if (name == "portable") return PairKernel::Portable;
+  if (name == "avx512") return PairKernel::Avx512;
+  throw InputError("--kernel must be auto, portable or avx512, got '" + name + "'");
+}
+
+}  // namespace triax::cli
+
 int main(int argc, char** argv) {
   CLI::App app{"triax " TRIAX_VERSION ": DEM simulation of triaxial shear tests on granular media"};
   app.require_subcommand(1);
