@@ -10,7 +10,6 @@
 
 #include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/granular/Integrator.hpp"
 #include "triax/granular/detail/Integration.hpp"
 
 namespace triax {
