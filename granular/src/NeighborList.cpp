@@ -87,7 +87,7 @@ Grid makeGrid(const BodyStore& b, double skin) {
 
 }  // namespace
 
-std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
+std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, int threads) {
   const std::size_t n = b.size();
   // The old list, in the old storage order, to carry its histories over.
   const std::vector<std::uint32_t> old_offsets = std::move(offsets), old_partners = std::move(partners);
@@ -114,10 +114,8 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
     slab_begin_[static_cast<std::size_t>(z)] = cell_begin[static_cast<std::size_t>(z * grid.ny * grid.nx)];
 
   // Half stencil in ascending cell order: the own cell (j > i), then the 13 forward cells.
-  offsets.assign(n + 1, 0);
-  partners.clear();
-  owners.clear();
-  for (std::size_t i = 0; i < n; ++i) {
+  // Slabs are scanned in parallel into their own arrays, then joined in slab order.
+  auto scanRow = [&](std::size_t i, std::vector<std::uint32_t>& out) {
     const std::int64_t c = grid.cellOf(b.position[i]);
     const std::int64_t ix = c % grid.nx, iy = (c / grid.nx) % grid.ny, iz = c / (grid.nx * grid.ny);
     for (int dz = 0; dz <= 1; ++dz)
@@ -130,13 +128,31 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
           for (std::uint32_t j = first; j < cell_begin[cj + 1]; ++j) {
             if (b.group[i] >= 0 && b.group[i] == b.group[j]) continue;
             const double reach = b.radius[i] + b.radius[j] + skin;
-            if (norm2(b.position[i] - b.position[j]) < reach * reach) {
-              partners.push_back(j);
-              owners.push_back(static_cast<std::uint32_t>(i));
-            }
+            if (norm2(b.position[i] - b.position[j]) < reach * reach) out.push_back(j);
           }
         }
-    offsets[i + 1] = static_cast<std::uint32_t>(partners.size());
+  };
+  const std::int64_t slabs = static_cast<std::int64_t>(slabCount());
+  std::vector<std::vector<std::uint32_t>> slab_partners(static_cast<std::size_t>(slabs));
+  offsets.assign(n + 1, 0);
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+  for (std::int64_t k = 0; k < slabs; ++k) {
+    auto& out = slab_partners[static_cast<std::size_t>(k)];
+    for (std::size_t i = slab_begin_[k]; i < slab_begin_[k + 1]; ++i) {
+      const std::size_t before = out.size();
+      scanRow(i, out);
+      offsets[i + 1] = static_cast<std::uint32_t>(out.size() - before);
+    }
+  }
+  std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
+  partners.resize(offsets[n]);
+  owners.resize(offsets[n]);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t k = 0; k < slabs; ++k) {
+    const auto& row = slab_partners[static_cast<std::size_t>(k)];
+    std::copy(row.begin(), row.end(), partners.begin() + offsets[slab_begin_[k]]);
+    for (std::size_t i = slab_begin_[k]; i < slab_begin_[k + 1]; ++i)
+      std::fill(owners.begin() + offsets[i], owners.begin() + offsets[i + 1], static_cast<std::uint32_t>(i));
   }
   history_x.assign(partners.size(), 0.0);
   history_y.assign(partners.size(), 0.0);
@@ -144,6 +160,7 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin) {
   // A pair listed before sits in the old row of its lower old index, whose partners ascend:
   // a binary search finds it. The stored s is of the lower storage index relative to the higher.
   if (old_offsets.size() == n + 1)
+#pragma omp parallel for num_threads(threads) schedule(static)
     for (std::size_t e = 0; e < partners.size(); ++e) {
       const std::uint32_t a = order[owners[e]], c = order[partners[e]];
       const std::uint32_t lo = std::min(a, c), hi = std::max(a, c);

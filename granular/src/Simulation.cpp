@@ -78,7 +78,7 @@ void Simulation::advance(std::int64_t steps) {
 }
 
 void Simulation::rebuildNeighbors() {
-  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin);
+  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, threads_);
   for (auto& h : plane_history_) applyOrder(h, order);
   applyOrder(cylinder_history_, order);
   applyOrder(wall_touch_, order);

@@ -47,7 +47,7 @@ class NeighborList {
 
   // Re-sorts the bodies into cell order and lists all pairs; returns the order applied
   // (new index k held old index order[k]). Histories of pairs still listed are kept.
-  std::vector<std::uint32_t> build(BodyStore& bodies, double skin);
+  std::vector<std::uint32_t> build(BodyStore& bodies, double skin, int threads = 1);
 
   std::size_t slabCount() const { return slab_begin_.size() - 1; }
   std::uint32_t slabBegin(std::size_t k) const { return slab_begin_[k]; }
