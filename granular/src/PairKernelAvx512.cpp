@@ -10,6 +10,8 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 
+#include <cstdlib>
+
 #include "Avx512Registers.hpp"
 
 namespace triax::detail {
@@ -43,8 +45,10 @@ inline __m512d dot3(__m512d ax, __m512d ay, __m512d az, __m512d bx, __m512d by, 
 }  // namespace
 
 bool avx512Available() {
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-         __builtin_cpu_supports("avx512vl");
+  // TRIAX_NO_AVX512 set: behave as on a CPU without it (to test the portable paths anywhere).
+  static const bool available = std::getenv("TRIAX_NO_AVX512") == nullptr && __builtin_cpu_supports("avx512f") &&
+                                __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+  return available;
 }
 
 void pairForcesAvx512(const PairContext& c, const PairRange& r) {

@@ -41,6 +41,6 @@ struct PairContext {
 
 void pairForcesPortable(const PairContext& c, const PairRange& r);
 void pairForcesAvx512(const PairContext& c, const PairRange& r);
-bool avx512Available();  // compiled in and supported by this CPU
+bool avx512Available();  // compiled in, supported by this CPU, and TRIAX_NO_AVX512 not set
 
 }  // namespace triax::detail
