@@ -71,6 +71,7 @@ Grid makeGrid(const BodyStore& b, double skin) {
     r_max = std::max(r_max, b.radius[i]);
   }
   Grid g;
+  if (b.size() == 0) return g;  // an empty system: one cell
   g.origin = lo;
   g.edge = 2.0 * r_max + skin;
   // Far-flung bodies would make the grid huge: widen cells until it has at most ~4 per body.

@@ -97,3 +97,16 @@ TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   for (const auto& h : histories)
     CHECK(norm(h.displacement - plain.pairHistories().at({h.id_a, h.id_b})) <= 1e-9 * norm(h.displacement));
 }
+
+TEST_CASE("An empty system and a single body step without contacts", "[neighbor]") {
+  Model model;
+  model.planes = {PlaneWall{"floor", {0, 0, 0}, {0, 0, 1}, {}}};
+  Simulation empty(model, BodyStore{}, 2);
+  empty.advance(10);
+  CHECK(empty.pairContactCount() == 0);
+  BodyStore one;
+  one.add(sphere(1, {0, 0, 1e-3}, kRadius, {0, 0, -0.1}));
+  Simulation single(model, std::move(one), 2);
+  single.advance(10);
+  CHECK(single.bodies().position[0].z == Approx(1e-3 - 10 * 1e-6 * 0.1).epsilon(1e-12));
+}
