@@ -19,9 +19,7 @@ IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t 
     b.wrench[i] = {};
     c.near[i] = screenWalls(c.walls, b.position[i], b.radius[i]);
     c.mobility[i] = mobility;
-    const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
-    c.kin[i] = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility};
-    c.spin[i] = {w.x, w.y, w.z, 0.0};
+    packRecords(b, i, mobility, c.kin[i], c.spin[i]);
   }
   return out;
 }

@@ -85,12 +85,6 @@ void Simulation::rebuildNeighbors() {
   applyOrder(mobility_, order);
 }
 
-inline void Simulation::packRecord(std::size_t i) {
-  const BodyStore& b = bodies_;
-  const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
-  kin_[i] = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility_[i]};
-  spin_[i] = {w.x, w.y, w.z, 0.0};
-}
 
 void Simulation::updateBodies(bool integrate, double dt_history) {
   const auto t0 = Clock::now();
@@ -141,7 +135,8 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
     const auto t1 = Clock::now();
     rebuildNeighbors();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) packRecord(static_cast<std::size_t>(i));
+    for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i)
+      detail::packRecords(b, static_cast<std::size_t>(i), mobility_[i], kin_[i], spin_[i]);
     times_.neighbor += secondsSince(t1);
   }
 }

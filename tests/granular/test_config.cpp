@@ -8,35 +8,18 @@
 #include <fstream>
 #include <string>
 
+#include "TempDir.hpp"
 #include "triax/granular/Config.hpp"
 #include "triax/granular/Error.hpp"
 
 using namespace triax;
 using Catch::Contains;
+using triax::test::TempDir;
 
 namespace {
 
 RunConfig read(const std::string& text) { return readConfigText(text, "test.toml"); }
 
-// A fresh directory under the system temporary directory, removed at the end of the scope.
-class ConfigTempDir {
- public:
-  ConfigTempDir() {
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = std::filesystem::temp_directory_path() / ("triax-config-test-" + std::to_string(stamp));
-    std::filesystem::create_directories(path_);
-  }
-  ~ConfigTempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  ConfigTempDir(const ConfigTempDir&) = delete;
-  ConfigTempDir& operator=(const ConfigTempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
 
 }  // namespace
 
@@ -272,7 +255,7 @@ TEST_CASE("A TOML syntax error names the source and the line", "[config][errors]
 }
 
 TEST_CASE("readConfigFile reads a file and names it in errors", "[config]") {
-  ConfigTempDir dir;
+  TempDir dir;
   const std::string good = dir.file("good.toml");
   {
     std::ofstream out(good);

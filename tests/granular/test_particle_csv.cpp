@@ -17,52 +17,17 @@
 #include <string>
 #include <vector>
 
+#include "TempDir.hpp"
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/ParticleCsv.hpp"
 
 using namespace triax;
+using triax::test::TempDir;
 using Catch::Contains;
 
 namespace {
 
-// A fresh directory under the system temporary directory, removed at the end of the scope.
-class CsvTempDir {
- public:
-  CsvTempDir() {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = std::filesystem::temp_directory_path() /
-            ("triax-csv-test-" + std::to_string(stamp) + "-" + std::to_string(counter++));
-    REQUIRE(std::filesystem::create_directory(path_));
-  }
-  ~CsvTempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  CsvTempDir(const CsvTempDir&) = delete;
-  CsvTempDir& operator=(const CsvTempDir&) = delete;
-
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::string write(const std::string& name, const std::string& text) const {
-    const std::string p = file(name);
-    std::ofstream out(p, std::ios::binary);
-    out << text;
-    return p;
-  }
-  // Names of the files in the directory that look like AtomicFile's temporaries.
-  std::vector<std::string> temporaries() const {
-    std::vector<std::string> found;
-    for (const auto& e : std::filesystem::directory_iterator(path_)) {
-      const std::string name = e.path().filename().string();
-      if (name.find(".tmp.") != std::string::npos) found.push_back(name);
-    }
-    return found;
-  }
-
- private:
-  std::filesystem::path path_;
-};
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -152,7 +117,7 @@ const std::string kRow = "0,0,0,0,0.00045,0,0,0,0,0,0";  // one valid row for kH
 }  // namespace
 
 TEST_CASE("writeParticleCsv writes sorted rows with every digit", "[csv]") {
-  CsvTempDir dir;
+  TempDir dir;
   const BodyStore b = awkwardBodies();
   const std::string path = dir.file("out.csv");
   writeParticleCsv(path, b, true, true, false);
@@ -184,7 +149,7 @@ TEST_CASE("writeParticleCsv writes sorted rows with every digit", "[csv]") {
 }
 
 TEST_CASE("Particle CSV round trip is bit-identical", "[csv]") {
-  CsvTempDir dir;
+  TempDir dir;
   const BodyStore b = awkwardBodies();
   const std::string written = dir.file("out.csv");
   writeParticleCsv(written, b, true, true, false);
@@ -225,7 +190,7 @@ TEST_CASE("Particle CSV round trip is bit-identical", "[csv]") {
 }
 
 TEST_CASE("Optional columns are written only when asked", "[csv]") {
-  CsvTempDir dir;
+  TempDir dir;
   const BodyStore b = awkwardBodies();
   const std::string tail = ",fx,fy,fz,tx,ty,tz,contacts\n";
   auto headerOf = [&](bool density, bool fixed) {
@@ -255,7 +220,7 @@ TEST_CASE("Optional columns are written only when asked", "[csv]") {
 }
 
 TEST_CASE("Input columns can come in any order", "[csv]") {
-  CsvTempDir dir;
+  TempDir dir;
   const std::string path = dir.write("shuffled.csv",
                                      "fixed,wz,r,id,vy,density,x,wy,z,vx,y,wx,vz\n"
                                      "1,0.6,0.0005,9,0.2,8000,1.5,0.5,3.5,0.1,2.5,0.4,0.3\n"
@@ -283,7 +248,7 @@ TEST_CASE("Input columns can come in any order", "[csv]") {
 }
 
 TEST_CASE("Without a density column the default density applies", "[csv]") {
-  CsvTempDir dir;
+  TempDir dir;
   const std::string path = dir.write("plain.csv", kHeader + "\n"
                                                             "1,0,0,0,0.00045,0,0,0,0,0,0\n"
                                                             "\n"  // blank lines are skipped
@@ -307,7 +272,7 @@ TEST_CASE("Without a density column the default density applies", "[csv]") {
 }
 
 TEST_CASE("Problems in a particle file name the file and the line", "[csv][errors]") {
-  CsvTempDir dir;
+  TempDir dir;
   int serial = 0;
   // Writes `text` to a new file; its path goes to `path`.
   auto file = [&](const std::string& text, std::string& path) {
@@ -402,7 +367,7 @@ TEST_CASE("Problems in a particle file name the file and the line", "[csv][error
 }
 
 TEST_CASE("writeParticleCsv overwrites only when asked", "[csv]") {
-  CsvTempDir dir;
+  TempDir dir;
   const BodyStore b = awkwardBodies();
   const std::string path = dir.write("existing.csv", "old contents\n");
 

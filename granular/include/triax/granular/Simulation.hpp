@@ -91,7 +91,6 @@ class Simulation {
   void addWallContact(std::size_t body, const Touch& touch, double dt_history, Vec3& history,
                       const Vec3& reference, WallLoad& load);
   void addPairForces(double dt_history);
-  void packRecord(std::size_t body);
   void rebuildNeighbors();
 
   Model model_;

@@ -46,6 +46,13 @@ struct SweepContext {
 IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
 IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
 
+// The records of the contact loop for body i (its position, radius, velocity, mobility; spin).
+inline void packRecords(const BodyStore& b, std::size_t i, double mobility, KinematicRecord& kin, SpinRecord& spin) {
+  const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
+  kin = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility};
+  spin = {w.x, w.y, w.z, 0.0};
+}
+
 // The same test for one body.
 inline std::uint16_t screenWalls(const WallScreen& walls, const Vec3& x, double radius) {
   std::uint16_t near = 0;
