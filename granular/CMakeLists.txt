@@ -2,6 +2,7 @@
 add_library(triax_granular
   src/BodyStore.cpp
   src/Model.cpp
+  src/Membrane.cpp
   src/NeighborList.cpp
   src/Simulation.cpp
   src/ReferenceSimulation.cpp

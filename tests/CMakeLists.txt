@@ -20,6 +20,7 @@ triax_test_executable(triax_tests_physics
   granular/test_threads.cpp
   granular/test_dashpot.cpp
   granular/test_integration.cpp
+  granular/test_membrane.cpp
 )
 triax_test_executable(triax_tests_io
   granular/test_config.cpp

@@ -32,6 +32,7 @@ void BodyStore::add(const SphereSpec& s) {
   fixed.push_back(s.fixed ? 1 : 0);
   rotates.push_back(s.rotates ? 1 : 0);
   group.push_back(s.group);
+  touches_walls.push_back(s.touches_walls ? 1 : 0);
   wrench.push_back({});
 }
 
@@ -49,6 +50,7 @@ void BodyStore::permute(std::span<const std::uint32_t> order) {
   applyOrder(fixed, order);
   applyOrder(rotates, order);
   applyOrder(group, order);
+  applyOrder(touches_walls, order);
   applyOrder(wrench, order);
 }
 
@@ -61,7 +63,7 @@ void BodyStore::checkUniqueIds() const {
 
 SphereSpec BodyStore::spec(std::size_t i) const {
   return {id[i], position[i], radius[i], density[i], velocity[i], angular_velocity[i],
-          fixed[i] != 0, rotates[i] != 0, group[i]};
+          fixed[i] != 0, rotates[i] != 0, group[i], touches_walls[i] != 0};
 }
 
 }  // namespace triax

@@ -59,6 +59,7 @@ void ReferenceSimulation::computeForces(double dt_history) {
       touching_.push_back(key);
     }
   for (std::size_t i = 0; i < n; ++i) {
+    if (!b.touches_walls[i]) continue;
     auto wall = [&](bool touches, const Touch& t, std::size_t w) {
       const auto key = std::make_pair(w, b.id[i]);
       if (!touches) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 #include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/Error.hpp"
@@ -70,11 +71,58 @@ void Simulation::setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& ve
 void Simulation::advance(std::int64_t steps) {
   for (std::int64_t s = 0; s < steps; ++s) {
     for (auto& p : planes_) p.point += model_.dt * p.velocity;
+    for (std::size_t k = 0; k < carried_by_.size(); ++k)
+      if (carried_by_[k] >= 0) bodies_.velocity[node_index_[k]] = planes_[carried_by_[k]].velocity;
     updateBodies(true, model_.dt);
     time_ = static_cast<double>(step_ + 1) * model_.dt;
     ++step_;
     addPairForces(model_.dt);
+    addMembraneForces();
   }
+}
+
+void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
+  if (membrane_.nodeCount() > 0) throw InputError("the simulation already has a membrane");
+  if (carried_by.size() != membrane.nodeCount())
+    throw InputError("setMembrane: one carrying plane (or -1) is needed per membrane node");
+  std::unordered_map<std::int64_t, std::size_t> index_of_id;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) index_of_id[bodies_.id[i]] = i;
+  std::vector<std::size_t> index(membrane.nodeCount());
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    const std::int64_t id = membrane.nodeIds()[k];
+    const auto found = index_of_id.find(id);
+    if (found == index_of_id.end()) throw InputError("membrane node " + std::to_string(id) + " is not a body");
+    index[k] = found->second;
+    const int plane = carried_by[k];
+    if (plane < -1 || plane >= static_cast<int>(planes_.size()))
+      throw InputError("membrane node " + std::to_string(id) + ": no plane " + std::to_string(plane));
+    if (plane >= 0 && !bodies_.fixed[index[k]])
+      throw InputError("membrane node " + std::to_string(id) + " is carried by a plane, so it must be fixed");
+  }
+  membrane_ = std::move(membrane);
+  node_index_ = std::move(index);
+  carried_by_ = std::move(carried_by);
+  node_x_.resize(node_index_.size());
+  node_f_.resize(node_index_.size());
+  addMembraneForces();
+}
+
+void Simulation::addMembraneForces() {
+  if (node_index_.empty()) return;
+  const auto t0 = Clock::now();
+  for (std::size_t k = 0; k < node_index_.size(); ++k) node_x_[k] = bodies_.position[node_index_[k]];
+  membrane_.calcForces(node_x_, node_f_, threads_);
+  for (std::size_t k = 0; k < node_index_.size(); ++k) bodies_.wrench[node_index_[k]].force += node_f_[k];
+  // What acts on a carried node acts on its plane (torque about the plane's point), in membrane order.
+  for (std::size_t k = 0; k < node_index_.size(); ++k) {
+    if (carried_by_[k] < 0) continue;
+    const std::size_t i = node_index_[k];
+    const PlaneWall& plane = planes_[carried_by_[k]];
+    WallLoad& load = plane_loads_[carried_by_[k]];
+    load.force += bodies_.wrench[i].force;
+    load.torque += cross(bodies_.position[i] - plane.point, bodies_.wrench[i].force);
+  }
+  times_.membrane += secondsSince(t0);
 }
 
 void Simulation::rebuildNeighbors() {
@@ -83,6 +131,11 @@ void Simulation::rebuildNeighbors() {
   applyOrder(cylinder_history_, order);
   applyOrder(wall_touch_, order);
   applyOrder(mobility_, order);
+  if (!node_index_.empty()) {
+    std::vector<std::size_t> new_index(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
+    for (auto& i : node_index_) i = new_index[i];
+  }
 }
 
 
@@ -167,7 +220,7 @@ void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_his
   // The sweep marked the walls each body may touch (near_); the law runs only there, and the
   // history of a wall a body has left is cleared.
   for (std::size_t i = begin; i < end; ++i) {
-    const std::uint16_t near = near_[i];
+    const std::uint16_t near = b.touches_walls[i] ? near_[i] : 0;
     if ((near | wall_touch_[i]) == 0) continue;
     const SphereKinematics ki = kinematics(b, i);
     for (std::size_t w = 0; w < planes_.size(); ++w) {
@@ -248,6 +301,7 @@ double Simulation::calcElasticEnergy() const {
       e += contactElasticEnergy(law, t.input.overlap, list_.history(k));
   }
   for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!b.touches_walls[i]) continue;
     const SphereKinematics ki = kinematics(b, i);
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       Touch t;

@@ -7,7 +7,8 @@
 //   - a free grain: translates and rotates under its forces;
 //   - a non-rotating body (inverse inertia 0): translates, its spin never changes (membrane nodes);
 //   - a fixed body (inverse mass and inverse inertia 0): keeps the velocity and spin it was given
-//     and moves with them; forces on it are still summed (so they can be read).
+//     and moves with them; forces on it are still summed (so they can be read). Whoever drives it
+//     (a platen carrying membrane nodes) sets its velocity.
 // Velocities are the leap-frog half-step values v(t - dt/2); positions and forces are at t.
 // Forces and torques of a body sit in one 64-byte record (Wrench), so a vector contact loop
 // adds a pair's contribution with one load and one store.
@@ -39,6 +40,7 @@ struct SphereSpec {
   bool fixed = false;     // kinematic: not accelerated by forces
   bool rotates = true;    // false: spin stays as given (membrane nodes)
   std::int32_t group = -1;  // bodies of one non-negative group never touch (one membrane's nodes)
+  bool touches_walls = true;  // false: walls ignore the body (membrane nodes lie outside the platens)
 };
 
 // values reordered so that new index k holds what was at old index order[k].
@@ -64,6 +66,7 @@ class BodyStore {
   std::vector<std::uint8_t> fixed;
   std::vector<std::uint8_t> rotates;
   std::vector<std::int32_t> group;  // exclusion group, -1 for none
+  std::vector<std::uint8_t> touches_walls;
   std::vector<Wrench> wrench;  // contact forces at the current positions
 
   std::size_t size() const { return id.size(); }

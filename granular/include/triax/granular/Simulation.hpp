@@ -7,7 +7,9 @@
 //   2. one pass over the bodies: integrate each (Integrator.hpp) to v(t + dt/2), x(t + dt),
 //      then compute its wall contacts there and pack the records the contact loop reads;
 //   3. rebuild the neighbour list if any body moved more than skin/2 since the last build;
-//   4. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2).
+//   4. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2);
+//   5. add the membrane's spring and pressure forces at x(t + dt), and put what acts on the nodes
+//      carried by a plane into that plane's load.
 // Every contact advances its tangential displacement by v_t dt. The constructor computes the
 // first forces, with no tangential increment.
 //
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include "triax/granular/BodyStore.hpp"
+#include "triax/granular/Membrane.hpp"
 #include "triax/granular/Model.hpp"
 #include "triax/granular/NeighborList.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
@@ -34,7 +37,8 @@ struct PhaseTimes {
   double bodies = 0.0;    // integration, wall contacts, packing of the records
   double neighbor = 0.0;  // neighbour-list rebuilds
   double pairs = 0.0;     // grain-grain contacts
-  double total() const { return bodies + neighbor + pairs; }
+  double membrane = 0.0;  // membrane springs and pressure
+  double total() const { return bodies + neighbor + pairs + membrane; }
 };
 
 // Which grain-grain contact loop runs: the AVX-512 one where the CPU has it (Auto), or the
@@ -62,7 +66,16 @@ class Simulation {
   const std::vector<PlaneWall>& planes() const { return planes_; }
   void setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& velocity);
 
-  // What the grains put on each wall at the last force pass.
+  // The membrane, whose nodes are bodies of this simulation (found by id). carried_by[k] is the
+  // plane that carries node k (-1: none): the node must be a fixed body; it moves with the
+  // plane's velocity, and every force on it (contacts, springs, pressure) goes to the plane's
+  // load. Adds the membrane's forces of the current state at once. Set once.
+  void setMembrane(Membrane membrane, std::vector<int> carried_by);
+  const Membrane& membrane() const { return membrane_; }
+  // Body index of each membrane node (changes when the bodies are re-sorted).
+  const std::vector<std::size_t>& membraneNodeIndex() const { return node_index_; }
+
+  // What the grains put on each wall at the last force pass (with the membrane nodes it carries).
   const std::vector<WallLoad>& planeLoads() const { return plane_loads_; }
   const WallLoad& cylinderLoad() const { return cylinder_load_; }
 
@@ -91,6 +104,7 @@ class Simulation {
   void addWallContact(std::size_t body, const Touch& touch, double dt_history, Vec3& history,
                       const Vec3& reference, WallLoad& load);
   void addPairForces(double dt_history);
+  void addMembraneForces();
   void rebuildNeighbors();
 
   Model model_;
@@ -112,6 +126,10 @@ class Simulation {
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<WallLoad> plane_loads_;
   WallLoad cylinder_load_;
+  Membrane membrane_;
+  std::vector<std::size_t> node_index_;  // per membrane node: its body index
+  std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
+  std::vector<Vec3> node_x_, node_f_;    // gathered positions and membrane forces, membrane order
   PhaseTimes times_;
 };
 

@@ -1,0 +1,220 @@
+#include "triax/granular/Membrane.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <utility>
+
+#include "triax/granular/Error.hpp"
+
+namespace triax {
+namespace {
+
+// CSR of per-node lists from (node, value) pairs, each list in ascending value order.
+void buildCsr(std::size_t nodes, std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs,
+              std::vector<std::uint32_t>& begin, std::vector<std::uint32_t>& values) {
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  begin.assign(nodes + 1, 0);
+  for (const auto& p : pairs) ++begin[p.first + 1];
+  for (std::size_t k = 0; k < nodes; ++k) begin[k + 1] += begin[k];
+  values.resize(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) values[k] = pairs[k].second;
+}
+
+// A third of the pressure force on triangle (a, b, c): -sigma_c (b - a) x (c - a) / 6.
+inline Vec3 cornerPressureForce(double pressure, const Vec3& a, const Vec3& b, const Vec3& c) {
+  return (-pressure / 6.0) * cross(b - a, c - a);
+}
+
+}  // namespace
+
+void MembraneParams::validate() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw InputError(std::string("membrane ") + name + " must be positive and finite, got " + std::to_string(v));
+  };
+  positive(node_diameter, "node_diameter");
+  positive(node_density, "node_density");
+  positive(spacing, "spacing");
+  positive(spring_stiffness, "spring_stiffness");
+  if (!(rest_length >= 0.0) || !std::isfinite(rest_length))
+    throw InputError("membrane rest_length must be zero or positive, got " + std::to_string(rest_length));
+  if (!(pressure >= 0.0) || !std::isfinite(pressure))
+    throw InputError("membrane pressure must be zero or positive, got " + std::to_string(pressure));
+}
+
+Membrane::Membrane(MembraneParams params, std::vector<std::int64_t> node_ids, std::vector<Triangle> triangles)
+    : params_(params), node_ids_(std::move(node_ids)), triangles_(std::move(triangles)) {
+  params_.validate();
+  const std::size_t n = node_ids_.size();
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges, corners;
+  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+    const Triangle& tri = triangles_[t];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = tri[k], b = tri[(k + 1) % 3];
+      if (a >= n || b >= n || a == b)
+        throw InputError("membrane triangle " + std::to_string(t) + " has an invalid corner");
+      edges.emplace_back(a, b);
+      edges.emplace_back(b, a);
+      corners.emplace_back(a, static_cast<std::uint32_t>(t));
+    }
+  }
+  buildCsr(n, std::move(edges), neighbour_begin_, neighbour_);
+  buildCsr(n, std::move(corners), triangle_begin_, triangle_of_node_);
+  spring_count_ = neighbour_.size() / 2;
+}
+
+std::span<const std::uint32_t> Membrane::neighbours(std::size_t k) const {
+  return {neighbour_.data() + neighbour_begin_[k], neighbour_.data() + neighbour_begin_[k + 1]};
+}
+
+void Membrane::calcForces(std::span<const Vec3> x, std::span<Vec3> force, int threads) const {
+  const double ks = params_.spring_stiffness, rest = params_.rest_length, pressure = params_.pressure;
+  const std::int64_t n = static_cast<std::int64_t>(nodeCount());
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec3 f;
+    const Vec3 xi = x[i];
+    for (std::uint32_t k = neighbour_begin_[i]; k < neighbour_begin_[i + 1]; ++k) {
+      const Vec3 d = x[neighbour_[k]] - xi;
+      const double scale = rest > 0.0 ? 1.0 - rest / norm(d) : 1.0;
+      f += (ks * scale) * d;
+    }
+    for (std::uint32_t k = triangle_begin_[i]; k < triangle_begin_[i + 1]; ++k) {
+      const Triangle& t = triangles_[triangle_of_node_[k]];
+      f += cornerPressureForce(pressure, x[t[0]], x[t[1]], x[t[2]]);
+    }
+    force[i] = f;
+  }
+}
+
+double Membrane::calcSpringEnergy(std::span<const Vec3> x) const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < nodeCount(); ++i)
+    for (const std::uint32_t j : neighbours(i))
+      if (j > i) {
+        const double stretch = norm(x[j] - x[i]) - params_.rest_length;
+        e += 0.5 * params_.spring_stiffness * stretch * stretch;
+      }
+  return e;
+}
+
+CylindricalMembrane makeCylindricalMembrane(const MembraneParams& params, double sample_radius, double z_bottom,
+                                            double z_top, double axis_x, double axis_y, std::int64_t first_id,
+                                            std::int32_t group) {
+  params.validate();
+  if (!(sample_radius > 0.0)) throw InputError("membrane: the sample radius must be positive");
+  if (!(z_top > z_bottom)) throw InputError("membrane: the top must lie above the bottom");
+  CylindricalMembrane out;
+  out.node_radius = sample_radius + 0.5 * params.node_diameter;
+  const double circumference = 2.0 * std::numbers::pi * out.node_radius;
+  out.nodes_per_ring = std::max(3, static_cast<int>(std::lround(circumference / params.spacing)));
+  // The chord between ring neighbours sets the lattice spacing actually used.
+  const double chord = 2.0 * out.node_radius * std::sin(std::numbers::pi / out.nodes_per_ring);
+  const double ring_gap = chord * std::sqrt(3.0) / 2.0;
+  out.rings = std::max(2, static_cast<int>(std::lround((z_top - z_bottom) / ring_gap)) + 1);
+  const double dz = (z_top - z_bottom) / (out.rings - 1);
+  const int m = out.nodes_per_ring;
+
+  std::vector<std::int64_t> ids;
+  for (int r = 0; r < out.rings; ++r)
+    for (int k = 0; k < m; ++k) {
+      const double angle = 2.0 * std::numbers::pi * (k + 0.5 * (r % 2)) / m;
+      SphereSpec s;
+      s.id = first_id + static_cast<std::int64_t>(ids.size());
+      s.position = {axis_x + out.node_radius * std::cos(angle), axis_y + out.node_radius * std::sin(angle),
+                    r == out.rings - 1 ? z_top : z_bottom + r * dz};
+      s.radius = 0.5 * params.node_diameter;
+      s.density = params.node_density;
+      s.rotates = false;
+      s.group = group;
+      s.touches_walls = false;
+      out.nodes.push_back(s);
+      ids.push_back(s.id);
+    }
+
+  // Node k of ring r sits at 2k + (r % 2) half-spacings around the ring. Between rings r and r+1:
+  // a triangle on each lower edge, pointing up, and one on each upper edge, pointing down.
+  auto node = [m](int r, int k) { return static_cast<std::uint32_t>(r * m + ((k % m) + m) % m); };
+  std::vector<Triangle> triangles;
+  for (int r = 0; r + 1 < out.rings; ++r) {
+    const int up_shift = r % 2;        // upper node above lower edge (k, k+1): k + up_shift
+    const int down_shift = 1 - r % 2;  // lower node below upper edge (k, k+1): k + down_shift
+    for (int k = 0; k < m; ++k) {
+      triangles.push_back({node(r, k), node(r, k + 1), node(r + 1, k + up_shift)});
+      triangles.push_back({node(r, k + down_shift), node(r + 1, k + 1), node(r + 1, k)});
+    }
+  }
+  out.membrane = Membrane(params, std::move(ids), std::move(triangles));
+  return out;
+}
+
+std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies, std::span<const std::size_t> grains,
+                               std::span<const std::size_t> node_index, double axis_x, double axis_y) {
+  const std::size_t n = membrane.nodeCount();
+  if (n == 0) return 0;
+  struct Cyl {
+    double angle, z, rho;
+  };
+  auto cylindrical = [&](const Vec3& p) {
+    const double dx = p.x - axis_x, dy = p.y - axis_y;
+    return Cyl{std::atan2(dy, dx), p.z, std::hypot(dx, dy)};
+  };
+  std::vector<Cyl> node(n);
+  double rho_sum = 0.0, z_min = 1e300, z_max = -1e300, edge = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    node[k] = cylindrical(bodies.position[node_index[k]]);
+    rho_sum += node[k].rho;
+    z_min = std::min(z_min, node[k].z);
+    z_max = std::max(z_max, node[k].z);
+    for (const std::uint32_t j : membrane.neighbours(k))
+      edge = std::max(edge, norm(bodies.position[node_index[j]] - bodies.position[node_index[k]]));
+  }
+  // Bins in (arc length on the mean radius, height) at least one longest edge wide: a point of
+  // the surface has a corner of its triangle within one edge, so a 3 x 3 search finds a node.
+  const double rho_mean = rho_sum / static_cast<double>(n);
+  const double two_pi = 2.0 * std::numbers::pi;
+  const int bins_around = std::max(1, static_cast<int>(two_pi * rho_mean / std::max(edge, 1e-12)));
+  const int bins_high = std::max(1, static_cast<int>((z_max - z_min) / std::max(edge, 1e-12)));
+  auto bin_around = [&](double angle) {
+    return std::min(bins_around - 1, static_cast<int>((angle + std::numbers::pi) / two_pi * bins_around));
+  };
+  auto bin_high = [&](double z) {
+    return std::clamp(static_cast<int>((z - z_min) / (z_max - z_min) * bins_high), 0, bins_high - 1);
+  };
+  std::vector<std::vector<std::uint32_t>> bins(static_cast<std::size_t>(bins_around) * bins_high);
+  for (std::size_t k = 0; k < n; ++k)
+    bins[bin_high(node[k].z) * bins_around + bin_around(node[k].angle)].push_back(static_cast<std::uint32_t>(k));
+
+  std::size_t outside = 0;
+  for (const std::size_t g : grains) {
+    const Cyl p = cylindrical(bodies.position[g]);
+    if (p.z < z_min || p.z > z_max) {
+      ++outside;
+      continue;
+    }
+    const int ba = bin_around(p.angle), bh = bin_high(p.z);
+    double best = 1e300, rho_nearest = 0.0;
+    for (int dh = -1; dh <= 1; ++dh) {
+      if (bh + dh < 0 || bh + dh >= bins_high) continue;
+      for (int da = -1; da <= 1; ++da) {
+        const int a = ((ba + da) % bins_around + bins_around) % bins_around;
+        for (const std::uint32_t k : bins[(bh + dh) * bins_around + a]) {
+          double dangle = std::remainder(node[k].angle - p.angle, two_pi);
+          const double arc = dangle * rho_mean, dz = node[k].z - p.z;
+          const double d2 = arc * arc + dz * dz;
+          if (d2 < best) {
+            best = d2;
+            rho_nearest = node[k].rho;
+          }
+        }
+      }
+    }
+    if (p.rho > rho_nearest) ++outside;
+  }
+  return outside;
+}
+
+}  // namespace triax
