@@ -11,14 +11,15 @@ add_library(triax_granular
   src/IntegrationPortable.cpp
   src/IntegrationAvx512.cpp
   src/Config.cpp
+  src/ConfigTable.cpp
   src/ParticleCsv.cpp
   src/PackingFile.cpp
   src/AtomicFile.cpp
 )
 target_include_directories(triax_granular PUBLIC include)
 target_link_libraries(triax_granular
-  PUBLIC OpenMP::OpenMP_CXX
-  PRIVATE tomlplusplus::tomlplusplus triax_warnings)
+  PUBLIC OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus  # ConfigTable.hpp is public
+  PRIVATE triax_warnings)
 
 # Only the *Avx512 files are built for AVX-512; they run only where the CPU reports it (runtime
 # check). The two integration sweeps must do identical arithmetic: no contraction into FMAs.

@@ -1,4 +1,5 @@
-// triax bench: the reference workload of docs/performance.md, timed by phase.
+// triax bench: the reference workload of docs/performance.md, timed by phase; or a prepared
+// sample's test step, with and without its membrane.
 #include <omp.h>
 
 #include <algorithm>
@@ -11,6 +12,8 @@
 #include "triax/granular/Error.hpp"
 #include "triax/granular/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
+#include "triax/scenarios/Preparation.hpp"
+#include "triax/scenarios/SampleFiles.hpp"
 
 namespace triax::cli {
 namespace {
@@ -41,11 +44,51 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
               sim.pairContactCount(), sim.calcKineticEnergy(), sim.planeLoads().at(1).force.z);
 }
 
+// The cost of the membrane in a test step: the prepared sample with its membrane and the top
+// platen moving down at 10 mm/s, against the same grains held by the preparation's rigid cylinder.
+void runSample(const std::string& dir, std::int64_t steps, int threads, PairKernel kernel) {
+  const SampleFolder folder = readSampleFolder(dir);
+  const PreparedSample& sample = folder.sample;
+  const Vec3 platen_velocity{0.0, 0.0, -0.01};
+  // Untimed first: the membrane's hand-over from the cylinder (its light nodes settle on the
+  // grains) is not what a test step costs.
+  const std::int64_t warm_up = 2000;
+  auto time = [&](Simulation& sim, const char* what) {
+    sim.advance(warm_up);
+    sim.resetPhaseTimes();
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.advance(steps);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const PhaseTimes& p = sim.phaseTimes();
+    const double total = std::max(p.total(), 1e-30);
+    std::printf("  %s: %zu bodies, %.1f steps/s (%.3f ms a step); split: contacts %.1f %%, bodies %.1f %%, "
+                "neighbour list %.1f %%, membrane springs and pressure %.1f %%\n",
+                what, sim.bodies().size(), static_cast<double>(steps) / seconds, 1e3 * seconds / static_cast<double>(steps),
+                100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total, 100 * p.membrane / total);
+    return seconds;
+  };
+  std::printf("threads %d, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n", threads,
+              dir.c_str(), sample.grains.size(), static_cast<long long>(steps), static_cast<long long>(warm_up));
+
+  MembraneSystem m = withMembrane(sample);
+  m.model.planes[1].velocity = platen_velocity;
+  Simulation with(m.model, std::move(m.bodies), threads, kernel);
+  with.setMembrane(m.membrane, m.carried_by);
+  const double t_with = time(with, "with the membrane");
+
+  Model rigid = m.model;
+  rigid.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, sample.radius()};
+  Simulation without(rigid, sample.grains, threads, kernel);
+  const double t_without = time(without, "rigid cylinder  ");
+  std::printf("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
+              with.membrane().nodeCount(), 100.0 * (t_with - t_without) / t_with);
+}
+
 }  // namespace
 
 Runner addBenchCommand(CLI::App& app) {
   struct Options {
-    std::string packing;
+    std::string packing, sample;
     std::int64_t steps = 10000;
     std::vector<int> threads;
     std::string kernel = "auto";
@@ -53,7 +96,11 @@ Runner addBenchCommand(CLI::App& app) {
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
       "bench", "Time the reference workload: a packing in its cylinder, top plane moving down at 0.01 m/s");
-  cmd->add_option("--packing", o->packing, "Packing file (tests/data/packing-27000.txt)")->required();
+  auto* packing_option = cmd->add_option("--packing", o->packing, "Packing file (tests/data/packing-27000.txt)");
+  auto* sample_option = cmd->add_option("--sample", o->sample,
+                                 "Instead: a prepared sample folder; times a test step with and without the membrane");
+  packing_option->excludes(sample_option);
+  sample_option->excludes(packing_option);
   cmd->add_option("--steps", o->steps, "Time steps to run (default 10000)");
   cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
   cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
@@ -65,6 +112,11 @@ Runner addBenchCommand(CLI::App& app) {
     for (int t : threads)
       if (t < 1) throw InputError("--threads must be at least 1");
     const PairKernel kernel = parsePairKernel(o->kernel);
+    if (!o->sample.empty()) {
+      for (int t : threads) runSample(o->sample, o->steps, t, kernel);
+      return 0;
+    }
+    if (o->packing.empty()) throw InputError("give --packing FILE or --sample DIR");
     const Packing packing = readPacking(o->packing);
     for (int t : threads) runOnce(packing, o->steps, t, kernel);
     return 0;

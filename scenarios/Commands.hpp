@@ -15,5 +15,6 @@ PairKernel parsePairKernel(const std::string& name);
 
 Runner addSimCommand(CLI::App& app);
 Runner addBenchCommand(CLI::App& app);
+Runner addPrepareCommand(CLI::App& app);
 
 }  // namespace triax::cli

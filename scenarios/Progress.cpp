@@ -17,10 +17,16 @@ void Progress::update(std::int64_t done, const std::string& extra) {
   last_ = now;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
-  const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
-  std::fprintf(stderr, "%sstep %lld/%lld  %.0f steps/s  %.0f s left%s%s%s", terminal_ ? "\r" : "",
-               static_cast<long long>(done), static_cast<long long>(total_), rate, left, extra.empty() ? "" : "  ",
-               extra.c_str(), terminal_ ? "   " : "\n");
+  char how_far[96];
+  if (total_ > 0) {
+    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
+    std::snprintf(how_far, sizeof how_far, "step %lld/%lld  %.0f steps/s  %.0f s left", static_cast<long long>(done),
+                  static_cast<long long>(total_), rate, left);
+  } else {
+    std::snprintf(how_far, sizeof how_far, "step %lld  %.0f steps/s", static_cast<long long>(done), rate);
+  }
+  std::fprintf(stderr, "%s%s%s%s%s", terminal_ ? "\r" : "", how_far, extra.empty() ? "" : "  ", extra.c_str(),
+               terminal_ ? "   " : "\n");
   std::fflush(stderr);
 }
 

@@ -8,6 +8,7 @@ namespace triax::cli {
 
 class Progress {
  public:
+  // total_steps <= 0: not known in advance (no time left is shown).
   Progress(std::int64_t total_steps, bool quiet);
   // Prints at most about once a second; extra is appended (e.g. "strain 1.2 %").
   void update(std::int64_t steps_done, const std::string& extra = {});

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   };
   add(triax::cli::addSimCommand);
   add(triax::cli::addBenchCommand);
+  add(triax::cli::addPrepareCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

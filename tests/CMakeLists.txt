@@ -30,3 +30,13 @@ triax_test_executable(triax_tests_io
 # The command line, end to end.
 add_test(NAME cli_sim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sim.sh $<TARGET_FILE:triax>
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+# The scenarios' building blocks: preparation, sample files.
+triax_test_executable(triax_tests_scenarios
+  scenarios/test_placement.cpp
+  scenarios/test_prepare_config.cpp
+  scenarios/test_preparation.cpp
+)
+target_link_libraries(triax_tests_scenarios PRIVATE triax_scenarios)
+add_test(NAME cli_prepare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_prepare.sh $<TARGET_FILE:triax>
+         ${PROJECT_SOURCE_DIR}/scenarios/configs)

@@ -1,98 +1,9 @@
 #include "triax/granular/Config.hpp"
 
-#include <cmath>
-#include <fstream>
-#include <set>
-#include <sstream>
-#include <toml++/toml.h>
-
-#include "triax/granular/Error.hpp"
+#include "triax/granular/ConfigTable.hpp"
 
 namespace triax {
 namespace {
-
-// Reads the keys of one table, remembering which were read, so the rest can be rejected.
-class TableReader {
- public:
-  TableReader(const toml::table* table, std::string where, std::string source)
-      : table_(table), where_(std::move(where)), source_(std::move(source)) {}
-
-  double number(const char* key, double fallback) {
-    const toml::node* n = find(key);
-    if (!n) return fallback;
-    if (auto v = n->value_exact<double>()) return check(*v, key);
-    if (auto v = n->value_exact<std::int64_t>()) return check(static_cast<double>(*v), key);
-    throw fail(key, "expected a number");
-  }
-  std::int64_t integer(const char* key, std::int64_t fallback) {
-    const toml::node* n = find(key);
-    if (!n) return fallback;
-    if (auto v = n->value_exact<std::int64_t>()) return *v;
-    throw fail(key, "expected an integer");
-  }
-  std::string text(const char* key, std::string fallback) {
-    const toml::node* n = find(key);
-    if (!n) return fallback;
-    if (auto v = n->value_exact<std::string>()) return *v;
-    throw fail(key, "expected a string");
-  }
-  Vec3 vector(const char* key, Vec3 fallback) {
-    const toml::node* n = find(key);
-    if (!n) return fallback;
-    const toml::array* a = n->as_array();
-    if (!a || a->size() != 3) throw fail(key, "expected an array of three numbers");
-    double c[3];
-    for (std::size_t k = 0; k < 3; ++k) {
-      const toml::node& e = *a->get(k);
-      if (auto v = e.value_exact<double>()) c[k] = check(*v, key);
-      else if (auto w = e.value_exact<std::int64_t>()) c[k] = static_cast<double>(*w);
-      else throw fail(key, "expected an array of three numbers");
-    }
-    return {c[0], c[1], c[2]};
-  }
-  bool has(const char* key) const { return table_ && table_->contains(key); }
-
-  // Rejects every key that was not read.
-  void finish() const {
-    if (!table_) return;
-    for (const auto& [key, node] : *table_)
-      if (!used_.count(std::string(key.str())))
-        throw InputError(source_ + ": unknown key '" + name(std::string(key.str())) + "'");
-  }
-
-  InputError fail(const std::string& key, const std::string& what) const {
-    return InputError(source_ + ": key '" + name(key) + "': " + what);
-  }
-
- private:
-  const toml::node* find(const char* key) {
-    used_.insert(key);
-    return table_ ? table_->get(key) : nullptr;
-  }
-  double check(double v, const char* key) const {
-    if (!std::isfinite(v)) throw fail(key, "must be finite");
-    return v;
-  }
-  std::string name(const std::string& key) const { return where_.empty() ? key : where_ + "." + key; }
-
-  const toml::table* table_;
-  std::string where_, source_;
-  std::set<std::string> used_;
-};
-
-TangentialDamping parseDamping(const std::string& s, const TableReader& r) {
-  if (s == "implicit-network") return TangentialDamping::ImplicitNetwork;
-  if (s == "implicit-pair") return TangentialDamping::ImplicitPair;
-  if (s == "explicit") return TangentialDamping::Explicit;
-  throw r.fail("tangential_damping", "must be \"implicit-network\", \"implicit-pair\" or \"explicit\", got \"" + s + "\"");
-}
-
-const toml::table* subTable(const toml::table& root, const char* key, const std::string& source) {
-  const toml::node* n = root.get(key);
-  if (!n) return nullptr;
-  if (!n->is_table()) throw InputError(source + ": '" + key + "' must be a table");
-  return n->as_table();
-}
 
 Vec3 unitOrFail(const Vec3& v, TableReader& r, const char* key) {
   const double len = norm(v);
@@ -103,19 +14,8 @@ Vec3 unitOrFail(const Vec3& v, TableReader& r, const char* key) {
 RunConfig parse(const toml::table& root, const std::string& source) {
   RunConfig c;
   Model& m = c.model;
-  static const std::set<std::string> known{"contact", "particles", "time", "gravity", "neighbor", "plane", "cylinder"};
-  for (const auto& [key, node] : root)
-    if (!known.count(std::string(key.str())))
-      throw InputError(source + ": unknown key '" + std::string(key.str()) + "'");
-
-  TableReader contact(subTable(root, "contact", source), "contact", source);
-  m.contact.kn = contact.number("kn", m.contact.kn);
-  m.contact.gamma_n = contact.number("gamma_n", m.contact.gamma_n);
-  m.contact.kt = contact.number("kt", m.contact.kt);
-  m.contact.gamma_t = contact.number("gamma_t", m.contact.gamma_t);
-  m.contact.mu = contact.number("mu", m.contact.mu);
-  m.tangential_damping = parseDamping(contact.text("tangential_damping", "implicit-network"), contact);
-  contact.finish();
+  rejectUnknownKeys(root, {"contact", "particles", "time", "gravity", "neighbor", "plane", "cylinder"}, source);
+  readContactTable(root, source, m);
 
   TableReader particles(subTable(root, "particles", source), "particles", source);
   c.density = particles.number("density", c.density);
@@ -132,9 +32,7 @@ RunConfig parse(const toml::table& root, const std::string& source) {
   m.gravity = gravity.vector("g", m.gravity);
   gravity.finish();
 
-  TableReader neighbor(subTable(root, "neighbor", source), "neighbor", source);
-  m.skin = neighbor.number("skin", m.skin);
-  neighbor.finish();
+  readNeighborTable(root, source, m);
 
   if (const toml::node* planes = root.get("plane")) {
     const toml::array* list = planes->as_array();
@@ -174,21 +72,9 @@ RunConfig parse(const toml::table& root, const std::string& source) {
 }  // namespace
 
 RunConfig readConfigText(const std::string& text, const std::string& source_name) {
-  try {
-    return parse(toml::parse(text, source_name), source_name);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream msg;
-    msg << source_name << ":" << e.source().begin.line << ": " << e.description();
-    throw InputError(msg.str());
-  }
+  return parse(parseTomlText(text, source_name), source_name);
 }
 
-RunConfig readConfigFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot read config file '" + path + "'");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return readConfigText(buffer.str(), path);
-}
+RunConfig readConfigFile(const std::string& path) { return parse(parseTomlFile(path), path); }
 
 }  // namespace triax

@@ -281,6 +281,15 @@ std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs
   return pairs;
 }
 
+void Simulation::scaleVelocities(double factor) {
+  BodyStore& b = bodies_;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (b.fixed[i]) continue;
+    b.velocity[i] = factor * b.velocity[i];
+    b.angular_velocity[i] = factor * b.angular_velocity[i];
+  }
+}
+
 double Simulation::calcKineticEnergy() const {
   const BodyStore& b = bodies_;
   double e = 0.0;

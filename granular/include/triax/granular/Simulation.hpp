@@ -62,6 +62,10 @@ class Simulation {
   PairKernel setPairKernel(PairKernel kernel);
   PairKernel pairKernel() const { return kernel_; }
 
+  // Multiplies the velocity and spin of every body that is not fixed by `factor` (a background
+  // drag applied between steps, as the sample preparation uses to come to rest).
+  void scaleVelocities(double factor);
+
   // Current wall positions and velocities (a plane's normal is fixed by the model).
   const std::vector<PlaneWall>& planes() const { return planes_; }
   void setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& velocity);

@@ -1,0 +1,84 @@
+#pragma once
+// The paper's sample preparation (docs/model.md, "Sample preparation"):
+//   1. grains with Gaussian diameters placed at random in a solid cylinder of diameter D and
+//      height h = height_factor * H, between the fixed bottom platen (z = 0) and the upper
+//      platen (z = h), which cannot tilt;
+//   2. grains and upper platen given v = -v0 z / h, so that they all meet at once; no gravity;
+//      friction off;
+//   3. the upper platen is a free body of mass platen_mass (vertical motion only, leap-frog);
+//      the stabilising force F_s pushes it down from the first check (every check_every steps)
+//      at which the grains' mean push on it over the last check_every steps reaches F_s (the
+//      sample's inner pressure can carry it);
+//   4. once jammed (a check with F_s on at which the grains have quench_from_coordination
+//      contacts each on average), windows of check_every steps alternate: in a quench window,
+//      every step at which the bodies' power (sum of F.v, platen included) is negative sets all
+//      velocities to zero (they were going uphill); a free window runs the paper's dynamics
+//      from there. Beyond the paper, whose contact damping leaves a dense frictionless sample
+//      ringing and creeping for a million steps (docs/model.md); quench = false: none;
+//   5. the run ends at the end of the first free window with F_s on, the mean kinetic energy
+//      per grain below kinetic_energy_per_grain and the platen slower than platen_speed.
+// Then the membrane replaces the cylinder and friction is switched on (withMembrane).
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "triax/granular/BodyStore.hpp"
+#include "triax/granular/Membrane.hpp"
+#include "triax/granular/Model.hpp"
+#include "triax/scenarios/PrepareConfig.hpp"
+
+namespace triax {
+
+struct PreparedSample {
+  PrepareConfig config;
+  BodyStore grains;          // ids 0 .. count-1, in id order; velocities are the final ones
+  double bottom_z = 0.0;     // the bottom platen's plane [m]
+  double top_z = 0.0;        // the upper platen's plane [m]
+  double radius() const { return config.radius(); }
+};
+
+// What the preparation did, for the report.
+struct PreparationReport {
+  std::int64_t steps = 0;
+  std::int64_t stabilised_at_step = -1;  // the step at which F_s was switched on
+  std::int64_t quench_from_step = -1;    // the step from which quench windows ran
+  double seconds = 0.0;                  // wall time of the dynamics
+  double initial_height = 0.0;           // h [m]
+  double height = 0.0;                   // prepared height (top_z - bottom_z) [m]
+  double solid_fraction = 0.0;           // grain volume / (pi R^2 height)
+  double mean_coordination = 0.0;        // 2 * grain-grain contacts / grains
+  double rattler_fraction = 0.0;         // grains with no contact at all
+  double kinetic_energy_per_grain = 0.0; // [J] at the end
+  double platen_speed = 0.0;             // [m/s] at the end
+  double platen_force = 0.0;             // [N]: the grains' push on the upper platen at the end
+  double stabilising_force = 0.0;        // [N]
+};
+
+struct PreparationProgress {
+  std::int64_t step;
+  double height;                    // [m]
+  double kinetic_energy_per_grain;  // [J]
+  double platen_speed;              // [m/s]
+  double coordination;              // grain-grain contacts per grain
+  bool stabilising, quenching;
+};
+
+// Throws InputError if the grains do not fit or the sample does not settle in max_steps.
+PreparedSample prepareSample(const PrepareConfig& config, int threads, PreparationReport& report,
+                             const std::function<void(const PreparationProgress&)>& progress = {});
+
+// The test system: the prepared grains inside the membrane (node centres at R + d_m/2, first
+// ring on the bottom platen's plane, last ring on the upper platen's), friction of the config,
+// no cylinder. Planes: 0 bottom (fixed), 1 top (still; whoever runs the test moves it). Node ids
+// follow the grains' (count, count + 1, ...), ring-major.
+struct MembraneSystem {
+  Model model;
+  BodyStore bodies;
+  Membrane membrane;
+  std::vector<int> carried_by;  // per node: 0 bottom ring, 1 top ring, -1 free
+  int rings = 0, nodes_per_ring = 0;
+  double node_radius = 0.0;     // [m]
+};
+MembraneSystem withMembrane(const PreparedSample& sample);
+
+}  // namespace triax

@@ -1,0 +1,179 @@
+#include "triax/scenarios/Preparation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <numeric>
+#include <random>
+#include <string>
+
+#include "triax/granular/Error.hpp"
+#include "triax/granular/Simulation.hpp"
+#include "triax/scenarios/RandomPlacement.hpp"
+
+namespace triax {
+namespace {
+
+constexpr std::size_t kBottom = 0, kTop = 1;
+
+// Grains in id order, whatever order the simulation keeps them in.
+BodyStore grainsById(const BodyStore& bodies) {
+  std::vector<std::size_t> order(bodies.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return bodies.id[a] < bodies.id[b]; });
+  BodyStore sorted;
+  for (const std::size_t i : order) sorted.add(bodies.spec(i));
+  return sorted;
+}
+
+// Rate of work of the contact forces and torques on the bodies [W].
+double power(const BodyStore& b) {
+  double p = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    p += dot(b.wrench[i].force, b.velocity[i]) + dot(b.wrench[i].torque, b.angular_velocity[i]);
+  return p;
+}
+
+double grainVolume(const BodyStore& grains) {
+  double v = 0.0;
+  for (const double r : grains.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return v;
+}
+
+}  // namespace
+
+PreparedSample prepareSample(const PrepareConfig& config, int threads, PreparationReport& report,
+                             const std::function<void(const PreparationProgress&)>& progress) {
+  config.validate();
+  const PreparationParams& p = config.preparation;
+  const double R = config.radius();
+  const double h = p.height_factor * config.sample.height;
+
+  std::mt19937_64 rng(p.seed);
+  const std::vector<double> diameters =
+      drawDiameters(config.grains.count, config.grains.diameter_mean, config.grains.diameter_sd, rng);
+  std::vector<double> radii(diameters.size());
+  std::transform(diameters.begin(), diameters.end(), radii.begin(), [](double d) { return 0.5 * d; });
+  const std::vector<Vec3> x = placeInCylinder(radii, R, h, p.max_overlap, rng);
+
+  BodyStore grains;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    SphereSpec s;
+    s.id = static_cast<std::int64_t>(k);
+    s.position = x[k];
+    s.radius = radii[k];
+    s.density = config.grains.density;
+    s.velocity = {0.0, 0.0, -p.v0 * x[k].z / h};
+    grains.add(s);
+  }
+
+  Model model = config.model;
+  model.contact.mu = 0.0;  // friction off during the preparation
+  model.gravity = {};
+  model.planes = {{"bottom", {0, 0, 0}, {0, 0, 1}, {}}, {"top", {0, 0, h}, {0, 0, -1}, {0, 0, -p.v0}}};
+  model.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, R};
+  Simulation sim(model, std::move(grains), threads);
+
+  const double force_s = config.stabilisingForce();
+  const double n = static_cast<double>(config.grains.count);
+  double v_top = -p.v0;
+  bool stabilising = false;
+  bool relaxing = false;      // jammed: quench windows alternate with free ones
+  bool quench_window = false;
+  double push_sum = 0.0;      // the grains' push on the platen, summed since the last check [N]
+  report = {};
+  report.initial_height = h;
+  report.stabilising_force = force_s;
+  const auto start = std::chrono::steady_clock::now();
+  for (std::int64_t step = 1;; ++step) {
+    sim.advance(1);
+    // The upper platen: leap-frog like the grains, v(t + dt/2) = v(t - dt/2) + dt F(t) / M, with
+    // F(t) the grains' push at the positions of this step; the plane moves by dt v in the next.
+    const double push = sim.planeLoads()[kTop].force.z;
+    const double platen_force = push - (stabilising ? force_s : 0.0);
+    push_sum += push;
+    v_top += model.dt * platen_force / p.platen_mass;
+    if (quench_window && power(sim.bodies()) + platen_force * v_top < 0.0) {
+      v_top = 0.0;
+      sim.scaleVelocities(0.0);
+    }
+    sim.setPlaneMotion(kTop, sim.planes()[kTop].point, {0.0, 0.0, v_top});
+
+    if (step % p.check_every != 0) continue;
+    const bool ended_free = !quench_window;  // the window that ends here ran the paper's dynamics
+    if (!stabilising && push_sum / static_cast<double>(p.check_every) >= force_s) {
+      stabilising = true;
+      report.stabilised_at_step = step;
+    }
+    push_sum = 0.0;
+    const double coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
+    if (relaxing) {
+      quench_window = !quench_window;
+    } else if (stabilising && p.quench && coordination >= p.quench_from_coordination) {
+      relaxing = quench_window = true;
+      report.quench_from_step = step;
+    }
+    const double ke = sim.calcKineticEnergy() / n;
+    const double height = sim.planes()[kTop].point.z;
+    if (progress) progress({step, height, ke, std::abs(v_top), coordination, stabilising, relaxing});
+    if (stabilising && ended_free && ke < p.kinetic_energy_per_grain && std::abs(v_top) < p.platen_speed) {
+      report.steps = step;
+      report.kinetic_energy_per_grain = ke;
+      report.platen_speed = std::abs(v_top);
+      report.platen_force = push;
+      break;
+    }
+    if (step >= p.max_steps) {
+      char why[200];
+      std::snprintf(why, sizeof why, " steps (kinetic energy %.3g J per grain, platen speed %.3g m/s)", ke,
+                    std::abs(v_top));
+      throw InputError("the sample did not settle in preparation.max_steps = " + std::to_string(p.max_steps) + why);
+    }
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  PreparedSample sample;
+  sample.config = config;
+  sample.grains = grainsById(sim.bodies());
+  sample.bottom_z = sim.planes()[kBottom].point.z;
+  sample.top_z = sim.planes()[kTop].point.z;
+  report.height = sample.top_z - sample.bottom_z;
+  report.solid_fraction = grainVolume(sample.grains) / (std::numbers::pi * R * R * report.height);
+  report.mean_coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
+  std::size_t rattlers = 0;
+  for (std::size_t i = 0; i < sim.bodies().size(); ++i) rattlers += sim.bodies().contactCount(i) == 0;
+  report.rattler_fraction = static_cast<double>(rattlers) / n;
+  return sample;
+}
+
+MembraneSystem withMembrane(const PreparedSample& sample) {
+  const PrepareConfig& c = sample.config;
+  MembraneSystem s;
+  s.model = c.model;
+  s.model.gravity = {};
+  s.model.cylinder.reset();
+  s.model.planes = {{"bottom", {0, 0, sample.bottom_z}, {0, 0, 1}, {}}, {"top", {0, 0, sample.top_z}, {0, 0, -1}, {}}};
+  s.bodies = sample.grains;
+  const std::int64_t first_id = static_cast<std::int64_t>(sample.grains.size());
+  CylindricalMembrane m = makeCylindricalMembrane(c.membrane, sample.radius(), sample.bottom_z, sample.top_z, 0.0, 0.0,
+                                                  first_id, 0);
+  s.carried_by.assign(m.nodes.size(), -1);
+  for (std::size_t k = 0; k < m.nodes.size(); ++k) {
+    SphereSpec node = m.nodes[k];
+    const int ring = static_cast<int>(k) / m.nodes_per_ring;
+    if (ring == 0 || ring == m.rings - 1) {
+      node.fixed = true;
+      s.carried_by[k] = ring == 0 ? 0 : 1;
+    }
+    s.bodies.add(node);
+  }
+  s.membrane = std::move(m.membrane);
+  s.rings = m.rings;
+  s.nodes_per_ring = m.nodes_per_ring;
+  s.node_radius = m.node_radius;
+  return s;
+}
+
+}  // namespace triax

@@ -1,0 +1,159 @@
+#include "triax/scenarios/PrepareConfig.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <sstream>
+
+#include "triax/granular/ConfigTable.hpp"
+
+namespace triax {
+namespace {
+
+void readGrains(const toml::table& root, const std::string& source, GrainParams& g) {
+  TableReader r(root, "particles", source);
+  g.count = r.integer("count", g.count);
+  g.diameter_mean = r.positive("diameter_mean", g.diameter_mean);
+  g.diameter_sd = r.number("diameter_sd", g.diameter_sd);
+  g.density = r.positive("density", g.density);
+  r.finish();
+  if (g.count < 1) throw r.fail("count", "must be at least 1");
+  if (!(g.diameter_sd >= 0.0 && g.diameter_sd < 0.2 * g.diameter_mean))
+    throw r.fail("diameter_sd", "must lie in [0, diameter_mean / 5)");
+}
+
+void readSample(const toml::table& root, const std::string& source, SampleGeometry& s) {
+  TableReader r(root, "sample", source);
+  s.diameter = r.positive("diameter", s.diameter);
+  s.height = r.positive("height", s.height);
+  r.finish();
+}
+
+void readMembrane(const toml::table& root, const std::string& source, MembraneParams& m) {
+  TableReader r(root, "membrane", source);
+  m.node_diameter = r.number("node_diameter", m.node_diameter);
+  m.node_density = r.number("node_density", m.node_density);
+  m.spacing = r.number("spacing", m.spacing);
+  m.spring_stiffness = r.number("spring_stiffness", m.spring_stiffness);
+  m.rest_length = r.number("rest_length", m.rest_length);
+  m.pressure = r.number("pressure", m.pressure);
+  r.finish();
+  try {
+    m.validate();
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.what());
+  }
+}
+
+void readPreparation(const toml::table& root, const std::string& source, PreparationParams& p) {
+  TableReader r(root, "preparation", source);
+  const std::int64_t seed = r.integer("seed", static_cast<std::int64_t>(p.seed));
+  if (seed < 0) throw r.fail("seed", "must be zero or positive");
+  p.seed = static_cast<std::uint64_t>(seed);
+  p.height_factor = r.number("height_factor", p.height_factor);
+  p.max_overlap = r.number("max_overlap", p.max_overlap);
+  p.v0 = r.positive("v0", p.v0);
+  p.platen_mass = r.positive("platen_mass", p.platen_mass);
+  if (r.has("stabilising_force")) {
+    p.stabilising_force = r.number("stabilising_force", 0.0);
+    if (!(*p.stabilising_force >= 0.0)) throw r.fail("stabilising_force", "must be zero or positive");
+  }
+  p.quench = r.boolean("quench", p.quench);
+  p.quench_from_coordination = r.number("quench_from_coordination", p.quench_from_coordination);
+  p.kinetic_energy_per_grain = r.positive("kinetic_energy_per_grain", p.kinetic_energy_per_grain);
+  p.platen_speed = r.positive("platen_speed", p.platen_speed);
+  p.check_every = r.integer("check_every", p.check_every);
+  p.max_steps = r.integer("max_steps", p.max_steps);
+  r.finish();
+  if (!(p.height_factor > 1.0)) throw r.fail("height_factor", "must be greater than 1");
+  if (!(p.max_overlap >= 0.0 && p.max_overlap < 0.5)) throw r.fail("max_overlap", "must lie in [0, 0.5)");
+  if (p.check_every < 1) throw r.fail("check_every", "must be at least 1");
+  if (!(p.quench_from_coordination >= 0.0)) throw r.fail("quench_from_coordination", "must be zero or positive");
+  if (p.max_steps < 1) throw r.fail("max_steps", "must be at least 1");
+}
+
+PrepareConfig parse(const toml::table& root, const std::string& source) {
+  rejectUnknownKeys(root, {"contact", "particles", "time", "neighbor", "sample", "membrane", "preparation"}, source);
+  PrepareConfig c;
+  readContactTable(root, source, c.model);
+  readNeighborTable(root, source, c.model);
+  TableReader time(root, "time", source);
+  c.model.dt = time.positive("dt", c.model.dt);
+  time.finish();
+  readGrains(root, source, c.grains);
+  readSample(root, source, c.sample);
+  readMembrane(root, source, c.membrane);
+  readPreparation(root, source, c.preparation);
+  try {
+    c.validate();
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.what());
+  }
+  return c;
+}
+
+std::string number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;  // "%.17g" reads back exactly; TOML takes "3" (an integer) where a number is read
+}
+
+}  // namespace
+
+double PrepareConfig::stabilisingForce() const {
+  return preparation.stabilising_force.value_or(membrane.pressure * std::numbers::pi * radius() * radius());
+}
+
+void PrepareConfig::validate() const {
+  model.validate();
+  membrane.validate();
+  const double r_max = 0.5 * grains.diameter_mean + 5.0 * 0.5 * grains.diameter_sd;
+  if (!(radius() > 2.0 * r_max)) throw InputError("sample.diameter must exceed four grain diameters");
+  if (!(preparation.height_factor * sample.height > 4.0 * r_max))
+    throw InputError("the preparation cylinder (height_factor * sample.height) must be taller than two grains");
+}
+
+PrepareConfig readPrepareConfigText(const std::string& text, const std::string& source_name) {
+  return parse(parseTomlText(text, source_name), source_name);
+}
+
+PrepareConfig readPrepareConfigFile(const std::string& path) { return parse(parseTomlFile(path), path); }
+
+std::string writePrepareConfigText(const PrepareConfig& c) {
+  std::ostringstream o;
+  const ContactParams& k = c.model.contact;
+  const char* damping = c.model.tangential_damping == TangentialDamping::ImplicitNetwork ? "implicit-network"
+                        : c.model.tangential_damping == TangentialDamping::ImplicitPair  ? "implicit-pair"
+                                                                                          : "explicit";
+  o << "[contact]\nkn = " << number(k.kn) << "\ngamma_n = " << number(k.gamma_n) << "\nkt = " << number(k.kt)
+    << "\ngamma_t = " << number(k.gamma_t) << "\nmu = " << number(k.mu) << "\ntangential_damping = \"" << damping
+    << "\"\n\n[time]\ndt = " << number(c.model.dt) << "\n\n[neighbor]\nskin = " << number(c.model.skin)
+    << "\n\n[particles]\ncount = " << c.grains.count << "\ndiameter_mean = " << number(c.grains.diameter_mean)
+    << "\ndiameter_sd = " << number(c.grains.diameter_sd) << "\ndensity = " << number(c.grains.density)
+    << "\n\n[sample]\ndiameter = " << number(c.sample.diameter) << "\nheight = " << number(c.sample.height)
+    << "\n\n[membrane]\nnode_diameter = " << number(c.membrane.node_diameter)
+    << "\nnode_density = " << number(c.membrane.node_density) << "\nspacing = " << number(c.membrane.spacing)
+    << "\nspring_stiffness = " << number(c.membrane.spring_stiffness)
+    << "\nrest_length = " << number(c.membrane.rest_length) << "\npressure = " << number(c.membrane.pressure);
+  const PreparationParams& p = c.preparation;
+  o << "\n\n[preparation]\nseed = " << p.seed << "\nheight_factor = " << number(p.height_factor)
+    << "\nmax_overlap = " << number(p.max_overlap) << "\nv0 = " << number(p.v0)
+    << "\nplaten_mass = " << number(p.platen_mass) << "\nstabilising_force = " << number(c.stabilisingForce())
+    << "\nquench = " << (p.quench ? "true" : "false")
+    << "\nquench_from_coordination = " << number(p.quench_from_coordination) << "\nkinetic_energy_per_grain = " << number(p.kinetic_energy_per_grain)
+    << "\nplaten_speed = " << number(p.platen_speed) << "\ncheck_every = " << p.check_every
+    << "\nmax_steps = " << p.max_steps << "\n";
+  return o.str();
+}
+
+PrepareConfig withGrainCount(PrepareConfig config, std::int64_t count) {
+  if (count < 1) throw InputError("--grains must be at least 1, got " + std::to_string(count));
+  const double scale = std::cbrt(static_cast<double>(count) / static_cast<double>(config.grains.count));
+  config.grains.count = count;
+  config.sample.diameter *= scale;
+  config.sample.height *= scale;
+  config.validate();
+  return config;
+}
+
+}  // namespace triax

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# End-to-end tests of `triax prepare`: a tiny sample, its folder, and bad input.
+# Run by ctest as: bash tests/cli/test_prepare.sh <triax binary> <scenarios/configs>
+set -euo pipefail
+
+triax=$(realpath "$1")
+configs=$(realpath "$2")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+passed=0
+failed=0
+pass() { passed=$((passed + 1)); echo "ok: $1"; }
+fail() {
+  failed=$((failed + 1))
+  echo "FAILED: $1" >&2
+  if [[ -n ${2:-} && -f $2 ]]; then sed 's/^/    | /' "$2" >&2; fi
+}
+rc=0
+run() {
+  local log=$1
+  shift
+  rc=0
+  timeout "${RUN_TIMEOUT:-300}" "$triax" "$@" >"$log" 2>&1 || rc=$?
+}
+check() {
+  local name=$1
+  shift
+  if "$@"; then pass "$name"; else fail "$name"; fi
+}
+# expect_error NAME LOG OUT TEXT...: failed with a message naming every TEXT, OUT not written.
+expect_error() {
+  local name=$1 log=$2 out=$3
+  shift 3
+  if [[ $rc -eq 0 || $rc -eq 124 || $rc -ge 128 ]]; then fail "$name: exit status $rc" "$log"; return; fi
+  local text
+  for text in "$@"; do
+    if ! grep -qF -- "$text" "$log"; then fail "$name: message lacks '$text'" "$log"; return; fi
+  done
+  if [[ -e $out ]]; then fail "$name: $out was written" "$log"; return; fi
+  pass "$name"
+}
+
+run help.log prepare --help
+check "prepare --help lists its options" bash -c "[[ $rc -eq 0 ]] && grep -qF -- '--grains' help.log && grep -qF -- '--seed' help.log"
+
+# --- a tiny sample ---------------------------------------------------------------------------
+run tiny.log prepare --grains 300 --seed 4 --threads 2 --out tiny
+check "prepare of 300 grains succeeds" test $rc -eq 0
+for f in config.toml sample.toml grains.csv report.txt; do
+  check "sample folder has $f" test -s "tiny/$f"
+done
+check "grains.csv has 300 grains" test "$(tail -n +2 tiny/grains.csv | grep -c .)" -eq 300
+check "the report gives height, solid fraction and coordination" \
+  bash -c "grep -q 'height' tiny.log && grep -q 'solid fraction' tiny.log && grep -q 'coordination' tiny.log"
+check "config.toml records the seed and the count" \
+  bash -c "grep -qx 'seed = 4' tiny/config.toml && grep -qx 'count = 300' tiny/config.toml"
+check "no partial folder left" bash -c "! compgen -G '*.partial.*' >/dev/null"
+
+# The same seed gives the same sample, on one thread as on two.
+run again.log prepare --grains 300 --seed 4 --threads 1 --out again
+check "same seed, other thread count: identical grains" cmp -s tiny/grains.csv again/grains.csv
+
+# --- no overwrite without --force, refused before any work ----------------------------------
+before=$(md5sum <tiny/grains.csv)
+RUN_TIMEOUT=20 run exists.log prepare --out tiny
+if [[ $rc -ne 0 && $rc -ne 124 ]] && grep -qF -- '--force' exists.log; then pass "existing folder refused up front"; else fail "existing folder refused up front ($rc)" exists.log; fi
+check "refused run leaves the folder unchanged" test "$(md5sum <tiny/grains.csv)" = "$before"
+run force.log prepare --grains 300 --seed 5 --threads 2 --out tiny --force
+check "--force replaces the sample" bash -c "[[ $rc -eq 0 ]] && [[ \"\$(md5sum <tiny/grains.csv)\" != '$before' ]]"
+
+# --- bad input ------------------------------------------------------------------------------
+printf '[preparation]\nvelocity = 1\n' >unknown.toml
+run unknown.log prepare --config unknown.toml --out unknown-out
+expect_error "unknown config key" unknown.log unknown-out "unknown.toml" "preparation.velocity"
+printf '[membrane]\npressure = -5\n' >negative.toml
+run negative.log prepare --config negative.toml --out negative-out
+expect_error "negative pressure" negative.log negative-out "pressure"
+run missing.log prepare --config no-such.toml --out missing-out
+expect_error "missing config file" missing.log missing-out "no-such.toml"
+run zero.log prepare --grains 0 --out zero-out
+expect_error "zero --grains" zero.log zero-out "--grains"
+printf '[particles]\ncount = 2000\n[sample]\ndiameter = 3e-3\n' >full.toml
+run full.log prepare --config full.toml --out full-out
+expect_error "grains that cannot fit" full.log full-out "too full"
+
+# The small preset is the scaled paper config.
+check "the small preset reads" bash -c "grep -q 'count = 3000' '$configs/small.toml'"
+
+echo "$passed passed, $failed failed"
+if [[ $failed -ne 0 ]]; then exit 1; fi
