@@ -2,6 +2,7 @@
 # End-to-end tests of `triax prepare`: a tiny sample, its folder, and bad input.
 # Run by ctest as: bash tests/cli/test_prepare.sh <triax binary> <scenarios/configs>
 set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 triax=$(realpath "$1")
 configs=$(realpath "$2")
@@ -9,38 +10,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 
-passed=0
-failed=0
-pass() { passed=$((passed + 1)); echo "ok: $1"; }
-fail() {
-  failed=$((failed + 1))
-  echo "FAILED: $1" >&2
-  if [[ -n ${2:-} && -f $2 ]]; then sed 's/^/    | /' "$2" >&2; fi
-}
-rc=0
-run() {
-  local log=$1
-  shift
-  rc=0
-  timeout "${RUN_TIMEOUT:-300}" "$triax" "$@" >"$log" 2>&1 || rc=$?
-}
-check() {
-  local name=$1
-  shift
-  if "$@"; then pass "$name"; else fail "$name"; fi
-}
-# expect_error NAME LOG OUT TEXT...: failed with a message naming every TEXT, OUT not written.
-expect_error() {
-  local name=$1 log=$2 out=$3
-  shift 3
-  if [[ $rc -eq 0 || $rc -eq 124 || $rc -ge 128 ]]; then fail "$name: exit status $rc" "$log"; return; fi
-  local text
-  for text in "$@"; do
-    if ! grep -qF -- "$text" "$log"; then fail "$name: message lacks '$text'" "$log"; return; fi
-  done
-  if [[ -e $out ]]; then fail "$name: $out was written" "$log"; return; fi
-  pass "$name"
-}
+source "$here/common.sh"
+RUN_TIMEOUT=300
 
 run help.log prepare --help
 check "prepare --help lists its options" bash -c "[[ $rc -eq 0 ]] && grep -qF -- '--grains' help.log && grep -qF -- '--seed' help.log"
