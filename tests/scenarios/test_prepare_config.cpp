@@ -53,6 +53,9 @@ mu = 0.3
   CHECK(back.preparation.seed == 99);
   CHECK(!back.preparation.quench);
   CHECK(back.membrane.rest_length == 1e-4);
+  CHECK(back.membrane.pressure == 812.5);
+  CHECK(back.grains.diameter_sd == 3.3e-5);
+  CHECK(back.preparation.v0 == 0.7);
   CHECK(back.model.contact.mu == 0.3);
   CHECK(back.stabilisingForce() == c.stabilisingForce());
 }
