@@ -24,6 +24,8 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(granular)
+add_subdirectory(rigid)
+add_subdirectory(coupling)
 add_subdirectory(scenarios)
 if(BUILD_TESTING)
   add_subdirectory(tests)

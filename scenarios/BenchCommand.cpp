@@ -1,14 +1,16 @@
 // triax bench: the reference workload of docs/performance.md, timed by phase; or a prepared
-// sample's test step, with and without its membrane.
+// sample's test step, with and without its membrane, and with the Simbody platen.
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include "Commands.hpp"
+#include "triax/coupling/PlatenCoupler.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
@@ -53,11 +55,11 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
   // Untimed first: the membrane's hand-over from the cylinder (its light nodes settle on the
   // grains) is not what a test step costs.
   const std::int64_t warm_up = 2000;
-  auto time = [&](Simulation& sim, const char* what) {
-    sim.advance(warm_up);
+  auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance) {
+    advance(warm_up);
     sim.resetPhaseTimes();
     const auto t0 = std::chrono::steady_clock::now();
-    sim.advance(steps);
+    advance(steps);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
@@ -70,18 +72,36 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
   std::printf("threads %d, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n", threads,
               dir.c_str(), sample.grains.size(), static_cast<long long>(steps), static_cast<long long>(warm_up));
 
-  MembraneSystem m = withMembrane(sample);
-  m.model.planes[1].velocity = platen_velocity;
-  Simulation with(m.model, std::move(m.bodies), threads, kernel);
+  const MembraneSystem m = withMembrane(sample);
+  Model kinematic = m.model;
+  kinematic.planes[1].velocity = platen_velocity;
+  Simulation with(kinematic, m.bodies, threads, kernel);
   with.setMembrane(m.membrane, m.carried_by);
-  const double t_with = time(with, "with the membrane");
+  const double t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); });
 
-  Model rigid = m.model;
+  Model rigid = kinematic;
   rigid.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, sample.radius()};
   Simulation without(rigid, sample.grains, threads, kernel);
-  const double t_without = time(without, "rigid cylinder  ");
+  const double t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); });
   std::printf("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
               with.membrane().nodeCount(), 100.0 * (t_with - t_without) / t_with);
+
+  // The same membrane test with the top platen a free-tilting Simbody body (test A's).
+  Simulation posed(m.model, m.bodies, threads, kernel);
+  posed.setMembrane(m.membrane, m.carried_by);
+  rigid::PlatenSpec spec;
+  const Vec3 top = posed.planes()[1].point;
+  spec.initial_position = {top.x, top.y, top.z};
+  spec.axial_speed = -platen_velocity.z;
+  coupling::PlatenCoupler coupler(std::move(posed), 1, rigid::PlatenSystem(spec));
+  double coupling_before = 0.0;
+  const double t_coupled = time(coupler.granular(), "Simbody platen   ", [&](std::int64_t n) {
+    coupling_before = coupler.couplingSeconds();
+    coupler.advance(n);
+  });
+  const double coupling = coupler.couplingSeconds() - coupling_before;
+  std::printf("  Simbody's step and the exchange: %.2f us a step, %.2f %% of a coupled test step\n",
+              1e6 * coupling / static_cast<double>(steps), 100.0 * coupling / t_coupled);
 }
 
 }  // namespace

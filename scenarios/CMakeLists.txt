@@ -17,4 +17,4 @@ add_executable(triax
   Progress.cpp
 )
 target_compile_definitions(triax PRIVATE TRIAX_VERSION="${PROJECT_VERSION}")
-target_link_libraries(triax PRIVATE triax_scenarios CLI11::CLI11 triax_warnings)
+target_link_libraries(triax PRIVATE triax_scenarios triax_coupling CLI11::CLI11 triax_warnings)

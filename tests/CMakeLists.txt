@@ -40,3 +40,10 @@ triax_test_executable(triax_tests_scenarios
 target_link_libraries(triax_tests_scenarios PRIVATE triax_scenarios)
 add_test(NAME cli_prepare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_prepare.sh $<TARGET_FILE:triax>
          ${PROJECT_SOURCE_DIR}/scenarios/configs)
+
+# The Simbody platen against its analytic dynamics, and the coupler with grains.
+triax_test_executable(triax_tests_platen
+  rigid/test_platen.cpp
+  coupling/test_coupler.cpp
+)
+target_link_libraries(triax_tests_platen PRIVATE triax_coupling)

@@ -30,7 +30,11 @@ using detail::kCylinderBit;
 }  // namespace
 
 Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel kernel)
-    : model_(std::move(model)), bodies_(std::move(bodies)), planes_(model_.planes) {
+    : model_(std::move(model)),
+      bodies_(std::move(bodies)),
+      planes_(model_.planes),
+      plane_rotation_(planes_.size()),
+      posed_(planes_.size(), 0) {
   model_.validate();
   bodies_.checkUniqueIds();
   setThreads(threads);
@@ -68,12 +72,29 @@ void Simulation::setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& ve
   planes_.at(k).velocity = velocity;
 }
 
+void Simulation::setPlanePose(std::size_t k, const PlanePose& pose) {
+  PlaneWall& p = planes_.at(k);
+  const double n2 = pose.rotation.w * pose.rotation.w + pose.rotation.x * pose.rotation.x +
+                    pose.rotation.y * pose.rotation.y + pose.rotation.z * pose.rotation.z;
+  if (!isFinite(pose.point) || !isFinite(pose.velocity) || !isFinite(pose.angular_velocity) || !(std::abs(n2 - 1.0) < 1e-9))
+    throw InputError("plane '" + p.name + "': the pose must be finite with a unit rotation");
+  p.point = pose.point;
+  p.normal = rotate(pose.rotation, model_.planes[k].normal);
+  p.velocity = pose.velocity;
+  p.angular_velocity = pose.angular_velocity;
+  plane_rotation_[k] = pose.rotation;
+  posed_[k] = 1;
+}
+
 void Simulation::advance(std::int64_t steps) {
   for (std::int64_t s = 0; s < steps; ++s) {
-    for (auto& p : planes_) p.point += model_.dt * p.velocity;
-    for (std::size_t k = 0; k < carried_by_.size(); ++k)
-      if (carried_by_[k] >= 0) bodies_.velocity[node_index_[k]] = planes_[carried_by_[k]].velocity;
+    for (std::size_t k = 0; k < planes_.size(); ++k) {
+      if (!posed_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
+      posed_[k] = 0;
+    }
+    moveCarriedNodes();
     updateBodies(true, model_.dt);
+    placeCarriedNodes();
     time_ = static_cast<double>(step_ + 1) * model_.dt;
     ++step_;
     addPairForces(model_.dt);
@@ -102,6 +123,10 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   membrane_ = std::move(membrane);
   node_index_ = std::move(index);
   carried_by_ = std::move(carried_by);
+  carried_offset_.assign(node_index_.size(), Vec3{});
+  for (std::size_t k = 0; k < node_index_.size(); ++k)
+    if (const int w = carried_by_[k]; w >= 0)
+      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), bodies_.position[node_index_[k]] - planes_[w].point);
   node_x_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
   addMembraneForces();
@@ -123,6 +148,28 @@ void Simulation::addMembraneForces() {
     load.torque += cross(bodies_.position[i] - plane.point, bodies_.wrench[i].force);
   }
   times_.membrane += secondsSince(t0);
+}
+
+// A carried node moves with its plane's velocity at its place (the contact law sees it), ...
+void Simulation::moveCarriedNodes() {
+  for (std::size_t k = 0; k < carried_by_.size(); ++k) {
+    if (carried_by_[k] < 0) continue;
+    const PlaneWall& p = planes_[carried_by_[k]];
+    const Vec3 place = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
+    bodies_.velocity[node_index_[k]] = p.velocity + cross(p.angular_velocity, place - p.point);
+  }
+}
+
+// ... and ends the step exactly at its place in the plane's frame (not where dt times that
+// velocity took it, which drifts from the pose to second order in a turn).
+void Simulation::placeCarriedNodes() {
+  for (std::size_t k = 0; k < carried_by_.size(); ++k) {
+    if (carried_by_[k] < 0) continue;
+    const std::size_t i = node_index_[k];
+    const PlaneWall& p = planes_[carried_by_[k]];
+    bodies_.position[i] = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
+    detail::packRecords(bodies_, i, mobility_[i], kin_[i], spin_[i]);
+  }
 }
 
 void Simulation::rebuildNeighbors() {

@@ -38,3 +38,26 @@ TEST_CASE("A sphere pressed on a dragged wall: stick, then slide at mu F_n", "[d
   CHECK(sim.bodies().wrench[0].force.x == Approx(coulomb).epsilon(1e-12));
   CHECK(sim.bodies().wrench[0].contacts == 1);
 }
+
+TEST_CASE("A plane turning about its normal drags a sphere with its surface's velocity there", "[drag]") {
+  // The plane turns about the z axis through (0, arm, 0): at the sphere (on the origin) its
+  // surface moves at w arm along +x, so the sticking force is the dragged wall's above.
+  Model model;
+  const double overlap = 1e-5, speed = 1e-3, arm = 4e-3;
+  PlaneWall wall{"turntable", {0, arm, 0}, {0, 0, 1}, {}};
+  wall.angular_velocity = {0, 0, speed / arm};
+  model.planes = {wall};
+  BodyStore b;
+  SphereSpec s = sphere(1, {0, 0, kRadius - overlap}, kRadius);
+  s.fixed = true;
+  b.add(s);
+  Simulation sim(model, std::move(b), 1);
+  const ContactParams& p = model.contact;
+  sim.advance(100);
+  const Vec3 f = sim.bodies().wrench[0].force;
+  CHECK(f.x == Approx(p.kt * speed * 100 * model.dt + p.gamma_t * speed).epsilon(1e-9));
+  CHECK(std::abs(f.y) < 1e-12 * std::abs(f.x));
+  CHECK(sim.planes()[0].point == Vec3{0, arm, 0});  // a turn about the normal moves no point of the plane
+  // The wall's torque about its axis point: the grain holds it back (-x) at `arm` in -y.
+  CHECK(sim.planeLoads()[0].torque.z == Approx(-arm * f.x).epsilon(1e-12));
+}

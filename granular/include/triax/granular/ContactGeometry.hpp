@@ -48,7 +48,9 @@ inline bool touchPlane(const SphereKinematics& i, const PlaneWall& w, Touch& t) 
   if (overlap <= 0.0) return false;
   t.lever_i = i.radius - 0.5 * overlap;
   t.lever_j = 0.0;
-  t.input = {w.normal, overlap, contactPointVelocity(i, w.normal, t.lever_i) - w.velocity, 0.0};
+  const Vec3 contact_point = i.position - t.lever_i * w.normal;
+  const Vec3 wall_velocity = w.velocity + cross(w.angular_velocity, contact_point - w.point);
+  t.input = {w.normal, overlap, contactPointVelocity(i, w.normal, t.lever_i) - wall_velocity, 0.0};
   return true;
 }
 

@@ -34,4 +34,7 @@ inline Vec3 rotate(const Quaternion& q, const Vec3& v) {
   return v + q.w * t + cross(u, t);
 }
 
+// The inverse rotation (ground frame -> body frame) of a unit quaternion.
+inline Quaternion conjugate(const Quaternion& q) { return {q.w, -q.x, -q.y, -q.z}; }
+
 }  // namespace triax

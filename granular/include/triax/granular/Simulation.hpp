@@ -3,10 +3,11 @@
 // histories, and the step that advances them (the Model is what the run is; this is the state).
 //
 // One step, from forces F(t) at positions x(t):
-//   1. move the planes by dt times their velocity;
+//   1. move the planes by dt times their velocity, or put a plane at the pose setPlanePose gave;
 //   2. one pass over the bodies: integrate each (Integrator.hpp) to v(t + dt/2), x(t + dt),
 //      then compute its wall contacts there and pack the records the contact loop reads;
 //   3. rebuild the neighbour list if any body moved more than skin/2 since the last build;
+//      membrane nodes carried by a plane are put where the plane's pose carries them;
 //   4. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2);
 //   5. add the membrane's spring and pressure forces at x(t + dt), and put what acts on the nodes
 //      carried by a plane into that plane's load.
@@ -66,14 +67,21 @@ class Simulation {
   // drag applied between steps, as the sample preparation uses to come to rest).
   void scaleVelocities(double factor);
 
-  // Current wall positions and velocities (a plane's normal is fixed by the model).
+  // Current wall positions and velocities.
   const std::vector<PlaneWall>& planes() const { return planes_; }
+  // Sets plane k's point and velocity now; the next steps move it by dt times the velocity.
   void setPlaneMotion(std::size_t k, const Vec3& point, const Vec3& velocity);
+  // The pose plane k takes in the next step (instead of moving by its velocity), with the
+  // velocities of that step (an external body drives it: the coupler to the platen).
+  void setPlanePose(std::size_t k, const PlanePose& pose);
+  // Rotation of plane k from its pose in the model.
+  const Quaternion& planeRotation(std::size_t k) const { return plane_rotation_.at(k); }
 
   // The membrane, whose nodes are bodies of this simulation (found by id). carried_by[k] is the
-  // plane that carries node k (-1: none): the node must be a fixed body; it moves with the
-  // plane's velocity, and every force on it (contacts, springs, pressure) goes to the plane's
-  // load. Adds the membrane's forces of the current state at once. Set once.
+  // plane that carries node k (-1: none): the node must be a fixed body; it keeps its place in
+  // the plane's frame (it moves and turns with the plane), and every force on it (contacts,
+  // springs, pressure) goes to the plane's load. Adds the membrane's forces of the current state
+  // at once. Set once.
   void setMembrane(Membrane membrane, std::vector<int> carried_by);
   const Membrane& membrane() const { return membrane_; }
   // Body index of each membrane node (changes when the bodies are re-sorted).
@@ -109,6 +117,8 @@ class Simulation {
                       const Vec3& reference, WallLoad& load);
   void addPairForces(double dt_history);
   void addMembraneForces();
+  void moveCarriedNodes();
+  void placeCarriedNodes();
   void rebuildNeighbors();
 
   Model model_;
@@ -117,6 +127,8 @@ class Simulation {
   double time_ = 0.0;
   std::int64_t step_ = 0;
   std::vector<PlaneWall> planes_;
+  std::vector<Quaternion> plane_rotation_;  // per plane: rotation from the model's plane
+  std::vector<std::uint8_t> posed_;         // per plane: setPlanePose gave the next step's pose
   NeighborList list_;
   std::vector<std::vector<Vec3>> plane_history_;  // per plane, per body: s of the body relative to the wall
   std::vector<Vec3> cylinder_history_;
@@ -133,6 +145,7 @@ class Simulation {
   Membrane membrane_;
   std::vector<std::size_t> node_index_;  // per membrane node: its body index
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
+  std::vector<Vec3> carried_offset_;     // per membrane node: its place in the carrying plane's frame [m]
   std::vector<Vec3> node_x_, node_f_;    // gathered positions and membrane forces, membrane order
   PhaseTimes times_;
 };

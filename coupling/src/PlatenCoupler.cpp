@@ -1,0 +1,59 @@
+#include "triax/coupling/PlatenCoupler.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "triax/granular/Error.hpp"
+
+namespace triax::coupling {
+namespace {
+
+Eigen::Vector3d toEigen(const Vec3& v) { return {v.x, v.y, v.z}; }
+Vec3 toVec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+PlanePose planePoseOf(const rigid::PlatenState& p) {
+  const Eigen::Quaterniond& q = p.orientation;
+  return {toVec3(p.position), Quaternion{q.w(), q.x(), q.y(), q.z()}, toVec3(p.velocity), toVec3(p.angular_velocity)};
+}
+
+PlatenCoupler::PlatenCoupler(Simulation sim, std::size_t plane, rigid::PlatenSystem platen)
+    : sim_(std::move(sim)), plane_(plane), platen_(std::move(platen)) {
+  if (plane_ >= sim_.planes().size()) throw InputError("coupler: the simulation has no plane " + std::to_string(plane_));
+  const PlaneWall& face = sim_.planes()[plane_];
+  const rigid::PlatenState& p = platen_.state();
+  const double dt = sim_.model().dt;
+  if (platen_.spec().step != dt)
+    throw InputError("coupler: the platen's step (" + std::to_string(platen_.spec().step) +
+                     " s) differs from the granular time step (" + std::to_string(dt) + " s)");
+  if (std::abs(p.time - sim_.time()) > 1e-3 * dt)
+    throw InputError("coupler: the platen is at time " + std::to_string(p.time) + " s, the grains at " +
+                     std::to_string(sim_.time()) + " s");
+  const Vec3 down = toVec3(p.orientation * Eigen::Vector3d(0, 0, -1));
+  if (norm(toVec3(p.position) - face.point) > 1e-12 || norm(down - face.normal) > 1e-12)
+    throw InputError("coupler: plane '" + face.name +
+                     "' is not the platen's contact face (its point must be the platen's centre and its "
+                     "normal the platen's -z axis)");
+}
+
+void PlatenCoupler::advance(std::int64_t steps) {
+  using Clock = std::chrono::steady_clock;
+  for (std::int64_t s = 0; s < steps; ++s) {
+    const auto t0 = Clock::now();
+    const WallLoad& grains = sim_.planeLoads()[plane_];
+    PlatenLoad load{grains.force, grains.torque};
+    if (extra_) {
+      const PlatenLoad more = extra_(platen_.state());
+      load.force += more.force;
+      load.torque += more.torque;
+    }
+    platen_.step(toEigen(load.force), toEigen(load.torque));
+    sim_.setPlanePose(plane_, planePoseOf(platen_.state()));
+    last_load_ = load;
+    coupling_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();
+    sim_.advance(1);
+  }
+}
+
+}  // namespace triax::coupling

@@ -1,0 +1,181 @@
+#include "triax/rigid/PlatenSystem.hpp"
+
+#include <Simbody.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace triax::rigid {
+namespace {
+
+// The carrier's coordinates (x0, y0, z0 - u (t - t0)): strain control of the platen's centre.
+class AxialDrive : public SimTK::Motion::Custom::Implementation {
+ public:
+  AxialDrive(const Eigen::Vector3d& start, double speed, double start_time)
+      : start_(start), speed_(speed), start_time_(start_time) {}
+  Implementation* clone() const override { return new AxialDrive(*this); }
+  SimTK::Motion::Level getLevel(const SimTK::State&) const override { return SimTK::Motion::Position; }
+  void calcPrescribedPosition(const SimTK::State& s, int, SimTK::Real* q) const override {
+    q[0] = start_.x();
+    q[1] = start_.y();
+    q[2] = start_.z() - speed_ * (s.getTime() - start_time_);
+  }
+  void calcPrescribedPositionDot(const SimTK::State&, int, SimTK::Real* qdot) const override {
+    qdot[0] = 0.0;
+    qdot[1] = 0.0;
+    qdot[2] = -speed_;
+  }
+  void calcPrescribedPositionDotDot(const SimTK::State&, int, SimTK::Real* qdotdot) const override {
+    qdotdot[0] = qdotdot[1] = qdotdot[2] = 0.0;
+  }
+
+ private:
+  Eigen::Vector3d start_;
+  double speed_, start_time_;
+};
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("platen: " + what);
+}
+
+void validate(const PlatenSpec& s) {
+  require(s.initial_position.allFinite(), "the initial position must be finite");
+  require(std::isfinite(s.axial_speed), "the axial speed must be finite");
+  require(std::isfinite(s.tilt_inertia) && s.tilt_inertia > 0, "the tilt inertia must be positive");
+  require(std::isfinite(s.spin_inertia) && s.spin_inertia > 0 && s.spin_inertia <= 2 * s.tilt_inertia,
+          "the spin inertia must be positive and at most twice the tilt inertia (a rigid body's inertia)");
+  require(std::isfinite(s.mass) && s.mass > 0, "the mass must be positive");
+  require(std::isfinite(s.step) && s.step > 0, "the step must be positive");
+  require(std::isfinite(s.start_time), "the start time must be finite");
+  require(s.initial_tilt.allFinite() && s.initial_tilt_rate.allFinite(), "the initial tilt must be finite");
+}
+
+Eigen::Vector3d toEigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
+SimTK::Vec3 toSimTK(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+class PlatenSystem::Impl {
+ public:
+  explicit Impl(const PlatenSpec& spec)
+      : spec_(spec),
+        matter_(system_),
+        forces_(system_),
+        load_(forces_, matter_),
+        carrier_(matter_.Ground(), SimTK::Transform(), SimTK::Body::Massless(), SimTK::Transform()),
+        platen_(carrier_, SimTK::Transform(),
+                SimTK::Body::Rigid(SimTK::MassProperties(
+                    spec.mass, SimTK::Vec3(0),
+                    SimTK::Inertia(spec.tilt_inertia, spec.tilt_inertia, spec.spin_inertia))),
+                SimTK::Transform()) {
+    SimTK::Motion::Custom(carrier_, new AxialDrive(spec.initial_position, spec.axial_speed, spec.start_time));
+    system_.realizeTopology();
+    SimTK::State s = system_.getDefaultState();
+    for (int k = 0; k < 2; ++k) {
+      platen_.setOneQ(s, k, spec.initial_tilt[k]);
+      platen_.setOneU(s, k, spec.initial_tilt_rate[k]);
+    }
+    start(s, 0);
+  }
+
+  // Hands the state to a fresh integrator at step `step` (construction and restore).
+  void start(SimTK::State& s, std::int64_t step) {
+    step_ = step;
+    s.setTime(timeOf(step));
+    if (!spec_.tilt) platen_.lock(s, SimTK::Motion::Position);
+    integrator_ = std::make_unique<SimTK::SemiExplicitEulerIntegrator>(system_, spec_.step);
+    integrator_->setAllowInterpolation(false);
+    integrator_->initialize(s);
+    integrator_->stepTo(timeOf(step));  // the first stepTo after initialize does not advance
+    report(integrator_->getState());
+    state_.applied_force.setZero();
+    state_.applied_torque.setZero();
+    state_.drive_load.setZero();
+    state_.lock_load.setZero();
+  }
+
+  void step(const Eigen::Vector3d& force, const Eigen::Vector3d& torque) {
+    require(force.allFinite() && torque.allFinite(), "the load at step " + std::to_string(step_) + " is not finite");
+    SimTK::State& s = integrator_->updAdvancedState();
+    load_.setOneBodyForce(s, platen_, SimTK::SpatialVec(toSimTK(torque), toSimTK(force)));
+    // What the drive and the lock carry under this load, at the start of the step.
+    system_.realize(s, SimTK::Stage::Acceleration);
+    SimTK::Vector motion_forces;
+    matter_.findMotionForces(s, motion_forces);
+    const int cu = carrier_.getFirstUIndex(s), pu = platen_.getFirstUIndex(s);
+    const Eigen::Vector3d drive{motion_forces[cu], motion_forces[cu + 1], motion_forces[cu + 2]};
+    const Eigen::Vector2d lock{motion_forces[pu], motion_forces[pu + 1]};
+    integrator_->stepTo(timeOf(step_ + 1));
+    ++step_;
+    report(integrator_->getState());
+    state_.applied_force = force;
+    state_.applied_torque = torque;
+    state_.drive_load = drive;
+    state_.lock_load = lock;
+  }
+
+  PlatenCheckpoint checkpoint() const {
+    const SimTK::State& s = integrator_->getState();
+    PlatenCheckpoint c;
+    c.step = step_;
+    c.q.assign(&s.getQ()[0], &s.getQ()[0] + s.getNQ());
+    c.u.assign(&s.getU()[0], &s.getU()[0] + s.getNU());
+    return c;
+  }
+
+  void restore(const PlatenCheckpoint& c) {
+    SimTK::State s = system_.getDefaultState();
+    require(c.q.size() == static_cast<std::size_t>(s.getNQ()) && c.u.size() == static_cast<std::size_t>(s.getNU()),
+            "the checkpoint does not fit this platen model");
+    for (int k = 0; k < s.getNQ(); ++k) s.updQ()[k] = c.q[static_cast<std::size_t>(k)];
+    for (int k = 0; k < s.getNU(); ++k) s.updU()[k] = c.u[static_cast<std::size_t>(k)];
+    start(s, c.step);
+  }
+
+  const PlatenState& state() const { return state_; }
+  const PlatenSpec& spec() const { return spec_; }
+
+ private:
+  // Times are computed from the step count, never accumulated: the prescribed z is then exact.
+  double timeOf(std::int64_t step) const { return spec_.start_time + static_cast<double>(step) * spec_.step; }
+
+  void report(const SimTK::State& s) {
+    system_.realize(s, SimTK::Stage::Velocity);
+    state_.step = step_;
+    state_.time = s.getTime();
+    state_.position = toEigen(platen_.getBodyOriginLocation(s));
+    const SimTK::Quaternion q = platen_.getBodyRotation(s).convertRotationToQuaternion();
+    state_.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    state_.velocity = toEigen(platen_.getBodyOriginVelocity(s));
+    state_.angular_velocity = toEigen(platen_.getBodyAngularVelocity(s));
+    state_.tilt = {platen_.getOneQ(s, 0), platen_.getOneQ(s, 1)};
+  }
+
+  PlatenSpec spec_;
+  SimTK::MultibodySystem system_;
+  SimTK::SimbodyMatterSubsystem matter_;
+  SimTK::GeneralForceSubsystem forces_;
+  SimTK::Force::DiscreteForces load_;
+  SimTK::MobilizedBody::Translation carrier_;
+  SimTK::MobilizedBody::Universal platen_;
+  std::unique_ptr<SimTK::SemiExplicitEulerIntegrator> integrator_;
+  std::int64_t step_ = 0;
+  PlatenState state_;
+};
+
+PlatenSystem::PlatenSystem(const PlatenSpec& spec) {
+  validate(spec);
+  impl_ = std::make_unique<Impl>(spec);
+}
+PlatenSystem::~PlatenSystem() = default;
+PlatenSystem::PlatenSystem(PlatenSystem&&) noexcept = default;
+PlatenSystem& PlatenSystem::operator=(PlatenSystem&&) noexcept = default;
+
+void PlatenSystem::step(const Eigen::Vector3d& force, const Eigen::Vector3d& torque) { impl_->step(force, torque); }
+const PlatenState& PlatenSystem::state() const { return impl_->state(); }
+const PlatenSpec& PlatenSystem::spec() const { return impl_->spec(); }
+PlatenCheckpoint PlatenSystem::checkpoint() const { return impl_->checkpoint(); }
+void PlatenSystem::restore(const PlatenCheckpoint& c) { impl_->restore(c); }
+
+}  // namespace triax::rigid
