@@ -1,20 +1,32 @@
 # The scenarios: a library of what the paper's tests are made of (sample preparation, the
 # membrane system, their files), and the triax command, one subcommand per scenario.
 add_library(triax_scenarios
-  src/PrepareConfig.cpp
+  src/TriaxialConfig.cpp
   src/RandomPlacement.cpp
   src/Preparation.cpp
   src/SampleFiles.cpp
+  src/Hdf5File.cpp
+  src/TriaxialTest.cpp
+  src/RunFiles.cpp
+  src/TestRun.cpp
 )
+find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(triax_scenarios PUBLIC include)
-target_link_libraries(triax_scenarios PUBLIC triax_granular PRIVATE triax_warnings)
+target_link_libraries(triax_scenarios PUBLIC triax_granular triax_coupling PRIVATE hdf5::hdf5 triax_warnings)
+
+# The presets of triax run, compiled in from scenarios/configs.
+file(READ configs/small.toml TRIAX_SMALL_PRESET)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS configs/small.toml)
+configure_file(Presets.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/Presets.hpp @ONLY)
 
 add_executable(triax
   main.cpp
+  RunCommand.cpp
   SimCommand.cpp
   BenchCommand.cpp
   PrepareCommand.cpp
   Progress.cpp
 )
 target_compile_definitions(triax PRIVATE TRIAX_VERSION="${PROJECT_VERSION}")
+target_include_directories(triax PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(triax PRIVATE triax_scenarios triax_coupling CLI11::CLI11 triax_warnings)

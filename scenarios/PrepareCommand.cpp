@@ -35,7 +35,7 @@ Runner addPrepareCommand(CLI::App& app) {
   return [o, grains, seed]() {
     if (!o->force && std::filesystem::exists(o->out))
       throw InputError("'" + o->out + "' exists; pass --force to overwrite it");
-    PrepareConfig config = o->config.empty() ? PrepareConfig{} : readPrepareConfigFile(o->config);
+    TriaxialConfig config = o->config.empty() ? TriaxialConfig{} : readTriaxialConfigFile(o->config);
     if (grains->count() > 0) config = withGrainCount(config, o->grains);
     if (seed->count() > 0) {
       if (o->seed < 0) throw InputError("--seed must be zero or positive");

@@ -13,6 +13,7 @@ class Progress {
   // Prints at most about once a second; extra is appended (e.g. "strain 1.2 %").
   void update(std::int64_t steps_done, const std::string& extra = {});
   void finish(std::int64_t steps_done);
+  void setTotal(std::int64_t total_steps) { total_ = total_steps; }
 
  private:
   using Clock = std::chrono::steady_clock;

@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   add(triax::cli::addSimCommand);
   add(triax::cli::addBenchCommand);
   add(triax::cli::addPrepareCommand);
+  add(triax::cli::addRunCommand);
+  add(triax::cli::addResumeCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

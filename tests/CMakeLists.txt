@@ -1,13 +1,17 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# ctest runs tests side by side, each with as many OpenMP threads as cores: threads that spin
+# while they wait then starve the other tests' threads (a 2 s test took 2 min). They sleep instead.
+set(TRIAX_TEST_ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
 # Tests of the granular core, one file per subject: the physics against analytic and
 # independent results, and the file formats.
 function(triax_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE triax_granular Catch2::Catch2WithMain triax_warnings)
   target_compile_definitions(${name} PRIVATE TRIAX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  catch_discover_tests(${name})
+  catch_discover_tests(${name} PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 endfunction()
 
 triax_test_executable(triax_tests_physics
@@ -21,6 +25,7 @@ triax_test_executable(triax_tests_physics
   granular/test_dashpot.cpp
   granular/test_integration.cpp
   granular/test_membrane.cpp
+  granular/test_restart.cpp
 )
 triax_test_executable(triax_tests_io
   granular/test_config.cpp
@@ -34,8 +39,9 @@ add_test(NAME cli_sim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sim.sh $
 # The scenarios' building blocks: preparation, sample files.
 triax_test_executable(triax_tests_scenarios
   scenarios/test_placement.cpp
-  scenarios/test_prepare_config.cpp
+  scenarios/test_triaxial_config.cpp
   scenarios/test_preparation.cpp
+  scenarios/test_triaxial_run.cpp
 )
 target_link_libraries(triax_tests_scenarios PRIVATE triax_scenarios)
 add_test(NAME cli_prepare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_prepare.sh $<TARGET_FILE:triax>
@@ -47,3 +53,6 @@ triax_test_executable(triax_tests_platen
   coupling/test_coupler.cpp
 )
 target_link_libraries(triax_tests_platen PRIVATE triax_coupling)
+add_test(NAME cli_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_run.sh $<TARGET_FILE:triax>
+         ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli_sim cli_prepare cli_run PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 #include <unordered_map>
+
+#include "triax/granular/Error.hpp"
 
 namespace triax {
 namespace {
@@ -194,5 +197,26 @@ void NeighborList::importHistories(std::span<const std::int64_t> ids, std::span<
   fromIdFrame(*this, ids, map);
 }
 
-}  // namespace triax
+NeighborListState NeighborList::saved() const {
+  return {offsets, partners, owners, slab_begin_, history_x, history_y, history_z, build_position_};
+}
 
+void NeighborList::restore(NeighborListState s, std::size_t bodies) {
+  const std::size_t entries = s.partners.size();
+  bool ok = s.offsets.size() == bodies + 1 && s.owners.size() == entries && s.history_x.size() == entries &&
+            s.history_y.size() == entries && s.history_z.size() == entries && s.build_position.size() == bodies &&
+            s.slab_begin.size() >= 2 && s.offsets.back() == entries && s.slab_begin.back() == bodies;
+  for (std::size_t e = 0; ok && e < entries; ++e) ok = s.partners[e] < bodies && s.owners[e] < bodies;
+  for (std::size_t k = 0; ok && k + 1 < s.offsets.size(); ++k) ok = s.offsets[k] <= s.offsets[k + 1];
+  if (!ok) throw InputError("saved neighbour list is not consistent with " + std::to_string(bodies) + " bodies");
+  offsets = std::move(s.offsets);
+  partners = std::move(s.partners);
+  owners = std::move(s.owners);
+  history_x = std::move(s.history_x);
+  history_y = std::move(s.history_y);
+  history_z = std::move(s.history_z);
+  slab_begin_ = std::move(s.slab_begin);
+  build_position_ = std::move(s.build_position);
+}
+
+}  // namespace triax

@@ -30,16 +30,57 @@ using detail::kCylinderBit;
 }  // namespace
 
 Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel kernel)
-    : model_(std::move(model)),
-      bodies_(std::move(bodies)),
-      planes_(model_.planes),
-      plane_rotation_(planes_.size()),
-      posed_(planes_.size(), 0) {
-  model_.validate();
-  bodies_.checkUniqueIds();
+    : model_(std::move(model)), bodies_(std::move(bodies)) {
   setThreads(threads);
   setPairKernel(kernel);
+  allocate();
+  rebuildNeighbors();
+  updateBodies(false, 0.0);
+  addPairForces(0.0);
+}
+
+Simulation::Simulation(Model model, BodyStore bodies, SimulationRestart r, Membrane membrane, int threads,
+                       PairKernel kernel)
+    : model_(std::move(model)), bodies_(std::move(bodies)) {
+  setThreads(threads);
+  setPairKernel(kernel);
+  allocate();
+  const std::size_t n = bodies_.size(), planes = planes_.size();
+  const auto per_body = [n](const std::vector<Vec3>& h) { return h.size() == n; };
+  const bool fits = r.planes.size() == planes && r.plane_rotations.size() == planes && r.plane_loads.size() == planes &&
+                    r.plane_contact_loads.size() == planes &&
+                    r.plane_histories.size() == planes && r.cylinder_history.size() == n && r.wall_touch.size() == n &&
+                    std::all_of(r.plane_histories.begin(), r.plane_histories.end(), per_body) &&
+                    r.carried_by.size() == membrane.nodeCount() && r.carried_offsets.size() == membrane.nodeCount() &&
+                    std::all_of(bodies_.wrench.begin(), bodies_.wrench.end(),
+                                [](const Wrench& w) { return isFinite(w.force) && isFinite(w.torque); });
+  if (!fits) throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count)");
+  list_.restore(std::move(r.list), n);
+  time_ = r.time;
+  step_ = r.step;
+  planes_ = std::move(r.planes);
+  plane_rotation_ = std::move(r.plane_rotations);
+  plane_loads_ = std::move(r.plane_loads);
+  plane_contact_loads_ = std::move(r.plane_contact_loads);
+  cylinder_load_ = r.cylinder_load;
+  plane_history_ = std::move(r.plane_histories);
+  cylinder_history_ = std::move(r.cylinder_history);
+  wall_touch_ = std::move(r.wall_touch);
+  // The records of the contact loop are packed afresh by every body pass; the forces of the
+  // saved state are in the bodies' wrenches and the plane loads already.
+  if (membrane.nodeCount() > 0) {
+    attachMembrane(std::move(membrane), std::move(r.carried_by));
+    carried_offset_ = std::move(r.carried_offsets);
+  }
+}
+
+void Simulation::allocate() {
+  model_.validate();
+  bodies_.checkUniqueIds();
   const std::size_t n = bodies_.size();
+  planes_ = model_.planes;
+  plane_rotation_.assign(planes_.size(), Quaternion{});
+  posed_.assign(planes_.size(), 0);
   plane_history_.assign(planes_.size(), std::vector<Vec3>(n));
   cylinder_history_.assign(n, Vec3{});
   wall_touch_.assign(n, 0);
@@ -49,9 +90,14 @@ Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel ke
   // The padding record: far from everything, so a padded vector lane never touches.
   kin_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
   plane_loads_.assign(planes_.size(), WallLoad{});
-  rebuildNeighbors();
-  updateBodies(false, 0.0);
-  addPairForces(0.0);
+  plane_contact_loads_.assign(planes_.size(), WallLoad{});
+}
+
+SimulationRestart Simulation::restartState() const {
+  return {time_,          step_,          planes_,           plane_rotation_,
+          plane_loads_,   plane_contact_loads_, cylinder_load_,  plane_history_,
+          cylinder_history_, wall_touch_,  list_.saved(),     carried_by_,
+          carried_offset_};
 }
 
 void Simulation::setThreads(int threads) {
@@ -104,6 +150,15 @@ void Simulation::advance(std::int64_t steps) {
 
 void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   if (membrane_.nodeCount() > 0) throw InputError("the simulation already has a membrane");
+  attachMembrane(std::move(membrane), std::move(carried_by));
+  carried_offset_.assign(node_index_.size(), Vec3{});
+  for (std::size_t k = 0; k < node_index_.size(); ++k)
+    if (const int w = carried_by_[k]; w >= 0)
+      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), bodies_.position[node_index_[k]] - planes_[w].point);
+  addMembraneForces();
+}
+
+void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
   if (carried_by.size() != membrane.nodeCount())
     throw InputError("setMembrane: one carrying plane (or -1) is needed per membrane node");
   std::unordered_map<std::int64_t, std::size_t> index_of_id;
@@ -123,13 +178,8 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   membrane_ = std::move(membrane);
   node_index_ = std::move(index);
   carried_by_ = std::move(carried_by);
-  carried_offset_.assign(node_index_.size(), Vec3{});
-  for (std::size_t k = 0; k < node_index_.size(); ++k)
-    if (const int w = carried_by_[k]; w >= 0)
-      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), bodies_.position[node_index_[k]] - planes_[w].point);
   node_x_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
-  addMembraneForces();
 }
 
 void Simulation::addMembraneForces() {
@@ -221,13 +271,14 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   if (bad >= 0)
     throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
                              std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
-  plane_loads_.assign(planes_.size(), WallLoad{});
+  plane_contact_loads_.assign(planes_.size(), WallLoad{});
   cylinder_load_ = {};
   for (std::int64_t k = 0; k < blocks; ++k) {
     const WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
-    for (std::size_t w = 0; w < planes_.size(); ++w) plane_loads_[w] += loads[w];
+    for (std::size_t w = 0; w < planes_.size(); ++w) plane_contact_loads_[w] += loads[w];
     cylinder_load_ += loads[per_block - 1];
   }
+  plane_loads_ = plane_contact_loads_;  // the membrane's carried nodes add theirs
   times_.bodies += secondsSince(t0);
 
   const double half_skin = 0.5 * model_.skin;

@@ -44,7 +44,7 @@ double grainVolume(const BodyStore& grains) {
 
 }  // namespace
 
-PreparedSample prepareSample(const PrepareConfig& config, int threads, PreparationReport& report,
+PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
                              const std::function<void(const PreparationProgress&)>& progress) {
   config.validate();
   const PreparationParams& p = config.preparation;
@@ -149,7 +149,7 @@ PreparedSample prepareSample(const PrepareConfig& config, int threads, Preparati
 }
 
 MembraneSystem withMembrane(const PreparedSample& sample) {
-  const PrepareConfig& c = sample.config;
+  const TriaxialConfig& c = sample.config;
   MembraneSystem s;
   s.model = c.model;
   s.model.gravity = {};

@@ -75,7 +75,7 @@ void writeSampleFolder(const std::string& dir, const PreparedSample& sample, con
   fs::create_directories(temp);
   try {
     writeText(temp / "config.toml", "# The configuration this sample was prepared with (docs/config.md).\n" +
-                                        writePrepareConfigText(sample.config));
+                                        writeTriaxialConfigText(sample.config));
     writeText(temp / "sample.toml", sampleToml(sample, report));
     writeParticleCsv((temp / "grains.csv").string(), sample.grains, true, false, false);
     writeText(temp / "report.txt", formatReport(sample, report));
@@ -91,7 +91,7 @@ SampleFolder readSampleFolder(const std::string& dir) {
   if (!fs::is_directory(dir)) throw InputError("no sample folder '" + dir + "'");
   SampleFolder f;
   PreparedSample& s = f.sample;
-  s.config = readPrepareConfigFile((fs::path(dir) / "config.toml").string());
+  s.config = readTriaxialConfigFile((fs::path(dir) / "config.toml").string());
 
   const std::string toml_path = (fs::path(dir) / "sample.toml").string();
   const toml::table root = parseTomlFile(toml_path);

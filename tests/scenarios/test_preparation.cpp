@@ -17,8 +17,8 @@ using namespace triax;
 
 namespace {
 
-PrepareConfig smallConfig() {
-  PrepareConfig c = withGrainCount(PrepareConfig{}, 400);
+TriaxialConfig smallConfig() {
+  TriaxialConfig c = withGrainCount(TriaxialConfig{}, 400);
   c.preparation.seed = 42;
   return c;
 }
@@ -44,7 +44,7 @@ TEST_CASE("Preparation of a small sample", "[preparation]") {
   SECTION("it settles: at rest, dense, held by the stabilising force") {
     PreparationReport r;
     const PreparedSample& s = prepared(2, &r);
-    const PrepareConfig c = smallConfig();
+    const TriaxialConfig c = smallConfig();
     INFO("steps " << r.steps << ", height " << r.height << " m, solid fraction " << r.solid_fraction << ", Z "
                   << r.mean_coordination);
     REQUIRE(s.grains.size() == 400);
@@ -132,7 +132,7 @@ TEST_CASE("Preparation of a small sample", "[preparation]") {
     CHECK(back.sample.grains.velocity == s.grains.velocity);
     CHECK(back.sample.grains.radius == s.grains.radius);
     CHECK(back.sample.grains.mass == s.grains.mass);
-    CHECK(writePrepareConfigText(back.sample.config) == writePrepareConfigText(s.config));
+    CHECK(writeTriaxialConfigText(back.sample.config) == writeTriaxialConfigText(s.config));
     CHECK(back.report.steps == r.steps);
     CHECK(back.report.solid_fraction == r.solid_fraction);
     // The same membrane system from the folder as from memory.

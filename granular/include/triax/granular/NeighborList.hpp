@@ -31,6 +31,13 @@ struct PairHistory {
   Vec3 displacement;
 };
 
+// A list as it stands, for checkpoints (NeighborList::saved / restore).
+struct NeighborListState {
+  std::vector<std::uint32_t> offsets, partners, owners, slab_begin;
+  std::vector<double> history_x, history_y, history_z;
+  std::vector<Vec3> build_position;
+};
+
 class NeighborList {
  public:
   std::vector<std::uint32_t> offsets;   // size N + 1
@@ -61,6 +68,10 @@ class NeighborList {
   std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids) const;
   // Replaces histories by the given ones (pairs not listed are ignored: they are too far).
   void importHistories(std::span<const std::int64_t> ids, std::span<const PairHistory> h);
+
+  NeighborListState saved() const;
+  // The list exactly as saved, for `bodies` bodies; throws InputError if it is not consistent.
+  void restore(NeighborListState state, std::size_t bodies);
 
  private:
   std::vector<std::uint32_t> slab_begin_{0, 0};

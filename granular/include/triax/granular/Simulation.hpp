@@ -46,9 +46,33 @@ struct PhaseTimes {
 // portable scalar one. Both follow the same entry order; they agree to round-off.
 enum class PairKernel { Auto, Portable, Avx512 };
 
+// What a Simulation holds besides its model, its bodies and its membrane's lattice: with the
+// bodies (all their arrays, in storage order) it is the whole state, for checkpoints. A
+// Simulation restarted from it goes on bit for bit as the one it was taken from.
+struct SimulationRestart {
+  double time = 0.0;  // [s]
+  std::int64_t step = 0;
+  std::vector<PlaneWall> planes;           // current poses and velocities
+  std::vector<Quaternion> plane_rotations;
+  std::vector<WallLoad> plane_loads;          // with the membrane's carried nodes
+  std::vector<WallLoad> plane_contact_loads;  // the grains' contacts alone
+  WallLoad cylinder_load;
+  std::vector<std::vector<Vec3>> plane_histories;  // per plane, per body (storage order) [m]
+  std::vector<Vec3> cylinder_history;              // per body [m]
+  std::vector<std::uint16_t> wall_touch;           // per body
+  NeighborListState list;
+  std::vector<int> carried_by;        // per membrane node
+  std::vector<Vec3> carried_offsets;  // per membrane node [m]
+};
+
 class Simulation {
  public:
   Simulation(Model model, BodyStore bodies, int threads = 1, PairKernel kernel = PairKernel::Auto);
+  // Continues exactly from a saved state: restartState() and the bodies as they were then, with
+  // the same membrane lattice (or none). Throws InputError if they do not fit together.
+  Simulation(Model model, BodyStore bodies, SimulationRestart restart, Membrane membrane, int threads = 1,
+             PairKernel kernel = PairKernel::Auto);
+  SimulationRestart restartState() const;
 
   void advance(std::int64_t steps = 1);
 
@@ -87,8 +111,11 @@ class Simulation {
   // Body index of each membrane node (changes when the bodies are re-sorted).
   const std::vector<std::size_t>& membraneNodeIndex() const { return node_index_; }
 
-  // What the grains put on each wall at the last force pass (with the membrane nodes it carries).
+  // What the grains put on each wall at the last force pass, with what acts on the membrane nodes
+  // it carries (springs, pressure, their contacts): the whole load on a platen.
   const std::vector<WallLoad>& planeLoads() const { return plane_loads_; }
+  // The same without the carried nodes: the grains' contacts with the plane alone.
+  const std::vector<WallLoad>& planeContactLoads() const { return plane_contact_loads_; }
   const WallLoad& cylinderLoad() const { return cylinder_load_; }
 
   // Touching body pairs at the last force pass.
@@ -110,6 +137,8 @@ class Simulation {
  private:
   static constexpr std::size_t kBlock = 512;  // bodies per block of the body pass
 
+  void allocate();
+  void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void updateBodies(bool integrate, double dt_history);
   void addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
                      WallLoad& cylinder_load);
@@ -141,6 +170,7 @@ class Simulation {
   PairKernel kernel_ = PairKernel::Portable;
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<WallLoad> plane_loads_;
+  std::vector<WallLoad> plane_contact_loads_;
   WallLoad cylinder_load_;
   Membrane membrane_;
   std::vector<std::size_t> node_index_;  // per membrane node: its body index

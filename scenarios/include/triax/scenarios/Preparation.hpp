@@ -25,12 +25,12 @@
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Membrane.hpp"
 #include "triax/granular/Model.hpp"
-#include "triax/scenarios/PrepareConfig.hpp"
+#include "triax/scenarios/TriaxialConfig.hpp"
 
 namespace triax {
 
 struct PreparedSample {
-  PrepareConfig config;
+  TriaxialConfig config;
   BodyStore grains;          // ids 0 .. count-1, in id order; velocities are the final ones
   double bottom_z = 0.0;     // the bottom platen's plane [m]
   double top_z = 0.0;        // the upper platen's plane [m]
@@ -64,7 +64,7 @@ struct PreparationProgress {
 };
 
 // Throws InputError if the grains do not fit or the sample does not settle in max_steps.
-PreparedSample prepareSample(const PrepareConfig& config, int threads, PreparationReport& report,
+PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
                              const std::function<void(const PreparationProgress&)>& progress = {});
 
 // The test system: the prepared grains inside the membrane (node centres at R + d_m/2, first

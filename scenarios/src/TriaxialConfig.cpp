@@ -1,4 +1,4 @@
-#include "triax/scenarios/PrepareConfig.hpp"
+#include "triax/scenarios/TriaxialConfig.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -72,9 +72,27 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
   if (p.max_steps < 1) throw r.fail("max_steps", "must be at least 1");
 }
 
-PrepareConfig parse(const toml::table& root, const std::string& source) {
-  rejectUnknownKeys(root, {"contact", "particles", "time", "neighbor", "sample", "membrane", "preparation"}, source);
-  PrepareConfig c;
+void readTest(const toml::table& root, const std::string& source, TestParams& t) {
+  TableReader r(root, "test", source);
+  t.velocity = r.positive("velocity", t.velocity);
+  t.tilt = r.boolean("tilt", t.tilt);
+  t.tilt_inertia = r.positive("tilt_inertia", t.tilt_inertia);
+  t.settle_steps = r.integer("settle_steps", t.settle_steps);
+  t.to_strain = r.positive("to_strain", t.to_strain);
+  t.snapshot_every = r.positive("snapshot_every", t.snapshot_every);
+  t.series_every = r.integer("series_every", t.series_every);
+  t.checkpoint_every = r.integer("checkpoint_every", t.checkpoint_every);
+  r.finish();
+  if (!(t.to_strain < 1.0)) throw r.fail("to_strain", "must be below 1 (the platens would meet)");
+  if (t.settle_steps < 0) throw r.fail("settle_steps", "must be zero or positive");
+  if (t.series_every < 1) throw r.fail("series_every", "must be at least 1");
+  if (t.checkpoint_every < 1) throw r.fail("checkpoint_every", "must be at least 1");
+}
+
+TriaxialConfig parse(const toml::table& root, const std::string& source) {
+  rejectUnknownKeys(root, {"contact", "particles", "time", "neighbor", "sample", "membrane", "preparation", "test"},
+                    source);
+  TriaxialConfig c;
   readContactTable(root, source, c.model);
   readNeighborTable(root, source, c.model);
   TableReader time(root, "time", source);
@@ -84,6 +102,7 @@ PrepareConfig parse(const toml::table& root, const std::string& source) {
   readSample(root, source, c.sample);
   readMembrane(root, source, c.membrane);
   readPreparation(root, source, c.preparation);
+  readTest(root, source, c.test);
   try {
     c.validate();
   } catch (const InputError& e) {
@@ -100,11 +119,11 @@ std::string number(double v) {
 
 }  // namespace
 
-double PrepareConfig::stabilisingForce() const {
+double TriaxialConfig::stabilisingForce() const {
   return preparation.stabilising_force.value_or(membrane.pressure * std::numbers::pi * radius() * radius());
 }
 
-void PrepareConfig::validate() const {
+void TriaxialConfig::validate() const {
   model.validate();
   membrane.validate();
   const double r_max = 0.5 * grains.diameter_mean + 5.0 * 0.5 * grains.diameter_sd;
@@ -113,13 +132,19 @@ void PrepareConfig::validate() const {
     throw InputError("the preparation cylinder (height_factor * sample.height) must be taller than two grains");
 }
 
-PrepareConfig readPrepareConfigText(const std::string& text, const std::string& source_name) {
+TriaxialConfig readTriaxialConfigText(const std::string& text, const std::string& source_name) {
   return parse(parseTomlText(text, source_name), source_name);
 }
 
-PrepareConfig readPrepareConfigFile(const std::string& path) { return parse(parseTomlFile(path), path); }
+TriaxialConfig readTriaxialConfigFile(const std::string& path) { return parse(parseTomlFile(path), path); }
 
-std::string writePrepareConfigText(const PrepareConfig& c) {
+TriaxialConfig readTriaxialConfigOver(const TriaxialConfig& base, const std::string& path) {
+  toml::table merged = parseTomlText(writeTriaxialConfigText(base), "base config");
+  for (auto&& [key, value] : parseTomlFile(path)) merged.insert_or_assign(key, value);
+  return parse(merged, path);
+}
+
+std::string writeTriaxialConfigText(const TriaxialConfig& c) {
   std::ostringstream o;
   const ContactParams& k = c.model.contact;
   const char* damping = c.model.tangential_damping == TangentialDamping::ImplicitNetwork ? "implicit-network"
@@ -143,10 +168,16 @@ std::string writePrepareConfigText(const PrepareConfig& c) {
     << "\nquench_from_coordination = " << number(p.quench_from_coordination) << "\nkinetic_energy_per_grain = " << number(p.kinetic_energy_per_grain)
     << "\nplaten_speed = " << number(p.platen_speed) << "\ncheck_every = " << p.check_every
     << "\nmax_steps = " << p.max_steps << "\n";
+  const TestParams& t = c.test;
+  o << "\n[test]\nvelocity = " << number(t.velocity) << "\ntilt = " << (t.tilt ? "true" : "false")
+    << "\ntilt_inertia = " << number(t.tilt_inertia) << "\nsettle_steps = " << t.settle_steps
+    << "\nto_strain = " << number(t.to_strain)
+    << "\nsnapshot_every = " << number(t.snapshot_every) << "\nseries_every = " << t.series_every
+    << "\ncheckpoint_every = " << t.checkpoint_every << "\n";
   return o.str();
 }
 
-PrepareConfig withGrainCount(PrepareConfig config, std::int64_t count) {
+TriaxialConfig withGrainCount(TriaxialConfig config, std::int64_t count) {
   if (count < 1) throw InputError("--grains must be at least 1, got " + std::to_string(count));
   const double scale = std::cbrt(static_cast<double>(count) / static_cast<double>(config.grains.count));
   config.grains.count = count;

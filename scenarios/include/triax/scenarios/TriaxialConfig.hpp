@@ -1,7 +1,7 @@
 #pragma once
-// What a sample is made of and how it is prepared: the grains, the sample's size, the membrane
-// and the preparation protocol (docs/model.md, "Sample preparation"; keys in docs/config.md).
-// Defaults are the paper's; every value is checked when read.
+// Everything a triaxial test is made of: the grains, the sample's size, the membrane, the
+// preparation protocol (docs/model.md, "Sample preparation") and the test itself (docs/model.md,
+// "The tests"). Keys in docs/config.md. Defaults are the paper's; every value is checked when read.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -38,12 +38,26 @@ struct PreparationParams {
   std::int64_t max_steps = 3'000'000;       // error if not settled by then
 };
 
-struct PrepareConfig {
+// A strain-controlled test on the prepared sample: the upper platen comes down at `velocity`.
+// The paper's tests: A (0.01 m/s, tilt on), B (0.01, off), C (0.02, on), D (0.02, off).
+struct TestParams {
+  double velocity = 0.01;                  // [m/s], downwards
+  bool tilt = true;                        // the upper platen may tilt about horizontal axes
+  double tilt_inertia = 1e-7;              // [kg m^2]
+  std::int64_t settle_steps = 5000;        // steps with the platens held, letting the membrane settle on the grains
+  double to_strain = 0.2;                  // axial strain (H0 - H) / H0 at which the test ends
+  double snapshot_every = 0.01;            // axial strain between two snapshots
+  std::int64_t series_every = 100;         // steps between two lines of series.csv
+  std::int64_t checkpoint_every = 100000;  // steps between two checkpoints
+};
+
+struct TriaxialConfig {
   Model model;  // contact law (mu is the test's friction; preparation runs with mu = 0), dt, skin
   GrainParams grains;
   SampleGeometry sample;
   MembraneParams membrane;
   PreparationParams preparation;
+  TestParams test;
 
   double radius() const { return 0.5 * sample.diameter; }
   double stabilisingForce() const;  // [N]
@@ -51,13 +65,15 @@ struct PrepareConfig {
   void validate() const;
 };
 
-PrepareConfig readPrepareConfigFile(const std::string& path);
-PrepareConfig readPrepareConfigText(const std::string& text, const std::string& source_name);
+TriaxialConfig readTriaxialConfigFile(const std::string& path);
+// The tables the file gives replace those of `base`; the others stay base's.
+TriaxialConfig readTriaxialConfigOver(const TriaxialConfig& base, const std::string& path);
+TriaxialConfig readTriaxialConfigText(const std::string& text, const std::string& source_name);
 // Every key, written out, so that reading it back gives this config exactly.
-std::string writePrepareConfigText(const PrepareConfig& config);
+std::string writeTriaxialConfigText(const TriaxialConfig& config);
 
 // The same sample shape and grain size with `count` grains: D and H scaled by
 // (count / grains.count)^(1/3).
-PrepareConfig withGrainCount(PrepareConfig config, std::int64_t count);
+TriaxialConfig withGrainCount(TriaxialConfig config, std::int64_t count);
 
 }  // namespace triax

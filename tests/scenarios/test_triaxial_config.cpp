@@ -1,15 +1,15 @@
-// The preparation config: paper defaults, strict keys, exact round trip, scaling.
+// The triaxial config: paper defaults, strict keys, exact round trip, scaling.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
 
 #include "triax/granular/Error.hpp"
-#include "triax/scenarios/PrepareConfig.hpp"
+#include "triax/scenarios/TriaxialConfig.hpp"
 
 using namespace triax;
 
-TEST_CASE("Preparation defaults are the paper's", "[preparation][config]") {
-  const PrepareConfig c = readPrepareConfigText("", "empty.toml");
+TEST_CASE("Config defaults are the paper's", "[config]") {
+  const TriaxialConfig c = readTriaxialConfigText("", "empty.toml");
   CHECK(c.grains.count == 27000);
   CHECK(c.grains.diameter_mean == 0.9e-3);
   CHECK(c.grains.diameter_sd == 0.025e-3);
@@ -26,12 +26,15 @@ TEST_CASE("Preparation defaults are the paper's", "[preparation][config]") {
   CHECK(c.membrane.pressure == 500.0);
   CHECK(c.model.contact.mu == 0.5);
   CHECK(c.model.dt == 1e-6);
+  CHECK(c.test.velocity == 0.01);  // u1 of tests A and B
+  CHECK(c.test.tilt);
+  CHECK(c.test.tilt_inertia == 1e-7);
   // The stabilising force: sigma_c on the platen's area.
   CHECK(c.stabilisingForce() == Approx(500.0 * std::numbers::pi * 0.011 * 0.011).epsilon(1e-15));
 }
 
-TEST_CASE("A written preparation config reads back exactly", "[preparation][config]") {
-  PrepareConfig c = readPrepareConfigText(R"(
+TEST_CASE("A written config reads back exactly", "[config]") {
+  TriaxialConfig c = readTriaxialConfigText(R"(
 [particles]
 count = 1234
 diameter_sd = 3.3e-5
@@ -44,10 +47,15 @@ v0 = 0.7
 quench = false
 [contact]
 mu = 0.3
+[test]
+velocity = 0.02
+tilt = false
+to_strain = 0.05
+series_every = 7
 )", "custom.toml");
   c.sample.diameter = 0.1 / 3.0;  // a value with no short decimal form
-  const PrepareConfig back = readPrepareConfigText(writePrepareConfigText(c), "written.toml");
-  CHECK(writePrepareConfigText(back) == writePrepareConfigText(c));
+  const TriaxialConfig back = readTriaxialConfigText(writeTriaxialConfigText(c), "written.toml");
+  CHECK(writeTriaxialConfigText(back) == writeTriaxialConfigText(c));
   CHECK(back.sample.diameter == c.sample.diameter);
   CHECK(back.grains.count == 1234);
   CHECK(back.preparation.seed == 99);
@@ -58,12 +66,16 @@ mu = 0.3
   CHECK(back.preparation.v0 == 0.7);
   CHECK(back.model.contact.mu == 0.3);
   CHECK(back.stabilisingForce() == c.stabilisingForce());
+  CHECK(back.test.velocity == 0.02);
+  CHECK(!back.test.tilt);
+  CHECK(back.test.to_strain == 0.05);
+  CHECK(back.test.series_every == 7);
 }
 
-TEST_CASE("Preparation config errors name the key", "[preparation][config]") {
+TEST_CASE("Config errors name the key", "[config]") {
   auto error = [](const std::string& text) {
     try {
-      readPrepareConfigText(text, "bad.toml");
+      readTriaxialConfigText(text, "bad.toml");
     } catch (const InputError& e) {
       return std::string(e.what());
     }
@@ -78,14 +90,17 @@ TEST_CASE("Preparation config errors name the key", "[preparation][config]") {
   CHECK_THAT(error("[cylinder]\nradius = 1\n"), Catch::Contains("unknown key 'cylinder'"));
   CHECK_THAT(error("[time]\nsteps = 10\n"), Catch::Contains("time.steps"));
   CHECK_THAT(error("[preparation]\nseed = -3\n"), Catch::Contains("preparation.seed"));
+  CHECK_THAT(error("[test]\nvelocity = -0.01\n"), Catch::Contains("test.velocity"));
+  CHECK_THAT(error("[test]\nto_strain = 1.5\n"), Catch::Contains("test.to_strain"));
+  CHECK_THAT(error("[test]\ntilted = true\n"), Catch::Contains("test.tilted"));
 }
 
-TEST_CASE("Fewer grains: the same shape, scaled", "[preparation][config]") {
-  const PrepareConfig c = withGrainCount(PrepareConfig{}, 3375);  // (3375 / 27000)^(1/3) = 1/2
+TEST_CASE("Fewer grains: the same shape, scaled", "[config]") {
+  const TriaxialConfig c = withGrainCount(TriaxialConfig{}, 3375);  // (3375 / 27000)^(1/3) = 1/2
   CHECK(c.grains.count == 3375);
   CHECK(c.sample.diameter == Approx(11e-3).epsilon(1e-14));
   CHECK(c.sample.height == Approx(23e-3).epsilon(1e-14));
   CHECK(c.grains.diameter_mean == 0.9e-3);  // the grains stay the paper's
   CHECK(c.stabilisingForce() == Approx(500.0 * std::numbers::pi * 5.5e-3 * 5.5e-3).epsilon(1e-14));
-  CHECK_THROWS_AS(withGrainCount(PrepareConfig{}, 0), InputError);
+  CHECK_THROWS_AS(withGrainCount(TriaxialConfig{}, 0), InputError);
 }

@@ -1,0 +1,90 @@
+#pragma once
+// A strain-controlled triaxial test (docs/model.md, "The tests"): the prepared grains in their
+// membrane, the bottom platen fixed, the upper platen a Simbody body coming down at the test's
+// velocity, free to tilt or not, coupled every step. First the membrane settles on the grains
+// for settle_steps with both platens held; the test's time, strain and stress start there (t0).
+// And what the test measures.
+#include <cstdint>
+#include <vector>
+
+#include "triax/coupling/PlatenCoupler.hpp"
+#include "triax/scenarios/Preparation.hpp"
+
+namespace triax {
+
+// The whole state of a test, for checkpoints.
+struct TestState {
+  BodyStore bodies;                 // storage order
+  SimulationRestart restart;
+  rigid::PlatenCheckpoint platen;
+  std::int64_t first_step = 0;  // the step of t0
+  double initial_stress = 0.0;  // sigma0 [Pa]
+  double initial_volume = 0.0;  // V0 [m^3]
+};
+
+// One line of series.csv.
+struct TestMeasures {
+  std::int64_t step = 0;
+  double time = 0.0;                  // since t0 [s]
+  double axial_strain = 0.0;          // (H0 - H) / H0
+  double stress = 0.0;                // the grains' axial force on the upper platen / initial cross-section [Pa]
+  double platen_load = 0.0;           // all the axial load on the upper platen, the membrane's pull included [N]
+  double stress_ratio = 0.0;          // stress / sigma0
+  double volume = 0.0;                // enclosed by the membrane's node centres and the platens [m^3]
+  double volumetric_strain = 0.0;     // (V0 - V) / V0
+  double tilt_x = 0.0, tilt_y = 0.0;  // the platen's Universal angles [rad]
+  double kinetic_energy = 0.0;        // of the grains, translation and rotation [J]
+  double coordination = 0.0;          // mean contacts per grain (grains, platens, membrane)
+  std::size_t grains_outside = 0;     // grains that left the membrane (must stay 0)
+};
+
+class TriaxialTest {
+ public:
+  // A fresh test on the sample (the test's parameters are sample.config.test).
+  TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel = PairKernel::Auto);
+  // A test resumed from a state save() gave.
+  TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel = PairKernel::Auto);
+
+  void advance(std::int64_t steps);
+
+  // The whole state: a test resumed from it goes on bit for bit as this one.
+  TestState save() const;
+
+  const TestParams& params() const { return params_; }
+  const Simulation& granular() const { return coupler_.granular(); }
+  const rigid::PlatenState& platen() const { return coupler_.platen().state(); }
+  const coupling::PlatenCoupler& coupler() const { return coupler_; }
+  std::int64_t grainCount() const { return grain_count_; }
+  double couplingSeconds() const { return coupler_.couplingSeconds(); }
+
+  double initialHeight() const { return initial_height_; }  // H0 [m]
+  double height() const;                                      // platen centre above the bottom plane [m]
+  double axialStrain() const;
+  double crossSection() const { return cross_section_; }  // pi R^2 of the prepared sample [m^2]
+  double axialStress() const;                              // the grains' [Pa]
+  double initialStress() const { return initial_stress_; }
+  double initialVolume() const { return initial_volume_; }
+  double enclosedVolume() const;
+  // The step at which the strain reaches `strain` (the platen's path is prescribed).
+  std::int64_t stepAtStrain(double strain) const;
+  std::int64_t firstStep() const { return first_step_; }
+  TestMeasures measure() const;
+
+ private:
+  static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
+                                             const TestState* saved, int threads, PairKernel kernel);
+
+  TestParams params_;
+  MembraneSystem layout_;  // the model, membrane and rings (its bodies are the initial ones)
+  coupling::PlatenCoupler coupler_;
+  std::int64_t grain_count_ = 0;
+  double bottom_z_ = 0.0, initial_height_ = 0.0, cross_section_ = 0.0;
+  std::int64_t first_step_ = 0;
+  double initial_stress_ = 0.0, initial_volume_ = 0.0;
+};
+
+// Volume enclosed by a membrane of `rings` rings of `per_ring` nodes (ring-major, triangles
+// facing outwards) and the two planes of its end rings, from the node positions in membrane order.
+double enclosedVolume(const Membrane& membrane, std::span<const Vec3> nodes, int rings, int per_ring);
+
+}  // namespace triax

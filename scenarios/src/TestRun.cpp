@@ -1,0 +1,200 @@
+#include "triax/scenarios/TestRun.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "triax/granular/AtomicFile.hpp"
+#include "triax/granular/Error.hpp"
+#include "triax/scenarios/RunFiles.hpp"
+
+namespace triax {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string snapshotName(std::size_t k) {
+  char name[64];
+  std::snprintf(name, sizeof name, "snapshots/snapshot-%04zu.h5", k);
+  return name;
+}
+
+void writeText(const std::string& path, const std::string& text) {
+  AtomicFile f(path, true);
+  f.stream() << text;
+  f.commit();
+}
+
+// The run loop shared by a new and a resumed run.
+class Runner {
+ public:
+  Runner(TriaxialTest& test, const TriaxialConfig& config, RunBookkeeping& run, const RunSettings& settings)
+      : test_(test), config_(config), run_(run), settings_(settings), config_text_(writeTriaxialConfigText(config)) {
+    series_.open(settings.dir + "/series.csv", std::ios::app);
+    if (!series_) throw InputError(settings.dir + "/series.csv: cannot write");
+  }
+
+  void seriesLine(double steps_per_second) {
+    const TestMeasures m = test_.measure();
+    const std::string line = seriesLine_(m, steps_per_second);
+    series_ << line << std::flush;  // one whole line at a time
+    run_.series_bytes += line.size();
+    if (settings_.progress) settings_.progress(m, steps_per_second, end_step_);
+    if (m.grains_outside > 0) {
+      checkpoint();
+      throw std::runtime_error(std::to_string(m.grains_outside) + " grain(s) left the membrane by step " +
+                               std::to_string(m.step) + " (strain " + std::to_string(m.axial_strain) +
+                               "); the run is stopped, its checkpoint written");
+    }
+  }
+
+  void snapshot() {
+    run_.snapshots.push_back(
+        writeSnapshot(settings_.dir, snapshotName(run_.snapshots.size()), test_, config_text_, settings_.version));
+    writeXdmf(settings_.dir + "/snapshots.xdmf", run_.snapshots);
+  }
+
+  void checkpoint() { writeCheckpoint(settings_.dir + "/checkpoint.h5", test_.save(), run_, config_text_); }
+
+  RunOutcome run(double to_strain) {
+    const TestParams& p = config_.test;
+    end_step_ = test_.stepAtStrain(to_strain);
+    auto step = [&] { return test_.granular().stepCount(); };
+    auto nextSnapshotStep = [&] { return test_.stepAtStrain(static_cast<double>(run_.snapshots.size()) * p.snapshot_every); };
+    if (run_.snapshots.empty()) snapshot();  // strain 0
+    auto last_line = Clock::now();
+    std::int64_t last_line_step = step();
+    while (step() < end_step_) {
+      const std::int64_t s = step();
+      std::int64_t next = std::min({end_step_, (s / p.series_every + 1) * p.series_every,
+                                    (s / p.checkpoint_every + 1) * p.checkpoint_every});
+      const std::int64_t snap = nextSnapshotStep();
+      if (snap > s) next = std::min(next, snap);
+      test_.advance(next - s);
+      const std::int64_t now = step();
+      if (now % p.series_every == 0 || now == end_step_) {
+        const double seconds = std::chrono::duration<double>(Clock::now() - last_line).count();
+        seriesLine(seconds > 0 ? static_cast<double>(now - last_line_step) / seconds : 0.0);
+        last_line = Clock::now();
+        last_line_step = now;
+      }
+      if (now >= nextSnapshotStep()) snapshot();
+      if (now % p.checkpoint_every == 0) checkpoint();
+      if (settings_.stop_requested && settings_.stop_requested()) {
+        checkpoint();
+        return RunOutcome::Stopped;
+      }
+    }
+    if (run_.snapshots.back().axial_strain < test_.axialStrain() - 1e-12) snapshot();  // the end
+    checkpoint();
+    writeText(settings_.dir + "/report.txt", report(to_strain));
+    return RunOutcome::Finished;
+  }
+
+ private:
+  static std::string seriesLine_(const TestMeasures& m, double rate) { return triax::seriesLine(m, rate); }
+
+  std::string report(double to_strain) const {
+    const TestMeasures m = test_.measure();
+    char buf[800];
+    std::snprintf(buf, sizeof buf,
+                  "triaxial test: %lld grains, platen at %.4g m/s, tilt %s\n"
+                  "  reached       axial strain %.5f (target %.5f) at step %lld, t = %.6f s\n"
+                  "  stress        sigma = %.6g Pa, sigma/sigma0 = %.5f (sigma0 = %.6g Pa)\n"
+                  "  volume        %.6g m^3, volumetric strain %.5f\n"
+                  "  platen tilt   %.4g, %.4g rad\n"
+                  "  snapshots     %zu\n",
+                  static_cast<long long>(test_.grainCount()), config_.test.velocity, config_.test.tilt ? "on" : "off",
+                  m.axial_strain, to_strain, static_cast<long long>(m.step), m.time, m.stress, m.stress_ratio,
+                  test_.initialStress(), m.volume, m.volumetric_strain, m.tilt_x, m.tilt_y, run_.snapshots.size());
+    return buf;
+  }
+
+  TriaxialTest& test_;
+  const TriaxialConfig& config_;
+  RunBookkeeping& run_;
+  const RunSettings& settings_;
+  std::string config_text_;
+  std::ofstream series_;
+  std::int64_t end_step_ = 0;
+};
+
+void checkReachable(const TriaxialTest& test, double to_strain, double grain_diameter) {
+  const double height = test.initialHeight() * (1.0 - to_strain);
+  if (!(to_strain > test.axialStrain()))
+    throw InputError("the run is at axial strain " + std::to_string(test.axialStrain()) + " already; axial strain " +
+                     std::to_string(to_strain) + " cannot be reached by compressing");
+  if (height < 4.0 * grain_diameter)
+    throw InputError("axial strain " + std::to_string(to_strain) + " would leave the sample " +
+                     std::to_string(1e3 * height) + " mm high, under four grain diameters: it cannot be reached");
+}
+
+}  // namespace
+
+TriaxialConfig runConfig(const TriaxialConfig& sample_config, const TriaxialConfig& config) {
+  TriaxialConfig other = config;
+  other.test = sample_config.test;
+  if (writeTriaxialConfigText(other) != writeTriaxialConfigText(sample_config))
+    throw InputError(
+        "the config differs from the sample's outside [test]; a run takes everything but [test] from its sample "
+        "(leave the other tables out, or prepare a sample with them)");
+  TriaxialConfig out = sample_config;
+  out.test = config.test;
+  return out;
+}
+
+RunOutcome startRun(const SampleFolder& folder, const TestParams& test_params, const RunSettings& settings,
+                    bool overwrite) {
+  if (fs::exists(settings.dir)) {
+    if (!overwrite) throw InputError("'" + settings.dir + "' exists; pass --force to overwrite it");
+    fs::remove_all(settings.dir);
+  }
+  SampleFolder sample = folder;
+  sample.sample.config.test = test_params;
+  TriaxialTest test(sample.sample, settings.threads, settings.kernel);
+  checkReachable(test, test_params.to_strain, sample.sample.config.grains.diameter_mean);
+  fs::create_directories(settings.dir + "/snapshots");
+  writeSampleFolder(settings.dir + "/sample", sample.sample, sample.report, false);
+  writeText(settings.dir + "/run.toml",
+            "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(sample.sample.config));
+  {
+    std::ofstream series(settings.dir + "/series.csv");
+    series << seriesHeader();
+  }
+  RunBookkeeping run;
+  run.series_bytes = seriesHeader().size();
+  Runner runner(test, sample.sample.config, run, settings);
+  runner.seriesLine(0.0);
+  return runner.run(test_params.to_strain);
+}
+
+RunOutcome resumeRun(const RunSettings& settings, std::optional<double> to_strain) {
+  const std::string dir = settings.dir;
+  if (!fs::is_directory(dir)) throw InputError("'" + dir + "' is not a run folder");
+  for (const char* file : {"run.toml", "checkpoint.h5", "series.csv"})
+    if (!fs::exists(dir + "/" + file)) throw InputError("'" + dir + "' has no " + file + ": not a run folder, or not started");
+  SampleFolder sample = readSampleFolder(dir + "/sample");
+  const TriaxialConfig config = readTriaxialConfigFile(dir + "/run.toml");
+  sample.sample.config = runConfig(sample.sample.config, config);
+  TestState state;
+  RunBookkeeping run;
+  readCheckpoint(dir + "/checkpoint.h5", withMembrane(sample.sample).model, state, run);
+  TriaxialTest test(sample.sample, state, settings.threads, settings.kernel);
+  const double target = to_strain.value_or(config.test.to_strain);
+  checkReachable(test, target, sample.sample.config.grains.diameter_mean);
+  if (target != config.test.to_strain) {  // the new end is the run's from now on
+    sample.sample.config.test.to_strain = target;
+    writeText(dir + "/run.toml",
+              "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(sample.sample.config));
+  }
+  // series.csv back to where the checkpoint was: lines after it are written again.
+  if (fs::file_size(dir + "/series.csv") < run.series_bytes)
+    throw InputError(dir + "/series.csv is shorter than at the checkpoint");
+  fs::resize_file(dir + "/series.csv", run.series_bytes);
+  Runner runner(test, sample.sample.config, run, settings);
+  return runner.run(target);
+}
+
+}  // namespace triax

@@ -1,0 +1,147 @@
+#include "triax/scenarios/TriaxialTest.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "triax/granular/Error.hpp"
+
+namespace triax {
+namespace {
+
+rigid::PlatenSpec platenSpec(const MembraneSystem& system, const TestParams& params, double time) {
+  rigid::PlatenSpec spec;
+  const Vec3 top = system.model.planes[1].point;
+  spec.initial_position = {top.x, top.y, top.z};
+  spec.axial_speed = params.velocity;
+  spec.tilt = params.tilt;
+  spec.tilt_inertia = params.tilt_inertia;
+  spec.spin_inertia = 2.0 * params.tilt_inertia;
+  spec.step = system.model.dt;
+  spec.start_time = time;
+  return spec;
+}
+
+// Signed volume of the tetrahedron (o, a, b, c), positive when (a, b, c) turns counterclockwise
+// seen from outside o.
+double tetra(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c) {
+  return dot(a - o, cross(b - o, c - o)) / 6.0;
+}
+
+}  // namespace
+
+double enclosedVolume(const Membrane& membrane, std::span<const Vec3> nodes, int rings, int per_ring) {
+  Vec3 centre;
+  for (const Vec3& x : nodes) centre += x;
+  centre = (1.0 / static_cast<double>(nodes.size())) * centre;
+  double volume = 0.0;
+  for (const auto& t : membrane.triangles()) volume += tetra(centre, nodes[t[0]], nodes[t[1]], nodes[t[2]]);
+  // Each end cap is a fan from its ring's centroid, turned to face away from the sample.
+  for (const int ring : {0, rings - 1}) {
+    const std::size_t first = static_cast<std::size_t>(ring) * static_cast<std::size_t>(per_ring);
+    Vec3 mid;
+    for (int k = 0; k < per_ring; ++k) mid += nodes[first + k];
+    mid = (1.0 / per_ring) * mid;
+    double cap = 0.0;
+    for (int k = 0; k < per_ring; ++k)
+      cap += tetra(centre, mid, nodes[first + k], nodes[first + (k + 1) % per_ring]);
+    volume += std::abs(cap);  // a cap seen from inside the sample always adds
+  }
+  return volume;
+}
+
+coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, const TestParams& params,
+                                                  const TestState* saved, int threads, PairKernel kernel) {
+  if (!saved) {
+    Simulation sim(system.model, system.bodies, threads, kernel);
+    sim.setMembrane(system.membrane, system.carried_by);
+    sim.advance(params.settle_steps);  // the platens are still planes that do not move
+    rigid::PlatenSystem platen(platenSpec(system, params, sim.time()));
+    return coupling::PlatenCoupler(std::move(sim), 1, std::move(platen));
+  }
+  Simulation sim(system.model, saved->bodies, saved->restart, system.membrane, threads, kernel);
+  rigid::PlatenSystem platen(platenSpec(system, params, static_cast<double>(saved->first_step) * system.model.dt));
+  platen.restore(saved->platen);
+  return coupling::PlatenCoupler(std::move(sim), 1, std::move(platen));
+}
+
+TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel)
+    : params_(sample.config.test),
+      layout_(withMembrane(sample)),
+      coupler_(makeCoupler(layout_, params_, nullptr, threads, kernel)),
+      grain_count_(static_cast<std::int64_t>(sample.grains.size())),
+      bottom_z_(sample.bottom_z),
+      initial_height_(sample.top_z - sample.bottom_z),
+      cross_section_(std::numbers::pi * sample.radius() * sample.radius()) {
+  first_step_ = coupler_.granular().stepCount();
+  initial_stress_ = axialStress();
+  initial_volume_ = enclosedVolume();
+}
+
+TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel)
+    : params_(sample.config.test),
+      layout_(withMembrane(sample)),
+      coupler_(makeCoupler(layout_, params_, &saved, threads, kernel)),
+      grain_count_(static_cast<std::int64_t>(sample.grains.size())),
+      bottom_z_(sample.bottom_z),
+      initial_height_(sample.top_z - sample.bottom_z),
+      cross_section_(std::numbers::pi * sample.radius() * sample.radius()),
+      first_step_(saved.first_step),
+      initial_stress_(saved.initial_stress),
+      initial_volume_(saved.initial_volume) {}
+
+void TriaxialTest::advance(std::int64_t steps) { coupler_.advance(steps); }
+
+TestState TriaxialTest::save() const {
+  const Simulation& sim = coupler_.granular();
+  return {sim.bodies(), sim.restartState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
+}
+
+double TriaxialTest::height() const { return coupler_.granular().planes()[1].point.z - bottom_z_; }
+double TriaxialTest::axialStrain() const { return (initial_height_ - height()) / initial_height_; }
+double TriaxialTest::axialStress() const {
+  return coupler_.granular().planeContactLoads()[1].force.z / cross_section_;
+}
+
+double TriaxialTest::enclosedVolume() const {
+  const Simulation& sim = coupler_.granular();
+  std::vector<Vec3> nodes;
+  nodes.reserve(sim.membraneNodeIndex().size());
+  for (const std::size_t i : sim.membraneNodeIndex()) nodes.push_back(sim.bodies().position[i]);
+  return triax::enclosedVolume(sim.membrane(), nodes, layout_.rings, layout_.nodes_per_ring);
+}
+
+std::int64_t TriaxialTest::stepAtStrain(double strain) const {
+  return first_step_ +
+         static_cast<std::int64_t>(std::ceil(strain * initial_height_ / (params_.velocity * layout_.model.dt) - 1e-9));
+}
+
+TestMeasures TriaxialTest::measure() const {
+  const Simulation& sim = coupler_.granular();
+  const BodyStore& b = sim.bodies();
+  TestMeasures m;
+  m.step = sim.stepCount();
+  m.time = platen().time - coupler_.platen().spec().start_time;
+  m.axial_strain = axialStrain();
+  m.stress = axialStress();
+  m.platen_load = sim.planeLoads()[1].force.z;
+  m.stress_ratio = m.stress / initial_stress_;
+  m.volume = enclosedVolume();
+  m.volumetric_strain = (initial_volume_ - m.volume) / initial_volume_;
+  m.tilt_x = platen().tilt.x();
+  m.tilt_y = platen().tilt.y();
+  std::vector<std::size_t> grains;
+  grains.reserve(static_cast<std::size_t>(grain_count_));
+  double contacts = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (b.id[i] >= grain_count_) continue;
+    grains.push_back(i);
+    const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
+    m.kinetic_energy += 0.5 * b.mass[i] * norm2(b.velocity[i]) + 0.5 * inertia * norm2(b.angular_velocity[i]);
+    contacts += b.wrench[i].contacts;
+  }
+  m.coordination = contacts / static_cast<double>(grains.size());
+  m.grains_outside = countGrainsOutside(sim.membrane(), b, grains, sim.membraneNodeIndex(), 0.0, 0.0);
+  return m;
+}
+
+}  // namespace triax

@@ -1,0 +1,47 @@
+// A simulation restarted from a saved state goes on bit for bit as the one it was saved from
+// (the checkpoints of triax run rest on this).
+#include <catch2/catch.hpp>
+
+#include "TestSystems.hpp"
+
+using namespace triax;
+using namespace triax::test;
+
+TEST_CASE("A restarted simulation continues bit for bit", "[restart]") {
+  PackedSystem sys = lowerPacking(3e-3, 0.05);  // the lowest grains, the top plane coming down fast
+  for (const int threads : {1, 2}) {
+    DYNAMIC_SECTION(threads << " threads") {
+      Simulation straight(sys.model, sys.bodies, threads);
+      straight.advance(300);
+      const BodyStore saved_bodies = straight.bodies();
+      const SimulationRestart saved = straight.restartState();
+      REQUIRE(saved.list.partners.size() > 0);
+      straight.advance(700);
+
+      Simulation resumed(sys.model, saved_bodies, saved, Membrane{}, threads);
+      CHECK(resumed.time() == saved.time);
+      CHECK(resumed.stepCount() == 300);
+      resumed.advance(700);
+      const BodyStore &a = straight.bodies(), &b = resumed.bodies();
+      REQUIRE(a.id == b.id);
+      CHECK(a.position == b.position);
+      CHECK(a.velocity == b.velocity);
+      CHECK(a.angular_velocity == b.angular_velocity);
+      CHECK(a.orientation == b.orientation);
+      CHECK(straight.planeLoads()[1].force == resumed.planeLoads()[1].force);
+      CHECK(straight.pairHistories().size() == resumed.pairHistories().size());
+      CHECK(straight.time() == resumed.time());
+    }
+  }
+}
+
+TEST_CASE("A restart state that does not fit is refused", "[restart]") {
+  PackedSystem sys = lowerPacking(3e-3, 0.05);
+  Simulation sim(sys.model, sys.bodies, 1);
+  SimulationRestart r = sim.restartState();
+  r.cylinder_history.pop_back();
+  CHECK_THROWS_WITH(Simulation(sys.model, sys.bodies, r, Membrane{}, 1), Catch::Contains("does not fit"));
+  r = sim.restartState();
+  r.list.partners.push_back(static_cast<std::uint32_t>(sys.bodies.size()));
+  CHECK_THROWS_WITH(Simulation(sys.model, sys.bodies, r, Membrane{}, 1), Catch::Contains("not consistent"));
+}

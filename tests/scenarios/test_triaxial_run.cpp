@@ -1,0 +1,238 @@
+// Triaxial test runs on a small prepared sample (tests/data/sample-400): the run folder end to
+// end, strain control, the tilt lock, the files read back, resume against an uninterrupted run,
+// the escape check; and the membrane's enclosed volume against exact answers.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <regex>
+#include <sstream>
+
+#include "../granular/TempDir.hpp"
+#include "triax/granular/Error.hpp"
+#include "triax/scenarios/Hdf5File.hpp"
+#include "triax/scenarios/RunFiles.hpp"
+#include "triax/scenarios/TestRun.hpp"
+
+using namespace triax;
+namespace fs = std::filesystem;
+
+namespace {
+
+SampleFolder smallSample() { return readSampleFolder(std::string(TRIAX_TEST_DATA) + "/sample-400"); }
+
+// A short test: 300 steps of settling, then about 600 steps of compression at 20 mm/s.
+TestParams shortTest(bool tilt) {
+  TestParams t;
+  t.velocity = 0.02;
+  t.tilt = tilt;
+  t.settle_steps = 300;
+  t.to_strain = 1e-3;  // 11.7 um of 11.7 mm: 584 steps
+  t.snapshot_every = 4e-4;
+  t.series_every = 50;
+  t.checkpoint_every = 200;
+  return t;
+}
+
+RunSettings quietRun(const std::string& dir) {
+  RunSettings s;
+  s.dir = dir;
+  s.threads = 1;
+  s.version = "test";
+  return s;
+}
+
+std::vector<std::vector<std::string>> readCsv(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream cut(line);
+    for (std::string cell; std::getline(cut, cell, ',');) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace
+
+TEST_CASE("A short test run end to end: series, snapshots, XDMF, checkpoint", "[run]") {
+  test::TempDir tmp;
+  const std::string dir = tmp.file("run");
+  const SampleFolder sample = smallSample();
+  const TestParams params = shortTest(true);
+  REQUIRE(startRun(sample, params, quietRun(dir), false) == RunOutcome::Finished);
+
+  // series.csv: a line at t0 and every 50 steps, strain exactly as the platen's prescribed path.
+  const auto rows = readCsv(dir + "/series.csv");
+  REQUIRE(rows.size() > 10);
+  CHECK(rows[0][0] == "step");
+  CHECK(rows[0][2] == "axial_strain");
+  const double h0 = sample.sample.top_z - sample.sample.bottom_z;
+  const std::int64_t first = std::stoll(rows[1][0]);
+  CHECK(first == params.settle_steps);
+  CHECK(std::stod(rows[1][4]) == 1.0);  // sigma / sigma0 at t0
+  CHECK(std::stod(rows[1][3]) > 0.0);   // the grains push the platen up
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    REQUIRE(rows[r].size() == rows[0].size());
+    const double t = static_cast<double>(std::stoll(rows[r][0]) - first) * 1e-6;
+    REQUIRE(std::stod(rows[r][1]) == Approx(t).margin(1e-15));
+    REQUIRE(std::stod(rows[r][2]) == Approx(params.velocity * t / h0).epsilon(1e-8).margin(1e-15));
+    REQUIRE(rows[r][12] == "0");  // no grain outside
+  }
+  CHECK(std::stod(rows.back()[2]) >= params.to_strain);
+  CHECK(std::stod(rows.back()[2]) < params.to_strain + params.velocity * 1e-6 / h0 + 1e-12);
+
+  // Snapshots at strain 0, 4e-4, 8e-4 and the end; the XDMF names each with its datasets.
+  const std::string xdmf = readText(dir + "/snapshots.xdmf");
+  for (int k = 0; k < 4; ++k) {
+    const std::string file = "snapshots/snapshot-000" + std::to_string(k) + ".h5";
+    REQUIRE(fs::exists(dir + "/" + file));
+    CHECK(xdmf.find(file + ":/grains/position") != std::string::npos);
+    CHECK(xdmf.find(file + ":/membrane/triangles") != std::string::npos);
+  }
+  CHECK(!fs::exists(dir + "/snapshots/snapshot-0004.h5"));
+  const std::regex dims("Dimensions=\"400 3\"");
+  CHECK(std::distance(std::sregex_iterator(xdmf.begin(), xdmf.end(), dims), std::sregex_iterator()) == 4 * 3);
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    CHECK(entry.path().string().find(".partial") == std::string::npos);
+
+  // The last snapshot holds the state of the checkpoint, grains by id.
+  const Hdf5Reader snap(dir + "/snapshots/snapshot-0003.h5");
+  const auto ids = snap.integers("grains/id");
+  REQUIRE(ids.size() == 400);
+  for (std::size_t k = 0; k < ids.size(); ++k) REQUIRE(ids[k] == static_cast<std::int64_t>(k));
+  CHECK(snap.shape("grains/orientation") == std::vector<std::size_t>{400, 4});
+  CHECK(snap.shape("membrane/triangles")[1] == 3);
+  CHECK(snap.numberAttribute("/", "axial_strain") == Approx(std::stod(rows.back()[2])).epsilon(1e-8));
+  CHECK(snap.textAttribute("/", "program_version") == "test");
+  const TriaxialConfig stored = readTriaxialConfigText(snap.textAttribute("/", "config"), "snapshot config");
+  CHECK(stored.test.velocity == params.velocity);
+  CHECK(writeTriaxialConfigText(stored) == readText(dir + "/run.toml").substr(readText(dir + "/run.toml").find('\n') + 1));
+  TestState state;
+  RunBookkeeping run;
+  readCheckpoint(dir + "/checkpoint.h5", withMembrane(sample.sample).model, state, run);
+  const std::vector<double> position = snap.doubles("grains/position", 3);
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    const std::int64_t id = state.bodies.id[i];
+    if (id >= 400) continue;
+    const Vec3& x = state.bodies.position[i];
+    REQUIRE(position[3 * id] == x.x);
+    REQUIRE(position[3 * id + 2] == x.z);
+  }
+  CHECK(run.snapshots.size() == 4);
+  CHECK(run.series_bytes == fs::file_size(dir + "/series.csv"));
+
+  // The folder is never overwritten without being asked to.
+  CHECK_THROWS_WITH(startRun(sample, params, quietRun(dir), false), Catch::Contains("exists"));
+}
+
+TEST_CASE("Tilt off keeps the platen level; tilt on lets it turn", "[run]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  for (const bool tilt : {false, true}) {
+    const std::string dir = tmp.file(tilt ? "on" : "off");
+    REQUIRE(startRun(sample, shortTest(tilt), quietRun(dir), false) == RunOutcome::Finished);
+    const auto rows = readCsv(dir + "/series.csv");
+    double largest = 0.0;
+    for (std::size_t r = 1; r < rows.size(); ++r)
+      largest = std::max({largest, std::abs(std::stod(rows[r][8])), std::abs(std::stod(rows[r][9]))});
+    if (tilt)
+      CHECK(largest > 0.0);
+    else
+      CHECK(largest == 0.0);
+  }
+}
+
+TEST_CASE("A stopped and resumed run ends bit for bit as the uninterrupted one", "[run]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  const TestParams params = shortTest(true);
+  const std::string straight = tmp.file("straight"), stopped = tmp.file("stopped");
+  REQUIRE(startRun(sample, params, quietRun(straight), false) == RunOutcome::Finished);
+
+  // Stop after the chunk that ends at step settle + 350 (not a checkpoint step: those are every 200).
+  RunSettings s = quietRun(stopped);
+  int polls = 0;
+  s.stop_requested = [&] { return ++polls == 8; };
+  REQUIRE(startRun(sample, params, s, false) == RunOutcome::Stopped);
+  REQUIRE(!fs::exists(stopped + "/report.txt"));
+  REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
+
+  const Model model = withMembrane(sample.sample).model;
+  TestState a, b;
+  RunBookkeeping ra, rb;
+  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
+  readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
+  CHECK(a.restart.step == b.restart.step);
+  CHECK(a.bodies.id == b.bodies.id);
+  CHECK(a.bodies.position == b.bodies.position);
+  CHECK(a.bodies.velocity == b.bodies.velocity);
+  CHECK(a.bodies.angular_velocity == b.bodies.angular_velocity);
+  CHECK(a.platen.q == b.platen.q);
+  CHECK(a.platen.u == b.platen.u);
+  CHECK(a.restart.list.history_x == b.restart.list.history_x);
+  // series.csv alike but for the speed column.
+  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
+    for (auto& r : rows) r.pop_back();
+    return rows;
+  };
+  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
+  CHECK(ra.snapshots.size() == rb.snapshots.size());
+
+  // Resuming a finished run to the same strain is refused; a later strain extends it.
+  CHECK_THROWS_WITH(resumeRun(quietRun(stopped), std::nullopt), Catch::Contains("cannot be reached"));
+  REQUIRE(resumeRun(quietRun(stopped), 1.2e-3) == RunOutcome::Finished);
+  CHECK(readTriaxialConfigFile(stopped + "/run.toml").test.to_strain == 1.2e-3);
+}
+
+TEST_CASE("A grain outside the membrane stops the run", "[run]") {
+  test::TempDir tmp;
+  SampleFolder sample = smallSample();
+  sample.sample.grains.position[7] = {0.0, 3 * sample.sample.radius(), sample.sample.grains.position[7].z};
+  TestParams params = shortTest(true);
+  params.settle_steps = 0;
+  CHECK_THROWS_WITH(startRun(sample, params, quietRun(tmp.file("run")), false),
+                    Catch::Contains("left the membrane"));
+  CHECK(fs::exists(tmp.file("run/checkpoint.h5")));
+}
+
+TEST_CASE("A strain the sample cannot reach is refused before the run starts", "[run]") {
+  test::TempDir tmp;
+  TestParams params = shortTest(true);
+  params.to_strain = 0.9;
+  CHECK_THROWS_WITH(startRun(smallSample(), params, quietRun(tmp.file("run")), false),
+                    Catch::Contains("cannot be reached"));
+  CHECK(!fs::exists(tmp.file("run")));
+  CHECK_THROWS_WITH(resumeRun(quietRun(tmp.file("none")), std::nullopt), Catch::Contains("not a run folder"));
+}
+
+TEST_CASE("The membrane's enclosed volume: exact under affine maps, the cylinder's otherwise", "[run][volume]") {
+  MembraneParams params;
+  const double radius = 4e-3, height = 10e-3;
+  const CylindricalMembrane c = makeCylindricalMembrane(params, radius, 0.0, height, 0.0, 0.0, 0, 0);
+  std::vector<Vec3> x;
+  for (const auto& n : c.nodes) x.push_back(n.position);
+  const double v = enclosedVolume(c.membrane, x, c.rings, c.nodes_per_ring);
+  // Between two rings, each turned by half a spacing, the lattice is an antiprism band: by the
+  // prismatoid rule its volume is h (A_ring + 2 A_mid) / 3, A_ring the M-gon of the node circle,
+  // A_mid the 2M-gon through the midpoints of the slanted edges (radius rho cos(pi / 2M)).
+  const double m = c.nodes_per_ring, rho = c.node_radius;
+  const double ring = 0.5 * m * rho * rho * std::sin(2 * std::numbers::pi / m);
+  const double mid_radius = rho * std::cos(std::numbers::pi / (2 * m));
+  const double mid = m * mid_radius * mid_radius * std::sin(std::numbers::pi / m);
+  CHECK(v == Approx(height * (ring + 2 * mid) / 3).epsilon(1e-12));
+  CHECK(v == Approx(std::numbers::pi * rho * rho * height).epsilon(3e-3));  // the node-centre cylinder
+  // x -> A x + b multiplies every volume by det A (here 1.3 * 0.8 * 1.1, with a shear).
+  std::vector<Vec3> y;
+  for (const Vec3& p : x) y.push_back({1.3 * p.x + 0.2 * p.z + 1e-3, 0.8 * p.y - 2e-3, 1.1 * p.z + 0.1 * p.x});
+  const double det = 1.3 * 0.8 * 1.1 - 0.2 * 0.8 * 0.1;
+  CHECK(enclosedVolume(c.membrane, y, c.rings, c.nodes_per_ring) == Approx(det * v).epsilon(1e-12));
+}
