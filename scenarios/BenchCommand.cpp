@@ -58,15 +58,17 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
   auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance) {
     advance(warm_up);
     sim.resetPhaseTimes();
+    const std::size_t builds = sim.neighborList().builds();
     const auto t0 = std::chrono::steady_clock::now();
     advance(steps);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
     std::printf("  %s: %zu bodies, %.1f steps/s (%.3f ms a step); split: contacts %.1f %%, bodies %.1f %%, "
-                "neighbour list %.1f %%, membrane springs and pressure %.1f %%\n",
+                "neighbour list %.1f %% (%zu rebuilds), membrane springs and pressure %.1f %%\n",
                 what, sim.bodies().size(), static_cast<double>(steps) / seconds, 1e3 * seconds / static_cast<double>(steps),
-                100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total, 100 * p.membrane / total);
+                100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
+                sim.neighborList().builds() - builds, 100 * p.membrane / total);
     return seconds;
   };
   std::printf("threads %d, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n", threads,

@@ -14,6 +14,8 @@ class Progress {
   void update(std::int64_t steps_done, const std::string& extra = {});
   void finish(std::int64_t steps_done);
   void setTotal(std::int64_t total_steps) { total_ = total_steps; }
+  // Counts time from now (the work before, such as a settling phase, is not in the speed).
+  void restart() { start_ = last_ = Clock::now(); }
 
  private:
   using Clock = std::chrono::steady_clock;

@@ -58,7 +58,10 @@ RunSettings settings(const std::string& dir, int threads, PairKernel kernel, boo
   s.stop_requested = [] { return g_stop != 0; };
   s.progress = [&progress, &first_step, quiet](const TestMeasures& m, double, std::int64_t end_step) {
     if (quiet) return;
-    if (first_step < 0) first_step = m.step;
+    if (first_step < 0) {
+      first_step = m.step;
+      progress.restart();
+    }
     char extra[200];
     std::snprintf(extra, sizeof extra, "strain %.3f %%  sigma/sigma0 %.4f  tilt %.2e %.2e rad", 100 * m.axial_strain,
                   m.stress_ratio, m.tilt_x, m.tilt_y);

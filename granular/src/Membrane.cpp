@@ -43,6 +43,8 @@ void MembraneParams::validate() const {
     throw InputError("membrane rest_length must be zero or positive, got " + std::to_string(rest_length));
   if (!(pressure >= 0.0) || !std::isfinite(pressure))
     throw InputError("membrane pressure must be zero or positive, got " + std::to_string(pressure));
+  if (!(damping >= 0.0) || !std::isfinite(damping))
+    throw InputError("membrane damping must be zero or positive, got " + std::to_string(damping));
 }
 
 Membrane::Membrane(MembraneParams params, std::vector<std::int64_t> node_ids, std::vector<Triangle> triangles)
@@ -70,23 +72,34 @@ std::span<const std::uint32_t> Membrane::neighbours(std::size_t k) const {
   return {neighbour_.data() + neighbour_begin_[k], neighbour_.data() + neighbour_begin_[k + 1]};
 }
 
-void Membrane::calcForces(std::span<const Vec3> x, std::span<Vec3> force, int threads) const {
+void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads) const {
   const double ks = params_.spring_stiffness, rest = params_.rest_length, pressure = params_.pressure;
+  const double c = v.empty() ? 0.0 : params_.damping;
   const std::int64_t n = static_cast<std::int64_t>(nodeCount());
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    Vec3 f;
-    const Vec3 xi = x[i];
-    for (std::uint32_t k = neighbour_begin_[i]; k < neighbour_begin_[i + 1]; ++k) {
-      const Vec3 d = x[neighbour_[k]] - xi;
-      const double scale = rest > 0.0 ? 1.0 - rest / norm(d) : 1.0;
-      f += (ks * scale) * d;
+  const std::int64_t triangles = static_cast<std::int64_t>(triangles_.size());
+  corner_force_.resize(triangles_.size());
+#pragma omp parallel num_threads(threads)
+  {
+    // Each triangle's corner force once (it is the same for its three corners) ...
+#pragma omp for schedule(static)
+    for (std::int64_t t = 0; t < triangles; ++t) {
+      const Triangle& tri = triangles_[t];
+      corner_force_[t] = cornerPressureForce(pressure, x[tri[0]], x[tri[1]], x[tri[2]]);
     }
-    for (std::uint32_t k = triangle_begin_[i]; k < triangle_begin_[i + 1]; ++k) {
-      const Triangle& t = triangles_[triangle_of_node_[k]];
-      f += cornerPressureForce(pressure, x[t[0]], x[t[1]], x[t[2]]);
+    // ... then every node gathers its springs and its triangles' shares in a fixed order.
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec3 f;
+      const Vec3 xi = x[i];
+      for (std::uint32_t k = neighbour_begin_[i]; k < neighbour_begin_[i + 1]; ++k) {
+        const Vec3 d = x[neighbour_[k]] - xi;
+        const double scale = rest > 0.0 ? 1.0 - rest / norm(d) : 1.0;
+        f += (ks * scale) * d;
+        if (c > 0.0) f += c * (v[neighbour_[k]] - v[i]);
+      }
+      for (std::uint32_t k = triangle_begin_[i]; k < triangle_begin_[i + 1]; ++k) f += corner_force_[triangle_of_node_[k]];
+      force[i] = f;
     }
-    force[i] = f;
   }
 }
 

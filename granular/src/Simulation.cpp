@@ -179,15 +179,22 @@ void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) 
   node_index_ = std::move(index);
   carried_by_ = std::move(carried_by);
   node_x_.resize(node_index_.size());
+  node_v_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
 }
 
 void Simulation::addMembraneForces() {
   if (node_index_.empty()) return;
   const auto t0 = Clock::now();
-  for (std::size_t k = 0; k < node_index_.size(); ++k) node_x_[k] = bodies_.position[node_index_[k]];
-  membrane_.calcForces(node_x_, node_f_, threads_);
-  for (std::size_t k = 0; k < node_index_.size(); ++k) bodies_.wrench[node_index_[k]].force += node_f_[k];
+  const std::int64_t nodes = static_cast<std::int64_t>(node_index_.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < nodes; ++k) {
+    node_x_[k] = bodies_.position[node_index_[k]];
+    node_v_[k] = bodies_.velocity[node_index_[k]];
+  }
+  membrane_.calcForces(node_x_, node_v_, node_f_, threads_);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < nodes; ++k) bodies_.wrench[node_index_[k]].force += node_f_[k];
   // What acts on a carried node acts on its plane (torque about the plane's point), in membrane order.
   for (std::size_t k = 0; k < node_index_.size(); ++k) {
     if (carried_by_[k] < 0) continue;

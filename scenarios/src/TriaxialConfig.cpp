@@ -37,6 +37,7 @@ void readMembrane(const toml::table& root, const std::string& source, MembranePa
   m.spring_stiffness = r.number("spring_stiffness", m.spring_stiffness);
   m.rest_length = r.number("rest_length", m.rest_length);
   m.pressure = r.number("pressure", m.pressure);
+  m.damping = r.number("damping", m.damping);
   r.finish();
   try {
     m.validate();
@@ -159,7 +160,8 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << "\n\n[membrane]\nnode_diameter = " << number(c.membrane.node_diameter)
     << "\nnode_density = " << number(c.membrane.node_density) << "\nspacing = " << number(c.membrane.spacing)
     << "\nspring_stiffness = " << number(c.membrane.spring_stiffness)
-    << "\nrest_length = " << number(c.membrane.rest_length) << "\npressure = " << number(c.membrane.pressure);
+    << "\nrest_length = " << number(c.membrane.rest_length) << "\npressure = " << number(c.membrane.pressure)
+    << "\ndamping = " << number(c.membrane.damping);
   const PreparationParams& p = c.preparation;
   o << "\n\n[preparation]\nseed = " << p.seed << "\nheight_factor = " << number(p.height_factor)
     << "\nmax_overlap = " << number(p.max_overlap) << "\nv0 = " << number(p.v0)

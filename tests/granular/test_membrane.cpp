@@ -81,7 +81,7 @@ TEST_CASE("A stretched flat lattice carries sqrt(3) k_s per unit length whatever
   for (auto& x : p.x) x = stretch * x;
   const Membrane m(params, iota(p.x.size()), p.triangles);
   std::vector<Vec3> f(p.x.size());
-  m.calcForces(p.x, f);
+  m.calcForces(p.x, {}, f);
   // A spring of length L carries k_s (L - L0): the lattice's tension is sqrt(3) k_s (1 - L0 / L).
   const double expected = std::sqrt(3.0) * params.spring_stiffness * (1.0 - rest / (stretch * a));
   INFO("stretch " << stretch << ", rest length " << rest);
@@ -109,7 +109,7 @@ TEST_CASE("Pressure on a closed triangulated surface has no net force or torque"
   MembraneParams params;  // springs too: they are central, so they add nothing net either
   const Membrane m(params, iota(x.size()), tris);
   std::vector<Vec3> f(x.size());
-  m.calcForces(x, f, 2);
+  m.calcForces(x, {}, f, 2);
   Vec3 total, torque;
   double scale = 0.0;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -122,7 +122,7 @@ TEST_CASE("Pressure on a closed triangulated surface has no net force or torque"
   // The pressure's virial: sum x . F = -3 sigma_c V (V from the divergence theorem, pressure only).
   params.spring_stiffness = 1e-300;
   const Membrane pressure_only(params, iota(x.size()), tris);
-  pressure_only.calcForces(x, f);
+  pressure_only.calcForces(x, {}, f);
   double virial = 0.0, volume = 0.0;
   for (std::size_t k = 0; k < x.size(); ++k) virial += dot(x[k], f[k]);
   for (const auto& t : tris) volume += dot(x[t[0]], cross(x[t[1]], x[t[2]])) / 6.0;
@@ -265,4 +265,57 @@ TEST_CASE("Grains outside the membrane are counted", "[membrane]") {
   const std::vector<std::size_t> first_two{0, 1}, all{0, 1, 2, 3};
   CHECK(countGrainsOutside(c.membrane, b, first_two, node_index, 1e-3, -2e-3) == 0);
   CHECK(countGrainsOutside(c.membrane, b, all, node_index, 1e-3, -2e-3) == 2);
+}
+
+TEST_CASE("The membrane's dashpots: a damped oscillator, and no drag on a rigid motion", "[membrane]") {
+  // One free node tied to two fixed ones by zero-rest-length springs: the force on it is
+  // -2 k_s (x - mid) - 2 c v, a damped oscillator of omega0^2 = 2 k_s / m and decay rate c / m.
+  MembraneParams params;
+  params.pressure = 0.0;
+  params.damping = 2e-5;  // well under critical, so that it swings (the default is overdamped)
+  const double a = 5e-4;
+  BodyStore b;
+  for (int k = 0; k < 3; ++k) {
+    SphereSpec s;
+    s.id = k;
+    s.position = k == 0 ? Vec3{0, 0, 0} : k == 1 ? Vec3{a, 0, 0} : Vec3{0.5 * a, 0.2 * a, 0};
+    s.radius = 0.5 * params.node_diameter;
+    s.density = params.node_density;
+    s.rotates = false;
+    s.group = 0;
+    s.fixed = k < 2;
+    b.add(s);
+  }
+  const double m = b.mass[2];
+  Simulation sim(Model{}, std::move(b), 1);
+  sim.setMembrane(Membrane(params, {0, 1, 2}, {Triangle{0, 1, 2}}), {-1, -1, -1});
+  const double omega0 = std::sqrt(2 * params.spring_stiffness / m), rate = params.damping / m;
+  const double omega = std::sqrt(omega0 * omega0 - rate * rate);
+  // Peaks of y(t) = A exp(-rate t) cos(omega t): every 2 pi / omega, each exp(-rate 2 pi / omega) of the last.
+  std::vector<std::pair<double, double>> peaks;
+  double before = 0.2 * a, now = 0.2 * a;
+  for (int n = 0; n < 6000; ++n) {
+    sim.advance(1);
+    const double after = sim.bodies().position[sim.membraneNodeIndex()[2]].y;
+    if (now > before && now > after) peaks.emplace_back(sim.time() - 1e-6, now);
+    before = now;
+    now = after;
+  }
+  REQUIRE(peaks.size() >= 3);
+  const double period = (peaks.back().first - peaks.front().first) / static_cast<double>(peaks.size() - 1);
+  CHECK(period == Approx(2 * std::numbers::pi / omega).epsilon(5e-3));
+  const double decay = std::log(peaks.front().second / peaks.back().second) / (peaks.back().first - peaks.front().first);
+  CHECK(decay == Approx(rate).epsilon(2e-2));
+
+  // A uniformly moving membrane feels no dashpot: its three nodes keep their speed.
+  MembraneParams stiff;
+  stiff.pressure = 0.0;
+  stiff.damping = 1e-2;
+  const std::vector<Vec3> x{{0, 0, 0}, {a, 0, 0}, {0.5 * a, 0.8 * a, 0}};
+  const std::vector<Vec3> v(3, Vec3{0.3, -0.2, 0.1});
+  std::vector<Vec3> with(3), without(3);
+  const Membrane tri(stiff, {0, 1, 2}, {Triangle{0, 1, 2}});
+  tri.calcForces(x, v, with);
+  tri.calcForces(x, {}, without);
+  for (int k = 0; k < 3; ++k) CHECK(with[k] == without[k]);
 }

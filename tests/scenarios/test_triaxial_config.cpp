@@ -24,6 +24,7 @@ TEST_CASE("Config defaults are the paper's", "[config]") {
   CHECK(c.membrane.spring_stiffness == 0.5);
   CHECK(c.membrane.rest_length == 0.0);
   CHECK(c.membrane.pressure == 500.0);
+  CHECK(c.membrane.damping == 3.2e-4);
   CHECK(c.model.contact.mu == 0.5);
   CHECK(c.model.dt == 1e-6);
   CHECK(c.test.velocity == 0.01);  // u1 of tests A and B
@@ -41,6 +42,7 @@ diameter_sd = 3.3e-5
 [membrane]
 pressure = 812.5
 rest_length = 1e-4
+damping = 1e-5
 [preparation]
 seed = 99
 v0 = 0.7
@@ -62,6 +64,7 @@ series_every = 7
   CHECK(!back.preparation.quench);
   CHECK(back.membrane.rest_length == 1e-4);
   CHECK(back.membrane.pressure == 812.5);
+  CHECK(back.membrane.damping == 1e-5);
   CHECK(back.grains.diameter_sd == 3.3e-5);
   CHECK(back.preparation.v0 == 0.7);
   CHECK(back.model.contact.mu == 0.3);
@@ -86,6 +89,7 @@ TEST_CASE("Config errors name the key", "[config]") {
   CHECK_THAT(error("[particles]\ncount = 0\n"), Catch::Contains("particles.count"));
   CHECK_THAT(error("[particles]\ncount = 2.5\n"), Catch::Contains("particles.count"));
   CHECK_THAT(error("[membrane]\nspring_stiffness = -0.5\n"), Catch::Contains("spring_stiffness"));
+  CHECK_THAT(error("[membrane]\ndamping = -1\n"), Catch::Contains("damping"));
   CHECK_THAT(error("[sample]\ndiameter = 1e-3\n"), Catch::Contains("sample.diameter"));
   CHECK_THAT(error("[cylinder]\nradius = 1\n"), Catch::Contains("unknown key 'cylinder'"));
   CHECK_THAT(error("[time]\nsteps = 10\n"), Catch::Contains("time.steps"));

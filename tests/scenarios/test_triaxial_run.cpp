@@ -3,6 +3,7 @@
 // the escape check; and the membrane's enclosed volume against exact answers.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -104,14 +105,33 @@ TEST_CASE("A short test run end to end: series, snapshots, XDMF, checkpoint", "[
   for (const auto& entry : fs::recursive_directory_iterator(dir))
     CHECK(entry.path().string().find(".partial") == std::string::npos);
 
-  // The last snapshot holds the state of the checkpoint, grains by id.
+  // The last snapshot holds the state of the checkpoint, grains by id: every field.
   const Hdf5Reader snap(dir + "/snapshots/snapshot-0003.h5");
   const auto ids = snap.integers("grains/id");
   REQUIRE(ids.size() == 400);
   for (std::size_t k = 0; k < ids.size(); ++k) REQUIRE(ids[k] == static_cast<std::int64_t>(k));
-  CHECK(snap.shape("grains/orientation") == std::vector<std::size_t>{400, 4});
-  CHECK(snap.shape("membrane/triangles")[1] == 3);
+  using Shape = std::vector<std::size_t>;
+  CHECK(snap.shape("grains/position") == Shape{400, 3});
+  CHECK(snap.shape("grains/velocity") == Shape{400, 3});
+  CHECK(snap.shape("grains/angular_velocity") == Shape{400, 3});
+  CHECK(snap.shape("grains/orientation") == Shape{400, 4});
+  CHECK(snap.shape("grains/radius") == Shape{400});
+  CHECK(snap.shape("grains/contacts") == Shape{400});
+  const std::size_t nodes = snap.shape("membrane/position")[0];
+  CHECK(snap.shape("membrane/id") == Shape{nodes});
+  CHECK(snap.shape("membrane/position") == Shape{nodes, 3});
+  const auto triangles = snap.integers("membrane/triangles", 3);
+  CHECK(!triangles.empty());
+  CHECK(*std::max_element(triangles.begin(), triangles.end()) == static_cast<std::int64_t>(nodes) - 1);
+  CHECK(*std::min_element(triangles.begin(), triangles.end()) == 0);
+  CHECK(snap.shape("platen/position") == Shape{3});
+  CHECK(snap.shape("platen/orientation") == Shape{4});
+  CHECK(snap.shape("platen/tilt") == Shape{2});
   CHECK(snap.numberAttribute("/", "axial_strain") == Approx(std::stod(rows.back()[2])).epsilon(1e-8));
+  CHECK(snap.numberAttribute("/", "time_s") == Approx(std::stod(rows.back()[1])).epsilon(1e-8));
+  CHECK(snap.integerAttribute("/", "step") == std::stoll(rows.back()[0]));
+  CHECK(snap.numberAttribute("/", "sigma_Pa") == Approx(std::stod(rows.back()[3])).epsilon(1e-8));
+  CHECK(snap.numberAttribute("/", "sigma_over_sigma0") == Approx(std::stod(rows.back()[4])).epsilon(1e-8));
   CHECK(snap.textAttribute("/", "program_version") == "test");
   const TriaxialConfig stored = readTriaxialConfigText(snap.textAttribute("/", "config"), "snapshot config");
   CHECK(stored.test.velocity == params.velocity);
@@ -119,13 +139,30 @@ TEST_CASE("A short test run end to end: series, snapshots, XDMF, checkpoint", "[
   TestState state;
   RunBookkeeping run;
   readCheckpoint(dir + "/checkpoint.h5", withMembrane(sample.sample).model, state, run);
-  const std::vector<double> position = snap.doubles("grains/position", 3);
-  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    const std::int64_t id = state.bodies.id[i];
+  const std::vector<double> position = snap.doubles("grains/position", 3), velocity = snap.doubles("grains/velocity", 3),
+                            spin = snap.doubles("grains/angular_velocity", 3), radius = snap.doubles("grains/radius"),
+                            orientation = snap.doubles("grains/orientation", 4);
+  const std::vector<std::int64_t> contacts = snap.integers("grains/contacts");
+  auto row = [](const std::vector<double>& v, std::int64_t id) { return Vec3{v[3 * id], v[3 * id + 1], v[3 * id + 2]}; };
+  const BodyStore& b = state.bodies;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const std::int64_t id = b.id[i];
     if (id >= 400) continue;
-    const Vec3& x = state.bodies.position[i];
-    REQUIRE(position[3 * id] == x.x);
-    REQUIRE(position[3 * id + 2] == x.z);
+    REQUIRE(row(position, id) == b.position[i]);
+    REQUIRE(row(velocity, id) == b.velocity[i]);
+    REQUIRE(row(spin, id) == b.angular_velocity[i]);
+    REQUIRE(radius[id] == b.radius[i]);
+    REQUIRE(orientation[4 * id] == b.orientation[i].w);
+    REQUIRE(orientation[4 * id + 3] == b.orientation[i].z);
+    REQUIRE(contacts[id] == b.contactCount(i));
+  }
+  const std::vector<double> membrane = snap.doubles("membrane/position", 3);
+  const std::vector<std::int64_t> node_ids = snap.integers("membrane/id");
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (b.id[i] < 400) continue;
+    const std::size_t k = static_cast<std::size_t>(b.id[i] - 400);  // nodes follow the grains, in membrane order
+    REQUIRE(node_ids[k] == b.id[i]);
+    REQUIRE(Vec3{membrane[3 * k], membrane[3 * k + 1], membrane[3 * k + 2]} == b.position[i]);
   }
   CHECK(run.snapshots.size() == 4);
   CHECK(run.series_bytes == fs::file_size(dir + "/series.csv"));

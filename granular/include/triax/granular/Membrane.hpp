@@ -5,7 +5,8 @@
 // The membrane knows its nodes by their index in the membrane (0..nodeCount()-1); the bodies
 // that carry them are found by id. Forces (docs/model.md, "The membrane"):
 //   - spring between nodes i and j: k_s (|x_j - x_i| - L0) along x_j - x_i on i (L0 = 0 by
-//     default: the elongation is the whole distance, so the lattice is always in tension);
+//     default: the elongation is the whole distance, so the lattice is always in tension), and
+//     beside it a dashpot c (v_j - v_i) on i (the rubber's own damping; not in the paper);
 //   - pressure on triangle (a, b, c): -sigma_c * (b - a) x (c - a) / 2, that is sigma_c times the
 //     area along the inward normal, on the current geometry; a third to each corner.
 // Triangles are listed counterclockwise seen from outside (the side the pressure comes from).
@@ -25,6 +26,7 @@ struct MembraneParams {
   double spring_stiffness = 0.5;  // k_s [N/m]
   double rest_length = 0.0;       // L0 [m]
   double pressure = 500.0;        // sigma_c [Pa]
+  double damping = 3.2e-4;        // c [N s/m] of each spring's dashpot: 2 sqrt(k_s m) of a default node
   void validate() const;          // throws InputError naming the first impossible value
 };
 
@@ -44,10 +46,11 @@ class Membrane {
   // Lattice neighbours of node k (the other ends of its springs).
   std::span<const std::uint32_t> neighbours(std::size_t k) const;
 
-  // Spring and pressure forces on every node [N] at the given node positions (membrane order).
-  // Each node sums its own springs and triangles in a fixed order: deterministic for any
-  // thread count.
-  void calcForces(std::span<const Vec3> x, std::span<Vec3> force, int threads = 1) const;
+  // Spring, dashpot and pressure forces on every node [N] at the given node positions and
+  // velocities (membrane order; no velocities: no dashpot). Each node sums its own springs and
+  // triangles in a fixed order: deterministic for any thread count. Not for concurrent calls on
+  // one Membrane (it keeps a scratch buffer).
+  void calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads = 1) const;
   double calcSpringEnergy(std::span<const Vec3> x) const;  // [J]
 
  private:
@@ -58,6 +61,7 @@ class Membrane {
   // Per node, CSR: lattice neighbours, and the triangles it is a corner of.
   std::vector<std::uint32_t> neighbour_begin_, neighbour_;
   std::vector<std::uint32_t> triangle_begin_, triangle_of_node_;
+  mutable std::vector<Vec3> corner_force_;  // scratch of calcForces: per triangle, a third of its pressure force
 };
 
 // A membrane on the outside of a vertical cylinder, and the bodies that carry it.
