@@ -9,6 +9,7 @@ add_library(triax_scenarios
   src/TriaxialTest.cpp
   src/RunFiles.cpp
   src/TestRun.cpp
+  src/GrainStates.cpp
 )
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(triax_scenarios PUBLIC include)
@@ -22,6 +23,7 @@ configure_file(Presets.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/Presets.hpp 
 add_executable(triax
   main.cpp
   RunCommand.cpp
+  AnalyzeCommand.cpp
   SimCommand.cpp
   BenchCommand.cpp
   PrepareCommand.cpp
@@ -29,4 +31,4 @@ add_executable(triax
 )
 target_compile_definitions(triax PRIVATE TRIAX_VERSION="${PROJECT_VERSION}")
 target_include_directories(triax PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(triax PRIVATE triax_scenarios triax_coupling CLI11::CLI11 triax_warnings)
+target_link_libraries(triax PRIVATE triax_scenarios triax_coupling triax_analysis CLI11::CLI11 triax_warnings)

@@ -18,5 +18,6 @@ Runner addBenchCommand(CLI::App& app);
 Runner addPrepareCommand(CLI::App& app);
 Runner addRunCommand(CLI::App& app);
 Runner addResumeCommand(CLI::App& app);
+Runner addAnalyzeCommand(CLI::App& app);
 
 }  // namespace triax::cli

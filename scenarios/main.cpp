@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   add(triax::cli::addPrepareCommand);
   add(triax::cli::addRunCommand);
   add(triax::cli::addResumeCommand);
+  add(triax::cli::addAnalyzeCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

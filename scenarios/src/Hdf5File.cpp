@@ -64,6 +64,7 @@ struct Hdf5Writer::Impl {
     const std::string name = raw.front() == '/' ? raw : "/" + raw;
     if (columns == 0 || values.size() % columns != 0) fail(name + " (size not a multiple of its columns)");
     makeGroups(name);
+    if (H5Lexists(file, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(file, name.c_str(), H5P_DEFAULT);
     const hsize_t dims[2] = {values.size() / columns, columns};
     Handle space(H5Screate_simple(columns == 1 ? 1 : 2, dims, nullptr), H5Sclose);
     Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
@@ -81,6 +82,7 @@ struct Hdf5Writer::Impl {
   }
   void attribute(const std::string& at, const std::string& name, hid_t type, const void* value) {
     Handle object(openObject(at), H5Oclose);
+    if (object >= 0 && H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());  // written again
     Handle space(H5Screate(H5S_SCALAR), H5Sclose);
     Handle attr(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
     if (object < 0 || attr < 0 || H5Awrite(attr, type, value) < 0) fail("attribute " + at + ":" + name);
@@ -95,6 +97,18 @@ Hdf5Writer::Hdf5Writer(std::string path, bool overwrite) : impl_(std::make_uniqu
   impl_->temp = impl_->path + ".partial." + std::to_string(::getpid());
   impl_->file = H5Fcreate(impl_->temp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (impl_->file < 0) impl_->fail("the file (is the folder there and writable?)");
+}
+
+Hdf5Writer::Hdf5Writer(std::string path, Update) : impl_(std::make_unique<Impl>()) {
+  quietErrors();
+  impl_->path = std::move(path);
+  if (!std::filesystem::exists(impl_->path)) throw InputError(impl_->path + ": no such file");
+  impl_->temp = impl_->path + ".partial." + std::to_string(::getpid());
+  std::error_code error;
+  std::filesystem::copy_file(impl_->path, impl_->temp, std::filesystem::copy_options::overwrite_existing, error);
+  if (error) impl_->fail("a copy of the file (" + error.message() + ")");
+  impl_->file = H5Fopen(impl_->temp.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (impl_->file < 0) impl_->fail("the file (not HDF5?)");
 }
 
 Hdf5Writer::~Hdf5Writer() {

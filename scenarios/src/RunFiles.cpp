@@ -1,8 +1,10 @@
 #include "triax/scenarios/RunFiles.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <tuple>
 
 #include "triax/granular/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
@@ -154,6 +156,16 @@ void writeXdmf(const std::string& path, const std::vector<SnapshotEntry>& snapsh
       item(s.file, std::string("/grains/") + f.name, s.grains, f.columns, f.number, f.precision);
       o << "        </Attribute>\n";
     }
+    // What triax analyze added to this snapshot (docs/formats.md).
+    const std::string file = (std::filesystem::path(path).parent_path() / s.file).string();
+    if (std::filesystem::exists(file) && Hdf5Reader(file).has("analysis/S"))
+      for (const auto& [name, number, precision] : {std::tuple{"S", "Float", 8}, std::tuple{"void_ratio", "Float", 8},
+                                                    std::tuple{"Z", "Int", 4}, std::tuple{"R", "Float", 8},
+                                                    std::tuple{"boundary", "Int", 4}}) {
+        o << "        <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+        item(s.file, std::string("/analysis/") + name, s.grains, 1, number, precision);
+        o << "        </Attribute>\n";
+      }
     o << "      </Grid>\n";
   }
   o << "    </Grid>\n    <Grid Name=\"membrane\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
@@ -167,6 +179,24 @@ void writeXdmf(const std::string& path, const std::vector<SnapshotEntry>& snapsh
   }
   o << "    </Grid>\n  </Domain>\n</Xdmf>\n";
   out.commit();
+}
+
+std::vector<SnapshotEntry> listSnapshots(const std::string& run_dir) {
+  std::vector<std::string> files;
+  const std::filesystem::path dir = std::filesystem::path(run_dir) / "snapshots";
+  if (std::filesystem::is_directory(dir))
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      if (name.starts_with("snapshot-") && name.ends_with(".h5")) files.push_back("snapshots/" + name);
+    }
+  std::sort(files.begin(), files.end());
+  std::vector<SnapshotEntry> out;
+  for (const std::string& f : files) {
+    const Hdf5Reader h5(run_dir + "/" + f);
+    out.push_back({f, h5.numberAttribute("/", "time_s"), h5.numberAttribute("/", "axial_strain"),
+                   h5.shape("grains/id")[0], h5.shape("membrane/id")[0], h5.shape("membrane/triangles")[0]});
+  }
+  return out;
 }
 
 void writeCheckpoint(const std::string& path, const TestState& s, const RunBookkeeping& run,

@@ -14,6 +14,10 @@ class Hdf5Writer {
  public:
   // overwrite = false: throws InputError if the final file exists.
   Hdf5Writer(std::string path, bool overwrite);
+  // Adds to an existing file: a copy of it is written and renamed over it by commit(); a dataset
+  // written again replaces the old one.
+  struct Update {};
+  Hdf5Writer(std::string path, Update);
   ~Hdf5Writer();
   Hdf5Writer(const Hdf5Writer&) = delete;
   Hdf5Writer& operator=(const Hdf5Writer&) = delete;

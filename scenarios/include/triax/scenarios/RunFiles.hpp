@@ -25,7 +25,10 @@ struct SnapshotEntry {
 // nodes and triangles, the platen's pose, with time, strain, config and program version.
 SnapshotEntry writeSnapshot(const std::string& run_dir, const std::string& file, const TriaxialTest& test,
                             const std::string& config_text, const std::string& version);
+// The snapshots' own analysis datasets (triax analyze) become attributes too.
 void writeXdmf(const std::string& path, const std::vector<SnapshotEntry>& snapshots);
+// The snapshots of a run folder as its files say, in order.
+std::vector<SnapshotEntry> listSnapshots(const std::string& run_dir);
 
 // Where the run is besides the test's state.
 struct RunBookkeeping {

@@ -1,0 +1,46 @@
+#pragma once
+// Per-grain measures of the paper's analysis, from two states of the same grains (CGAL stays
+// inside this library's one source file):
+//   - local shear intensity S: the regular (weighted Delaunay, weights r^2) triangulation of the
+//     reference state; the displacement field to the current state, linear in each tetrahedron;
+//     per grain, the mean displacement gradient over its incident tetrahedra (the volume integral
+//     of the gradient, which the divergence theorem makes the surface integral of n_i u_j over
+//     the neighbourhood's boundary, over its volume); eps = its symmetric part;
+//     S = max_k |eps_k - tr(eps) / 3| over the eigenvalues eps_k;
+//   - local void ratio nu = (V_cell - V_grain) / V_grain from the grain's power cell (the
+//     regular Voronoi cell, dual of the same triangulation) in the reference state.
+// Grains with an infinite incident cell (on the hull) have an unbounded power cell and no
+// bounded neighbourhood: they get no S and no nu and are marked as boundary grains, as are grains
+// the weights hide (not vertices of the triangulation). The power cell of a grain near the hull
+// is bounded but may reach out through the hull layer to the far power centres of the flat
+// tetrahedra there, so nu is given only for grains whose power cell lies inside the grains'
+// convex hull (NaN for the others).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "triax/granular/Vec3.hpp"
+
+namespace triax::analysis {
+
+struct GrainState {
+  std::vector<Vec3> position;  // [m], grain k in both states is the same grain
+  std::vector<double> radius;  // [m]
+};
+
+struct LocalMeasures {
+  std::vector<double> shear_intensity;  // S per grain (0 for boundary grains)
+  std::vector<double> void_ratio;       // nu per grain (NaN where not defined, see above)
+  std::vector<double> cell_volume;      // power cell volume [m^3] (NaN where nu is not defined)
+  std::vector<std::uint8_t> boundary;   // 1: on the hull or hidden; S and nu not defined
+  std::size_t finite_cells = 0;         // tetrahedra of the triangulation
+};
+
+// Throws InputError when the states do not match or a radius is not positive.
+LocalMeasures computeLocalMeasures(const GrainState& reference, std::span<const Vec3> current_position);
+
+// The symmetric part's largest deviatoric eigenvalue magnitude of a displacement gradient
+// (G_ij = du_i / dx_j), the definition of S for one grain.
+double shearIntensity(const double gradient[3][3]);
+
+}  // namespace triax::analysis
