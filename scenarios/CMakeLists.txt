@@ -10,10 +10,11 @@ add_library(triax_scenarios
   src/RunFiles.cpp
   src/TestRun.cpp
   src/GrainStates.cpp
+  src/GrainAnalysis.cpp
 )
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(triax_scenarios PUBLIC include)
-target_link_libraries(triax_scenarios PUBLIC triax_granular triax_coupling PRIVATE hdf5::hdf5 triax_warnings)
+target_link_libraries(triax_scenarios PUBLIC triax_granular triax_coupling triax_analysis PRIVATE hdf5::hdf5 triax_warnings)
 
 # The presets of triax run, compiled in from scenarios/configs.
 file(READ configs/small.toml TRIAX_SMALL_PRESET)
@@ -24,6 +25,7 @@ add_executable(triax
   main.cpp
   RunCommand.cpp
   AnalyzeCommand.cpp
+  PlotCommand.cpp
   SimCommand.cpp
   BenchCommand.cpp
   PrepareCommand.cpp
@@ -31,4 +33,5 @@ add_executable(triax
 )
 target_compile_definitions(triax PRIVATE TRIAX_VERSION="${PROJECT_VERSION}")
 target_include_directories(triax PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(triax PRIVATE TRIAX_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot/triax_plot.py")
 target_link_libraries(triax PRIVATE triax_scenarios triax_coupling triax_analysis CLI11::CLI11 triax_warnings)

@@ -19,5 +19,7 @@ Runner addPrepareCommand(CLI::App& app);
 Runner addRunCommand(CLI::App& app);
 Runner addResumeCommand(CLI::App& app);
 Runner addAnalyzeCommand(CLI::App& app);
+Runner addCorrelateCommand(CLI::App& app);
+Runner addPlotCommand(CLI::App& app);
 
 }  // namespace triax::cli

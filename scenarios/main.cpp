@@ -33,6 +33,8 @@ int main(int argc, char** argv) {
   add(triax::cli::addRunCommand);
   add(triax::cli::addResumeCommand);
   add(triax::cli::addAnalyzeCommand);
+  add(triax::cli::addCorrelateCommand);
+  add(triax::cli::addPlotCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

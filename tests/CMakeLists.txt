@@ -55,10 +55,13 @@ triax_test_executable(triax_tests_platen
 target_link_libraries(triax_tests_platen PRIVATE triax_coupling)
 add_test(NAME cli_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_run.sh $<TARGET_FILE:triax>
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
-set_tests_properties(cli_sim cli_prepare cli_run PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+add_test(NAME cli_analysis COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_analysis.sh $<TARGET_FILE:triax>
+         ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli_sim cli_prepare cli_run cli_analysis PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 
 # The shear-band analysis against exact answers.
 triax_test_executable(triax_tests_analysis
   analysis/test_local_measures.cpp
+  analysis/test_correlation.cpp
 )
 target_link_libraries(triax_tests_analysis PRIVATE triax_analysis)

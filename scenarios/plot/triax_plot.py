@@ -1,0 +1,156 @@
+#!/usr/bin/python3
+"""The paper's figures from triax runs (called by `triax plot`, which first writes the analysis).
+
+  stress_strain.png          sigma/sigma0 against axial strain for every run, inset for low strains
+  cross_sections_<run>.png   a vertical slice through the axis with the velocity field, and
+                             horizontal slices close to the top, in between and in the middle,
+                             grains as discs coloured by a per-grain quantity (S by default)
+  correlation.png            F(ln(X/X_av)) against ln(S/S_av) for the void ratio, Z and R
+
+Needs Debian's python3-matplotlib, python3-h5py and python3-numpy.
+"""
+import argparse
+import csv
+import os
+import sys
+import tomllib
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+
+def read_series(run):
+    with open(os.path.join(run, "series.csv")) as f:
+        rows = list(csv.DictReader(f))
+    strain = np.array([float(r["axial_strain"]) for r in rows])
+    ratio = np.array([float(r["sigma_over_sigma0"]) for r in rows])
+    return strain, ratio
+
+
+def run_label(run):
+    with open(os.path.join(run, "run.toml"), "rb") as f:
+        test = tomllib.load(f)["test"]
+    return f"{os.path.basename(os.path.normpath(run))}: {1e3 * test['velocity']:g} mm/s, tilt {'on' if test['tilt'] else 'off'}"
+
+
+def stress_strain(runs, out):
+    fig, ax = plt.subplots(figsize=(8, 6))
+    inset = ax.inset_axes([0.52, 0.1, 0.42, 0.38])
+    top = 0.0
+    for run in runs:
+        strain, ratio = read_series(run)
+        top = max(top, strain.max())
+        ax.plot(100 * strain, ratio, label=run_label(run))
+        low = strain <= 0.2 * strain.max()
+        inset.plot(100 * strain[low], ratio[low])
+    ax.set_xlabel("axial strain [%]")
+    ax.set_ylabel(r"$\sigma / \sigma_0$")
+    ax.set_title("Stress-strain relation")
+    ax.legend(loc="upper left")
+    inset.set_title("low strains", fontsize=9)
+    inset.tick_params(labelsize=8)
+    fig.savefig(os.path.join(out, "stress_strain.png"), dpi=120)
+    plt.close(fig)
+
+
+def discs(ax, centres, radii, values, norm, cmap):
+    patches = [Circle((a, b), r) for (a, b), r in zip(centres, radii)]
+    collection = PatchCollection(patches, cmap=cmap, norm=norm, edgecolors="none")
+    collection.set_array(values)
+    ax.add_collection(collection)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    return collection
+
+
+def cross_sections(run, snapshot, quantity, out):
+    name = os.path.basename(os.path.normpath(run))
+    with h5py.File(snapshot, "r") as h5:
+        x = h5["grains/position"][:]
+        r = h5["grains/radius"][:]
+        v = h5["grains/velocity"][:]
+        q = h5[f"analysis/{quantity}"][:].astype(float)
+        boundary = h5["analysis/boundary"][:]
+        strain = h5.attrs["axial_strain"]
+    x, r = 1e3 * x, 1e3 * r  # drawn in mm
+    q[boundary != 0] = np.nan
+    finite = q[np.isfinite(q)]
+    norm = matplotlib.colors.Normalize(vmin=np.percentile(finite, 1), vmax=np.percentile(finite, 99))
+    cmap = matplotlib.colormaps["viridis"].copy()
+    cmap.set_bad("lightgrey")
+    z0, z1 = x[:, 2].min(), x[:, 2].max()
+    fig = plt.figure(figsize=(11, 10), layout="constrained")
+    grid = fig.add_gridspec(3, 2, width_ratios=[1.3, 1])
+    # The vertical slice through the axis (plane y = 0): each grain it cuts is a disc.
+    ax = fig.add_subplot(grid[:, 0])
+    cut = np.abs(x[:, 1]) < r
+    rad = np.sqrt(r[cut] ** 2 - x[cut, 1] ** 2)
+    collection = discs(ax, x[cut][:, [0, 2]], rad, q[cut], norm, cmap)
+    speed = np.hypot(v[cut, 0], v[cut, 2]).max()
+    ax.quiver(x[cut, 0], x[cut, 2], v[cut, 0], v[cut, 2], color="red", width=0.003, scale_units="xy", angles="xy",
+              scale=speed / (4 * r.mean()) if speed > 0 else 1.0)
+    ax.set_title(f"vertical slice y = 0, velocities (red, longest {1e3 * speed:.3g} mm/s)")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("z [mm]")
+    # Horizontal slices close to the top, in between and in the middle.
+    for k, (fraction, where) in enumerate([(0.9, "close to the top"), (0.7, "in between"), (0.5, "in the middle")]):
+        z = z0 + fraction * (z1 - z0)
+        ax = fig.add_subplot(grid[k, 1])
+        cut = np.abs(x[:, 2] - z) < r
+        rad = np.sqrt(r[cut] ** 2 - (x[cut, 2] - z) ** 2)
+        discs(ax, x[cut][:, [0, 1]], rad, q[cut], norm, cmap)
+        ax.set_title(f"z = {z:.1f} mm ({where})")
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
+    bar = fig.colorbar(collection, ax=fig.axes, shrink=0.6)
+    bar.set_label(quantity + ("  (local shear intensity)" if quantity == "S" else ""))
+    fig.suptitle(f"{name} at {100 * strain:.2f} % axial strain (grey: boundary grains)")
+    fig.savefig(os.path.join(out, f"cross_sections_{name}.png"), dpi=100)
+    plt.close(fig)
+
+
+def correlation(out):
+    with open(os.path.join(out, "correlation.csv")) as f:
+        rows = list(csv.DictReader(f))
+    fits = {}
+    with open(os.path.join(out, "fit.txt")) as f:
+        for line in f:
+            parts = line.split()
+            if parts and parts[0] in ("void_ratio", "Z", "R"):
+                fits[parts[0]] = (float(parts[parts.index("alpha") + 2]), float(parts[parts.index("xi0") + 2]))
+    eta = np.array([float(r["eta"]) for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for quantity, marker, label in [("void_ratio", "o", r"$\nu$"), ("Z", "x", "Z"), ("R", "+", "R")]:
+        F = np.array([float(r["F_" + quantity]) for r in rows])
+        alpha, xi0 = fits[quantity]
+        ax.plot(eta, F, marker, mfc="none", label=fr"{label}: $\alpha$ = {alpha:.3g}, $\xi_0$ = {xi0:.3g}")
+    ax.plot(eta, eta, "k-", lw=0.8, label="F = ln(S / S$_{av}$)")
+    ax.set_xlabel(r"ln(S / S$_{av}$)")
+    ax.set_ylabel(r"F(ln(X / X$_{av}$))")
+    ax.set_title("Correlation with the local shear intensity")
+    ax.legend()
+    fig.savefig(os.path.join(out, "correlation.png"), dpi=120)
+    plt.close(fig)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--quantity", default="S")
+    parser.add_argument("--run", action="append", nargs=2, metavar=("RUNDIR", "SNAPSHOT"), required=True)
+    args = parser.parse_args()
+    stress_strain([run for run, _ in args.run], args.out)
+    for run, snapshot in args.run:
+        cross_sections(run, snapshot, args.quantity, args.out)
+    correlation(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

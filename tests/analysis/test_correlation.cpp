@@ -1,0 +1,43 @@
+// The correlation fit recovers alpha and xi0 from synthetic grains built with known values.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "triax/analysis/Correlation.hpp"
+
+using namespace triax::analysis;
+
+TEST_CASE("The data-collapse fit recovers alpha and xi0 of synthetic data", "[analysis][correlation]") {
+  // S log-uniform over three decades; X = C (S / S_av)^(1 / alpha) times a noise of mean 1, so
+  // that xi = ln(X_bin / X_av) = eta / alpha + ln(C / X_av): the fit must give alpha and that xi0.
+  std::mt19937_64 random(11);
+  std::uniform_real_distribution<double> exponent(-4.0, -1.0);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  const double alpha[3] = {27.0, -9.0, 1.0}, scale[3] = {0.7, 5.0, 3.0};
+  std::vector<double> S(200000);
+  for (double& s : S) s = std::pow(10.0, exponent(random));
+  double s_av = 0.0;
+  for (const double s : S) s_av += s;
+  s_av /= static_cast<double>(S.size());
+  std::vector<GrainSample> grains;
+  for (const double s : S) {
+    double x[3];
+    for (int q = 0; q < 3; ++q) x[q] = scale[q] * std::pow(s / s_av, 1.0 / alpha[q]) * (1.0 + noise(random));
+    grains.push_back({s, x[0], x[1], x[2]});
+  }
+  const Correlation c = correlate(grains, 10, 20);
+  CHECK(c.grains == grains.size());
+  CHECK(c.S_av == Approx(s_av).epsilon(1e-12));
+  CHECK(c.bins.size() >= 29);
+  for (int q = 0; q < 3; ++q) {
+    const double xi0 = std::log(scale[q] / c.X_av[q]);
+    INFO(kQuantityName[q] << ": alpha " << c.fit[q].alpha << " (" << alpha[q] << "), xi0 " << c.fit[q].xi0 << " (" << xi0 << ")");
+    CHECK(c.fit[q].alpha == Approx(alpha[q]).epsilon(0.02));
+    CHECK(c.fit[q].xi0 == Approx(xi0).margin(2e-3));
+    CHECK(c.fit[q].residual < 0.05 * std::abs(alpha[q]));
+  }
+  // A quantity with no trend has |alpha| far larger than any of these.
+  for (auto& g : grains) g.R = 2.0 * (1.0 + noise(random));
+  CHECK(std::abs(correlate(grains).fit[2].alpha) > 100.0);
+}

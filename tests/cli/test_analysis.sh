@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# End-to-end tests of `triax analyze`, `triax correlate` and `triax plot` on a short run of the
+# small sample: the CSV, the fields added to the snapshot and its XDMF, the fit, the figures as
+# valid PNG files of the expected size, and bad input.
+# Run by ctest as: bash tests/cli/test_analysis.sh <triax binary> <tests/data>
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+
+triax=$(realpath "$1")
+data=$(realpath "$2")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+source "$here/common.sh"
+RUN_TIMEOUT=300
+python=${TRIAX_PYTHON:-/usr/bin/python3}
+printf '[test]\nsettle_steps = 500\nseries_every = 100\nsnapshot_every = 0.001\n' >short.toml
+run run.log run --test C --config short.toml --sample "$data/sample-400" --to-strain 0.3% --threads 2 --out run
+expect_ok "a short test C with snapshots every 0.1 %" run.log
+
+# --- analyze ---------------------------------------------------------------------------------
+run analyze.log analyze --reference run@0.1% --current run@0.3% --out a.csv
+expect_ok "analyze between 0.1 % and 0.3 %" analyze.log
+check "the CSV has its header and one row per grain" \
+  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
+check "interior grains have S > 0, boundary grains S = 0" \
+  bash -c "awk -F, 'NR > 1 && \$6 == 0 && \$2 <= 0 { bad = 1 } NR > 1 && \$6 == 1 && \$2 != 0 { bad = 1 } END { exit bad }' a.csv"
+check "the snapshot holds the analysis and the XDMF shows it" \
+  bash -c "'$python' -c \"import h5py, sys; f = h5py.File('run/snapshots/snapshot-0003.h5'); sys.exit(not all(len(f['analysis/' + k]) == 400 for k in ('S', 'void_ratio', 'Z', 'R', 'boundary')))\" && grep -qF 'snapshot-0003.h5:/analysis/S' run/snapshots.xdmf"
+run again.log analyze --reference run@0.1% --current run@0.3% --out a.csv
+expect_error "an existing output is kept" again.log nothing "--force"
+run again.log analyze --reference run@0.1% --current run@0.3% --out a.csv --force
+expect_ok "analyzing again with --force (the snapshot's fields are replaced)" again.log
+
+# --- correlate and plot ----------------------------------------------------------------------
+run correlate.log correlate a.csv --min-count 5 --out corr
+expect_ok "correlate" correlate.log
+check "fit.txt gives alpha and xi0 of each quantity" \
+  bash -c "for q in void_ratio Z R; do grep -E \"^ +\$q .*alpha = .*xi0 = \" corr/fit.txt >/dev/null || exit 1; done"
+run plot.log plot run --out figures
+expect_ok "plot" plot.log
+png_size() { "$python" -c "import struct, sys; d = open(sys.argv[1], 'rb').read(24); assert d[:8] == b'\x89PNG\r\n\x1a\n'; print(*struct.unpack('>II', d[16:24]))" "$1"; }
+check "stress_strain.png is a 960 x 720 PNG" test "$(png_size figures/stress_strain.png)" = "960 720"
+check "correlation.png is an 840 x 720 PNG" test "$(png_size figures/correlation.png)" = "840 720"
+check "cross_sections_run.png is an 1100 x 1000 PNG" test "$(png_size figures/cross_sections_run.png)" = "1100 1000"
+
+# --- bad input -------------------------------------------------------------------------------
+run nostrain.log analyze --reference run@7% --current run@0.3% --out b.csv
+expect_error "no snapshot at that strain" nostrain.log b.csv "no snapshot at axial strain" "it has"
+run missing.log analyze --reference nowhere.csv --current run@0.3% --out c.csv
+expect_error "missing file" missing.log c.csv "nowhere.csv"
+run norun.log plot nowhere --out d
+expect_error "plot of a folder that is no run" norun.log d "not a run folder"
+run quantity.log plot run --quantity Q --out e
+expect_error "unknown quantity" quantity.log e "--quantity"
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]
