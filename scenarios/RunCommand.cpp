@@ -25,21 +25,13 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void requestStop(int) { g_stop = 1; }
 
-// "0.1" or "10%".
+// "0.1" or "10%", within (0, 1).
 double parseStrain(const std::string& text) {
-  std::string number = text;
-  double scale = 1.0;
-  if (!number.empty() && number.back() == '%') {
-    number.pop_back();
-    scale = 0.01;
-  }
-  char* end = nullptr;
-  const double value = std::strtod(number.c_str(), &end);
-  if (number.empty() || end != number.c_str() + number.size() || !std::isfinite(value))
-    throw InputError("--to-strain must be a fraction (0.1) or a percentage (10%), got '" + text + "'");
-  const double strain = value * scale;
-  if (!(strain > 0.0 && strain < 1.0)) throw InputError("--to-strain must lie between 0 and 1 (0 % and 100 %), got '" + text + "'");
-  return strain;
+  const std::optional<double> strain = parseAxialStrain(text);
+  if (!strain) throw InputError("--to-strain must be a fraction (0.1) or a percentage (10%), got '" + text + "'");
+  if (!(*strain > 0.0 && *strain < 1.0))
+    throw InputError("--to-strain must lie between 0 and 1 (0 % and 100 %), got '" + text + "'");
+  return *strain;
 }
 
 TriaxialConfig presetConfig(const std::string& name) {

@@ -12,6 +12,7 @@
 #include "triax/granular/ParticleCsv.hpp"
 #include "triax/scenarios/Hdf5File.hpp"
 #include "triax/scenarios/RunFiles.hpp"
+#include "triax/scenarios/TriaxialConfig.hpp"
 
 namespace triax {
 namespace {
@@ -34,27 +35,15 @@ GrainSnapshot readSnapshotFile(const std::string& path) {
   return s;
 }
 
-double parseStrain(const std::string& text, const std::string& spec) {
-  std::string number = text;
-  double scale = 1.0;
-  if (!number.empty() && number.back() == '%') {
-    number.pop_back();
-    scale = 0.01;
-  }
-  char* end = nullptr;
-  const double v = std::strtod(number.c_str(), &end);
-  if (number.empty() || end != number.c_str() + number.size() || !std::isfinite(v))
-    throw InputError("'" + spec + "': after @ comes an axial strain, 0.09 or 9%");
-  return v * scale;
-}
-
 }  // namespace
 
 GrainSnapshot readGrainState(const std::string& spec) {
   const auto at = spec.rfind('@');
   if (at != std::string::npos) {
     const std::string dir = spec.substr(0, at);
-    const double strain = parseStrain(spec.substr(at + 1), spec);
+    const std::optional<double> asked = parseAxialStrain(spec.substr(at + 1));
+    if (!asked) throw InputError("'" + spec + "': after @ comes an axial strain, 0.09 or 9%");
+    const double strain = *asked;
     if (!std::filesystem::is_directory(dir)) throw InputError("'" + dir + "' is not a run folder");
     const std::vector<SnapshotEntry> all = listSnapshots(dir);
     if (all.empty()) throw InputError("'" + dir + "' has no snapshots");

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <sstream>
 
@@ -177,6 +178,19 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << "\nsnapshot_every = " << number(t.snapshot_every) << "\nseries_every = " << t.series_every
     << "\ncheckpoint_every = " << t.checkpoint_every << "\n";
   return o.str();
+}
+
+std::optional<double> parseAxialStrain(const std::string& text) {
+  std::string number = text;
+  double scale = 1.0;
+  if (!number.empty() && number.back() == '%') {
+    number.pop_back();
+    scale = 0.01;
+  }
+  char* end = nullptr;
+  const double value = std::strtod(number.c_str(), &end);
+  if (number.empty() || end != number.c_str() + number.size() || !std::isfinite(value)) return std::nullopt;
+  return value * scale;
 }
 
 TriaxialConfig withGrainCount(TriaxialConfig config, std::int64_t count) {

@@ -176,22 +176,13 @@ TEST_CASE("The membrane's top ring keeps its place on a tilting platen and loads
   MembraneParams params;
   params.pressure = 0.0;  // the springs' axial pull is exact
   const double height = 8e-3;
-  const CylindricalMembrane c = makeCylindricalMembrane(params, 4e-3, 0.0, height, 0.0, 0.0, 0, 0);
+  const CarriedMembrane setup = carriedMembrane(params, height);
+  const CylindricalMembrane& c = setup.lattice;
+  const std::vector<int>& carried = setup.carried_by;
   const int m = c.nodes_per_ring;
   Model model = platenModel(height);
   model.planes.insert(model.planes.begin(), PlaneWall{"bottom", {0, 0, 0}, {0, 0, 1}, {}});
-  BodyStore b;
-  std::vector<int> carried(c.nodes.size(), -1);
-  for (std::size_t k = 0; k < c.nodes.size(); ++k) {
-    SphereSpec s = c.nodes[k];
-    const int ring = static_cast<int>(k) / m;
-    if (ring == 0 || ring == c.rings - 1) {
-      s.fixed = true;
-      carried[k] = ring == 0 ? 0 : 1;
-    }
-    b.add(s);
-  }
-  Simulation sim(model, std::move(b));
+  Simulation sim(model, setup.bodies);
   sim.setMembrane(c.membrane, carried);
   const double dz = height / (c.rings - 1);
   const double pull = -2.0 * m * params.spring_stiffness * dz;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "triax/granular/BodyStore.hpp"
+#include "triax/granular/Membrane.hpp"
 #include "triax/granular/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
 
@@ -44,6 +45,38 @@ inline std::vector<PairKernel> availableKernels() {
   return k;
 }
 inline const char* kernelName(PairKernel k) { return k == PairKernel::Avx512 ? "AVX-512" : "portable"; }
+
+// A membrane (R = 4 mm, `height` high, from z = 0) whose end rings are fixed nodes carried by
+// plane 0 (bottom) and plane 1 (top), as bodies with their carrier per node.
+struct CarriedMembrane {
+  CylindricalMembrane lattice;
+  BodyStore bodies;
+  std::vector<int> carried_by;
+};
+inline CarriedMembrane carriedMembrane(const MembraneParams& params, double height) {
+  CarriedMembrane out{makeCylindricalMembrane(params, 4e-3, 0.0, height, 0.0, 0.0, 0, 0), {}, {}};
+  const CylindricalMembrane& c = out.lattice;
+  out.carried_by.assign(c.nodes.size(), -1);
+  for (std::size_t k = 0; k < c.nodes.size(); ++k) {
+    SphereSpec s = c.nodes[k];
+    const int ring = static_cast<int>(k) / c.nodes_per_ring;
+    if (ring == 0 || ring == c.rings - 1) {
+      s.fixed = true;
+      out.carried_by[k] = ring == 0 ? 0 : 1;
+    }
+    out.bodies.add(s);
+  }
+  return out;
+}
+
+// A fixed sphere resting on the plane z = 0 with the given overlap.
+inline BodyStore sphereOnFloor(double overlap) {
+  BodyStore b;
+  SphereSpec s = sphere(1, {0, 0, kRadius - overlap}, kRadius);
+  s.fixed = true;
+  b.add(s);
+  return b;
+}
 
 inline double sphereMass(double radius) { return kDensity * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }
 

@@ -11,11 +11,7 @@ TEST_CASE("A sphere pressed on a dragged wall: stick, then slide at mu F_n", "[d
   Model model;
   const double overlap = 1e-5, speed = 1e-3;
   model.planes = {PlaneWall{"wall", {0, 0, 0}, {0, 0, 1}, {speed, 0, 0}}};
-  BodyStore b;
-  SphereSpec s = sphere(1, {0, 0, kRadius - overlap}, kRadius);
-  s.fixed = true;
-  b.add(s);
-  Simulation sim(model, std::move(b), 1);
+  Simulation sim(model, sphereOnFloor(overlap), 1);
   const ContactParams& p = model.contact;
   const double fn = p.kn * overlap * std::sqrt(overlap);
   const double coulomb = p.mu * fn;
@@ -47,11 +43,7 @@ TEST_CASE("A plane turning about its normal drags a sphere with its surface's ve
   PlaneWall wall{"turntable", {0, arm, 0}, {0, 0, 1}, {}};
   wall.angular_velocity = {0, 0, speed / arm};
   model.planes = {wall};
-  BodyStore b;
-  SphereSpec s = sphere(1, {0, 0, kRadius - overlap}, kRadius);
-  s.fixed = true;
-  b.add(s);
-  Simulation sim(model, std::move(b), 1);
+  Simulation sim(model, sphereOnFloor(overlap), 1);
   const ContactParams& p = model.contact;
   sim.advance(100);
   const Vec3 f = sim.bodies().wrench[0].force;

@@ -160,22 +160,13 @@ TEST_CASE("Platens carry the end rings: they move with the plane and their load 
   MembraneParams params;
   params.pressure = 0.0;  // the springs' pull is exact; the pressure's axial share depends on the chords
   const double height = 8e-3;
-  const CylindricalMembrane c = makeCylindricalMembrane(params, 4e-3, 0.0, height, 0.0, 0.0, 0, 0);
+  const CarriedMembrane setup = carriedMembrane(params, height);
+  const CylindricalMembrane& c = setup.lattice;
+  const std::vector<int>& carried = setup.carried_by;
   const int m = c.nodes_per_ring;
   Model model;
   model.planes = {{"bottom", {0, 0, 0}, {0, 0, 1}, {}}, {"top", {0, 0, height}, {0, 0, -1}, {0, 0, -0.5}}};
-  BodyStore b;
-  std::vector<int> carried(c.nodes.size(), -1);
-  for (std::size_t k = 0; k < c.nodes.size(); ++k) {
-    SphereSpec s = c.nodes[k];
-    const int ring = static_cast<int>(k) / m;
-    if (ring == 0 || ring == c.rings - 1) {
-      s.fixed = true;
-      carried[k] = ring == 0 ? 0 : 1;
-    }
-    b.add(s);
-  }
-  Simulation sim(model, std::move(b));
+  Simulation sim(model, setup.bodies);
   sim.setMembrane(c.membrane, carried);
   // Each top node hangs on two springs to the ring below, each pulling k_s dz down.
   const double dz = height / (c.rings - 1);

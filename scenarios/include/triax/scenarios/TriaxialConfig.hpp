@@ -72,6 +72,10 @@ TriaxialConfig readTriaxialConfigText(const std::string& text, const std::string
 // Every key, written out, so that reading it back gives this config exactly.
 std::string writeTriaxialConfigText(const TriaxialConfig& config);
 
+// An axial strain as a user writes it: a fraction ("0.1") or a percentage ("10%"); nullopt if
+// it is neither.
+std::optional<double> parseAxialStrain(const std::string& text);
+
 // The same sample shape and grain size with `count` grains: D and H scaled by
 // (count / grains.count)^(1/3).
 TriaxialConfig withGrainCount(TriaxialConfig config, std::int64_t count);
