@@ -36,9 +36,9 @@ class Runner {
     if (!series_) throw InputError(settings.dir + "/series.csv: cannot write");
   }
 
-  void seriesLine(double steps_per_second) {
+  void writeSeriesLine(double steps_per_second) {
     const TestMeasures m = test_.measure();
-    const std::string line = seriesLine_(m, steps_per_second);
+    const std::string line = seriesLine(m, steps_per_second);
     series_ << line << std::flush;  // one whole line at a time
     run_.series_bytes += line.size();
     if (settings_.progress) settings_.progress(m, steps_per_second, end_step_);
@@ -76,7 +76,7 @@ class Runner {
       const std::int64_t now = step();
       if (now % p.series_every == 0 || now == end_step_) {
         const double seconds = std::chrono::duration<double>(Clock::now() - last_line).count();
-        seriesLine(seconds > 0 ? static_cast<double>(now - last_line_step) / seconds : 0.0);
+        writeSeriesLine(seconds > 0 ? static_cast<double>(now - last_line_step) / seconds : 0.0);
         last_line = Clock::now();
         last_line_step = now;
       }
@@ -94,8 +94,6 @@ class Runner {
   }
 
  private:
-  static std::string seriesLine_(const TestMeasures& m, double rate) { return triax::seriesLine(m, rate); }
-
   std::string report(double to_strain) const {
     const TestMeasures m = test_.measure();
     char buf[800];
@@ -166,7 +164,7 @@ RunOutcome startRun(const SampleFolder& folder, const TestParams& test_params, c
   RunBookkeeping run;
   run.series_bytes = seriesHeader().size();
   Runner runner(test, sample.sample.config, run, settings);
-  runner.seriesLine(0.0);
+  runner.writeSeriesLine(0.0);
   return runner.run(test_params.to_strain);
 }
 
