@@ -1,5 +1,15 @@
-# Shared by the command-line tests (sourced): counters, a runner with a timeout, and checks.
-# The sourcing script has cd'd into its own temporary directory and set $triax.
+# Shared by the command-line tests, sourced as `source common.sh TRIAX_BINARY DATA_DIR`: sets
+# $triax and $data (absolute), moves into a fresh temporary directory removed at exit, and gives
+# counters, a runner with a timeout, and checks.
+if [[ $# -ne 2 || ! -x $1 || ! -d $2 ]]; then
+  echo "usage: $0 TRIAX_BINARY DATA_DIR (an executable and a directory)" >&2
+  exit 2
+fi
+triax=$(realpath "$1")
+data=$(realpath "$2")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
 
 passed=0
 failed=0

@@ -6,13 +6,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
-triax=$(realpath "$1")
-data=$(realpath "$2")
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work"
-
-source "$here/common.sh"
+source "$here/common.sh" "$@"
 RUN_TIMEOUT=300
 python=${TRIAX_PYTHON:-/usr/bin/python3}
 printf '[test]\nsettle_steps = 500\nseries_every = 100\nsnapshot_every = 0.001\n' >short.toml

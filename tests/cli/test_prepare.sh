@@ -4,13 +4,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
-triax=$(realpath "$1")
-configs=$(realpath "$2")
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work"
-
-source "$here/common.sh"
+source "$here/common.sh" "$@"
 RUN_TIMEOUT=300
 
 run help.log prepare --help
@@ -57,7 +51,7 @@ run full.log prepare --config full.toml --out full-out
 expect_error "grains that cannot fit" full.log full-out "too full"
 
 # The small preset is the scaled paper config.
-check "the small preset reads" bash -c "grep -q 'count = 3000' '$configs/small.toml'"
+check "the small preset reads" bash -c "grep -q 'count = 3000' '$data/small.toml'"
 
 echo "$passed passed, $failed failed"
 if [[ $failed -ne 0 ]]; then exit 1; fi

@@ -5,13 +5,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
-triax=$(realpath "$1")
-data=$(realpath "$2")
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work"
-
-source "$here/common.sh"
+source "$here/common.sh" "$@"
 RUN_TIMEOUT=300
 sample="$data/sample-400"
 printf '[test]\nsettle_steps = 500\nseries_every = 200\ncheckpoint_every = 5000\nsnapshot_every = 0.01\n' >short.toml

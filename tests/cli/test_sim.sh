@@ -4,26 +4,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
-if [[ $# -ne 2 ]]; then
-  echo "usage: $0 TRIAX_BINARY TEST_DATA_DIR" >&2
-  exit 2
-fi
-triax=$(realpath "$1")
-data=$2
-if [[ ! -x $triax ]]; then
-  echo "not an executable: $triax" >&2
-  exit 2
-fi
-if [[ ! -d $data ]]; then
-  echo "not a directory: $data" >&2
-  exit 2
-fi
-
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work"
-
-source "$here/common.sh"
+source "$here/common.sh" "$@"
 
 header_in='id,x,y,z,r,vx,vy,vz,wx,wy,wz'
 header_out='id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz,contacts'
