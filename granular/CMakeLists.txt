@@ -10,6 +10,8 @@ add_library(triax_granular
   src/PairKernelAvx512.cpp
   src/IntegrationPortable.cpp
   src/IntegrationAvx512.cpp
+  src/WallLawPortable.cpp
+  src/WallLawAvx512.cpp
   src/Config.cpp
   src/ConfigTable.cpp
   src/ParticleCsv.cpp
@@ -26,7 +28,8 @@ target_link_libraries(triax_granular
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mavx512f -mavx512dq -mavx512vl -mfma" TRIAX_COMPILER_HAS_AVX512)
 if(TRIAX_COMPILER_HAS_AVX512)
-  set_source_files_properties(src/PairKernelAvx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
+  set_source_files_properties(src/PairKernelAvx512.cpp src/WallLawAvx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
   set_source_files_properties(src/IntegrationAvx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off")
 endif()

@@ -1,7 +1,6 @@
 // The contact loop 8 pairs at a time with AVX-512 (compiled with -mavx512f/dq/vl and -mfma;
 // called only where the CPU has them). Same law as ContactLaw.hpp, same entry order as the
-// portable loop; square roots and divisions come from the 14-bit hardware estimates refined
-// by two Newton steps (relative error near 1e-16), so results agree with the portable loop to
+// portable loop; the law is Avx512ContactLaw.hpp's, so results agree with the portable loop to
 // round-off, not bit for bit.
 #include "triax/granular/detail/PairKernels.hpp"
 
@@ -12,37 +11,19 @@
 
 #include <cstdlib>
 
+#include "Avx512ContactLaw.hpp"
 #include "Avx512Registers.hpp"
 
 namespace triax::detail {
-namespace {
 
+using avx512::contactLaw;
+using avx512::dot3;
+using avx512::LawConstants;
+using avx512::LawOutput;
 using avx512::load4;
 using avx512::Quad;
+using avx512::reciprocalSqrt;
 using avx512::transpose8x8;
-
-inline __m512d reciprocalSqrt(__m512d x) {
-  const __m512d half = _mm512_set1_pd(0.5), three_halves = _mm512_set1_pd(1.5);
-  __m512d y = _mm512_rsqrt14_pd(x);
-  for (int k = 0; k < 2; ++k) {
-    const __m512d hxy2 = _mm512_mul_pd(_mm512_mul_pd(half, x), _mm512_mul_pd(y, y));
-    y = _mm512_mul_pd(y, _mm512_sub_pd(three_halves, hxy2));
-  }
-  return y;
-}
-
-inline __m512d reciprocal(__m512d x) {
-  const __m512d two = _mm512_set1_pd(2.0);
-  __m512d y = _mm512_rcp14_pd(x);
-  for (int k = 0; k < 2; ++k) y = _mm512_mul_pd(y, _mm512_fnmadd_pd(x, y, two));
-  return y;
-}
-
-inline __m512d dot3(__m512d ax, __m512d ay, __m512d az, __m512d bx, __m512d by, __m512d bz) {
-  return _mm512_fmadd_pd(ax, bx, _mm512_fmadd_pd(ay, by, _mm512_mul_pd(az, bz)));
-}
-
-}  // namespace
 
 bool avx512Available() {
   // TRIAX_NO_AVX512 set: behave as on a CPU without it (to test the portable paths anywhere).
@@ -52,10 +33,7 @@ bool avx512Available() {
 }
 
 void pairForcesAvx512(const PairContext& c, const PairRange& r) {
-  const __m512d kn = _mm512_set1_pd(c.law.kn), gn = _mm512_set1_pd(c.law.gamma_n);
-  const __m512d kt = _mm512_set1_pd(c.law.kt), gt = _mm512_set1_pd(c.law.gamma_t);
-  const __m512d mu = _mm512_set1_pd(c.law.mu), inv_kt = _mm512_set1_pd(1.0 / c.law.kt);
-  const __m512d dt_gt = _mm512_set1_pd(c.dt * c.law.gamma_t), dth = _mm512_set1_pd(c.dt_history);
+  const LawConstants law(c.law, c.dt, c.dt_history);
   const __m512d one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
   const __m512d tiny = _mm512_set1_pd(1e-300);
   const __m256i dummy = _mm256_set1_epi32(static_cast<int>(c.dummy));
@@ -126,31 +104,11 @@ void pairForcesAvx512(const PairContext& c, const PairRange& r) {
         _mm512_mask_storeu_pd(r.sz + e, valid, zero);
         continue;
       }
-      const __m512d nx = q.nx, ny = q.ny, nz = q.nz, overlap = q.overlap, vn = q.vn;
-      const __m512d vtx = q.vtx, vty = q.vty, vtz = q.vtz;
-      const __m512d safe_overlap = _mm512_max_pd(overlap, tiny);
-      const __m512d root_d = _mm512_mul_pd(safe_overlap, reciprocalSqrt(safe_overlap));
-      const __m512d fn = _mm512_max_pd(zero, _mm512_mul_pd(root_d, _mm512_fmsub_pd(kn, overlap, _mm512_mul_pd(gn, vn))));
+      const __m512d nx = q.nx, ny = q.ny, nz = q.nz;
       __m512d sx = _mm512_maskz_loadu_pd(valid, r.sx + e), sy = _mm512_maskz_loadu_pd(valid, r.sy + e),
               sz = _mm512_maskz_loadu_pd(valid, r.sz + e);
-      const __m512d sn = dot3(sx, sy, sz, nx, ny, nz);
-      sx = _mm512_fmadd_pd(dth, vtx, _mm512_fnmadd_pd(sn, nx, sx));
-      sy = _mm512_fmadd_pd(dth, vty, _mm512_fnmadd_pd(sn, ny, sy));
-      sz = _mm512_fmadd_pd(dth, vtz, _mm512_fnmadd_pd(sn, nz, sz));
-      const __m512d friction = _mm512_mul_pd(mu, fn);
-      const __m512d s_max = _mm512_mul_pd(friction, inv_kt);
-      const __m512d s2 = dot3(sx, sy, sz, sx, sy, sz);
-      const __mmask8 clip_s = _mm512_cmp_pd_mask(s2, _mm512_mul_pd(s_max, s_max), _CMP_GT_OQ);
-      const __m512d fs = _mm512_mask_mov_pd(one, clip_s, _mm512_mul_pd(s_max, reciprocalSqrt(_mm512_max_pd(s2, tiny))));
-      sx = _mm512_mul_pd(sx, fs); sy = _mm512_mul_pd(sy, fs); sz = _mm512_mul_pd(sz, fs);
-      const __m512d g_eff = _mm512_mul_pd(gt, reciprocal(_mm512_fmadd_pd(dt_gt, q.mobility, one)));
-      __m512d ftx = _mm512_fnmadd_pd(kt, sx, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vtx));
-      __m512d fty = _mm512_fnmadd_pd(kt, sy, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vty));
-      __m512d ftz = _mm512_fnmadd_pd(kt, sz, _mm512_mul_pd(_mm512_sub_pd(zero, g_eff), vtz));
-      const __m512d ft2 = dot3(ftx, fty, ftz, ftx, fty, ftz);
-      const __mmask8 clip_f = _mm512_cmp_pd_mask(ft2, _mm512_mul_pd(friction, friction), _CMP_GT_OQ);
-      const __m512d ff = _mm512_mask_mov_pd(one, clip_f, _mm512_mul_pd(friction, reciprocalSqrt(_mm512_max_pd(ft2, tiny))));
-      ftx = _mm512_mul_pd(ftx, ff); fty = _mm512_mul_pd(fty, ff); ftz = _mm512_mul_pd(ftz, ff);
+      const LawOutput f = contactLaw(law, {nx, ny, nz, q.overlap, q.vn, q.vtx, q.vty, q.vtz, q.mobility}, sx, sy, sz);
+      const __m512d fn = f.fn, ftx = f.ftx, fty = f.fty, ftz = f.ftz;
       _mm512_mask_storeu_pd(r.sx + e, valid, _mm512_maskz_mov_pd(touch, sx));
       _mm512_mask_storeu_pd(r.sy + e, valid, _mm512_maskz_mov_pd(touch, sy));
       _mm512_mask_storeu_pd(r.sz + e, valid, _mm512_maskz_mov_pd(touch, sz));

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 #include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/detail/Integration.hpp"
+#include "triax/granular/detail/WallContacts.hpp"
 
 namespace triax {
 namespace {
@@ -322,6 +324,14 @@ void Simulation::addPairForces(double dt_history) {
 void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
                                WallLoad& cylinder_load) {
   const BodyStore& b = bodies_;
+  detail::WallContactBatch batch;
+  std::array<PendingWallContact, detail::WallContactBatch::kCapacity> pending;
+  auto collect = [&](std::size_t i, const Touch& t, Vec3& s, const Vec3& reference, WallLoad& load) {
+    ContactInput in = t.input;
+    in.mobility = mobility_[i];
+    pending[batch.add(in, s)] = {i, t.lever_i, &s, &reference, &load};
+    if (batch.full()) applyWallContacts(batch, pending.data(), dt_history);
+  };
   // The sweep marked the walls each body may touch (near_); the law runs only there, and the
   // history of a wall a body has left is cleared.
   for (std::size_t i = begin; i < end; ++i) {
@@ -332,7 +342,7 @@ void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_his
       const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
       Touch t;
       if ((near & bit) && touchPlane(ki, planes_[w], t)) {
-        addWallContact(i, t, dt_history, plane_history_[w][i], planes_[w].point, plane_loads[w]);
+        collect(i, t, plane_history_[w][i], planes_[w].point, plane_loads[w]);
         wall_touch_[i] |= bit;
       } else if (wall_touch_[i] & bit) {
         plane_history_[w][i] = {};
@@ -341,28 +351,37 @@ void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_his
     }
     Touch t;
     if ((near & kCylinderBit) && touchCylinder(ki, *model_.cylinder, t)) {
-      addWallContact(i, t, dt_history, cylinder_history_[i], model_.cylinder->center, cylinder_load);
+      collect(i, t, cylinder_history_[i], model_.cylinder->center, cylinder_load);
       wall_touch_[i] |= kCylinderBit;
     } else if (wall_touch_[i] & kCylinderBit) {
       cylinder_history_[i] = {};
       wall_touch_[i] &= static_cast<std::uint16_t>(~kCylinderBit);
     }
   }
+  applyWallContacts(batch, pending.data(), dt_history);
 }
 
-void Simulation::addWallContact(std::size_t i, const Touch& t, double dt_history, Vec3& s, const Vec3& reference,
-                                WallLoad& load) {
-  ContactInput in = t.input;
-  in.mobility = mobility_[i];
-  const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, in, s);
-  Wrench& wrench = bodies_.wrench[i];
-  wrench.force += f.force_on_i;
-  wrench.torque -= t.lever_i * cross(in.normal, f.tangential);
-  wrench.contacts += 1.0;
-  const Vec3 contact_point = bodies_.position[i] - t.lever_i * in.normal;
-  load.force -= f.force_on_i;
-  load.torque -= cross(contact_point - reference, f.force_on_i);
-  ++load.contacts;
+// The law over the batch, then each contact's force, torque and count into its body's wrench and
+// its wall's load, in the order they were collected.
+void Simulation::applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending,
+                                   double dt_history) {
+  const auto law = kernel_ == PairKernel::Avx512 ? detail::wallLawAvx512 : detail::wallLawPortable;
+  law(model_.contact, model_.dt, dt_history, batch);
+  for (std::size_t k = 0; k < batch.size; ++k) {
+    const PendingWallContact& c = pending[k];
+    const Vec3 n{batch.nx[k], batch.ny[k], batch.nz[k]}, ft{batch.ftx[k], batch.fty[k], batch.ftz[k]};
+    const Vec3 force = batch.fn[k] * n + ft;
+    Wrench& wrench = bodies_.wrench[c.body];
+    wrench.force += force;
+    wrench.torque -= c.lever * cross(n, ft);
+    wrench.contacts += 1.0;
+    *c.history = {batch.sx[k], batch.sy[k], batch.sz[k]};
+    const Vec3 contact_point = bodies_.position[c.body] - c.lever * n;
+    c.load->force -= force;
+    c.load->torque -= cross(contact_point - *c.reference, force);
+    ++c.load->contacts;
+  }
+  batch.size = 0;
 }
 
 std::size_t Simulation::pairContactCount() const {

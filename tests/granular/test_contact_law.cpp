@@ -5,6 +5,8 @@
 
 #include "TestSystems.hpp"
 #include "triax/granular/ContactGeometry.hpp"
+#include "triax/granular/detail/PairKernels.hpp"
+#include "triax/granular/detail/WallContacts.hpp"
 
 using namespace triax;
 using namespace triax::test;
@@ -116,4 +118,41 @@ TEST_CASE("Frame objectivity: rotating the whole pair rotates the forces", "[con
     CHECK(norm(f1 - rotateAbout(f0, axis, angle)) <= 1e-9 * norm(f0));
     CHECK(norm(t1 - rotateAbout(t0, axis, angle)) <= 1e-9 * norm(t0) + 1e-20);
   }
+}
+
+TEST_CASE("The batched wall law (portable and AVX-512) equals evaluateContact", "[contact]") {
+  // Random contacts: overlaps over three decades, sticking and sliding (s near or beyond its
+  // cap), implicit and explicit dashpots; a batch size that leaves a partial vector.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const ContactParams p;
+  const double dt = 1e-6;
+  detail::WallContactBatch batch;
+  std::vector<ContactInput> inputs;
+  std::vector<Vec3> histories;
+  for (std::size_t k = 0; k < detail::WallContactBatch::kCapacity - 3; ++k) {
+    const double overlap = 1e-8 * std::pow(1e3, u(rng));
+    const double cap = p.mu * p.kn * std::pow(overlap, 1.5) / p.kt;
+    const Vec3 direction = randomVec(rng, 1.0);
+    ContactInput in{(1.0 / norm(direction)) * direction, overlap, randomVec(rng, 0.05), k % 4 == 0 ? 0.0 : 1e4 * u(rng)};
+    inputs.push_back(in);
+    histories.push_back(randomVec(rng, 2.0 * cap));
+    batch.add(in, histories.back());
+  }
+  const detail::WallContactBatch start = batch;
+  auto check = [&](void (*law)(const ContactParams&, double, double, detail::WallContactBatch&), const char* name) {
+    INFO(name);
+    detail::WallContactBatch b = start;
+    law(p, dt, dt, b);
+    for (std::size_t k = 0; k < inputs.size(); ++k) {
+      Vec3 s = histories[k];
+      const ContactForce f = evaluateContact(p, dt, dt, inputs[k], s);
+      const double scale = norm(f.force_on_i);
+      CHECK(std::abs(b.fn[k] - f.normal) <= 1e-13 * scale);
+      CHECK(norm(Vec3{b.ftx[k], b.fty[k], b.ftz[k]} - f.tangential) <= 1e-13 * scale);
+      CHECK(norm(Vec3{b.sx[k], b.sy[k], b.sz[k]} - s) <= 1e-13 * norm(s) + 1e-30);
+    }
+  };
+  check(detail::wallLawPortable, "portable");
+  if (detail::avx512Available()) check(detail::wallLawAvx512, "AVX-512");
 }

@@ -29,6 +29,10 @@
 #include "triax/granular/NeighborList.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 
+namespace triax::detail {
+struct WallContactBatch;
+}
+
 namespace triax {
 
 struct Touch;
@@ -142,8 +146,15 @@ class Simulation {
   void updateBodies(bool integrate, double dt_history);
   void addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
                      WallLoad& cylinder_load);
-  void addWallContact(std::size_t body, const Touch& touch, double dt_history, Vec3& history,
-                      const Vec3& reference, WallLoad& load);
+  // A grain-wall contact whose law is pending in a detail::WallContactBatch.
+  struct PendingWallContact {
+    std::size_t body;
+    double lever;           // from the centre to the contact point [m]
+    Vec3* history;          // where its tangential displacement lives
+    const Vec3* reference;  // the wall's torque reference point
+    WallLoad* load;         // the wall's load in this block
+  };
+  void applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending, double dt_history);
   void addPairForces(double dt_history);
   void addMembraneForces();
   void moveCarriedNodes();
