@@ -119,22 +119,25 @@ void pairForcesAvx512(const PairContext& c, const PairRange& r) {
       const __m512d qy = _mm512_maskz_mov_pd(touch, _mm512_fmsub_pd(nz, ftx, _mm512_mul_pd(nx, ftz)));
       const __m512d qz = _mm512_maskz_mov_pd(touch, _mm512_fmsub_pd(nx, fty, _mm512_mul_pd(ny, ftx)));
       const __m512d count = _mm512_maskz_mov_pd(touch, one);
-      const __m512d li = q.lever_i, lj = q.lever_j;
-      __m512d wi_rec[8] = {fx, fy, fz, _mm512_sub_pd(zero, _mm512_mul_pd(li, qx)),
-                           _mm512_sub_pd(zero, _mm512_mul_pd(li, qy)), _mm512_sub_pd(zero, _mm512_mul_pd(li, qz)),
-                           count, zero};
-      __m512d wj_rec[8] = {_mm512_sub_pd(zero, fx), _mm512_sub_pd(zero, fy), _mm512_sub_pd(zero, fz),
-                           _mm512_sub_pd(zero, _mm512_mul_pd(lj, qx)), _mm512_sub_pd(zero, _mm512_mul_pd(lj, qy)),
-                           _mm512_sub_pd(zero, _mm512_mul_pd(lj, qz)), count, zero};
-      transpose8x8(wi_rec);
-      transpose8x8(wj_rec);
+      // One transpose for both bodies: j's record is i's with the force negated and the torque
+      // scaled by lever_j / lever_i (carried in the spare eighth field).
+      const __m512d li = q.lever_i;
+      const __m512d lever_ratio = _mm512_mul_pd(q.lever_j, avx512::reciprocal(li));
+      __m512d rec[8] = {fx, fy, fz, _mm512_sub_pd(zero, _mm512_mul_pd(li, qx)),
+                        _mm512_sub_pd(zero, _mm512_mul_pd(li, qy)), _mm512_sub_pd(zero, _mm512_mul_pd(li, qz)),
+                        count, lever_ratio};
+      transpose8x8(rec);
+      const __m512d j_signs = _mm512_setr_pd(-1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+      const __m512i ratio_field = _mm512_set1_epi64(7);
       const std::size_t left = r.end - e;
       const int lanes = left >= 8 ? 8 : static_cast<int>(left);
       for (int l = 0; l < lanes; ++l) {
         double* wi_ptr = &c.wrench[q.ii[l]].force.x;
-        _mm512_store_pd(wi_ptr, _mm512_add_pd(_mm512_load_pd(wi_ptr), wi_rec[l]));
+        const __m512d wi_old = _mm512_load_pd(wi_ptr);
+        _mm512_store_pd(wi_ptr, _mm512_mask_add_pd(wi_old, 0x7f, wi_old, rec[l]));
+        const __m512d j_scale = _mm512_mask_permutexvar_pd(j_signs, 0x38, ratio_field, rec[l]);
         double* wj_ptr = &c.wrench[q.jj[l]].force.x;
-        _mm512_store_pd(wj_ptr, _mm512_add_pd(_mm512_load_pd(wj_ptr), wj_rec[l]));
+        _mm512_store_pd(wj_ptr, _mm512_fmadd_pd(rec[l], j_scale, _mm512_load_pd(wj_ptr)));
       }
     }
   }
