@@ -78,24 +78,37 @@ void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std:
   const std::int64_t n = static_cast<std::int64_t>(nodeCount());
   const std::int64_t triangles = static_cast<std::int64_t>(triangles_.size());
   corner_force_.resize(triangles_.size());
+  spring_pull_.resize(nodeCount());
 #pragma omp parallel num_threads(threads)
   {
-    // Each triangle's corner force once (it is the same for its three corners) ...
-#pragma omp for schedule(static)
+    // Each triangle's corner force once (it is the same for its three corners); and with zero
+    // rest length, what each node's springs and dashpots pull its neighbours with, y = k_s x + c v:
+    // the force on node i is then sum_j y_j - n_i y_i (n_i springs), one load per spring.
+#pragma omp for schedule(static) nowait
     for (std::int64_t t = 0; t < triangles; ++t) {
       const Triangle& tri = triangles_[t];
       corner_force_[t] = cornerPressureForce(pressure, x[tri[0]], x[tri[1]], x[tri[2]]);
+    }
+    if (rest == 0.0) {
+#pragma omp for schedule(static)
+      for (std::int64_t i = 0; i < n; ++i) spring_pull_[i] = c > 0.0 ? ks * x[i] + c * v[i] : ks * x[i];
+    } else {
+#pragma omp barrier
     }
     // ... then every node gathers its springs and its triangles' shares in a fixed order.
 #pragma omp for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
       Vec3 f;
-      const Vec3 xi = x[i];
-      for (std::uint32_t k = neighbour_begin_[i]; k < neighbour_begin_[i + 1]; ++k) {
-        const Vec3 d = x[neighbour_[k]] - xi;
-        const double scale = rest > 0.0 ? 1.0 - rest / norm(d) : 1.0;
-        f += (ks * scale) * d;
-        if (c > 0.0) f += c * (v[neighbour_[k]] - v[i]);
+      const std::uint32_t first = neighbour_begin_[i], last = neighbour_begin_[i + 1];
+      if (rest == 0.0) {
+        for (std::uint32_t k = first; k < last; ++k) f += spring_pull_[neighbour_[k]];
+        f -= static_cast<double>(last - first) * spring_pull_[i];
+      } else {
+        for (std::uint32_t k = first; k < last; ++k) {
+          const Vec3 d = x[neighbour_[k]] - x[i];
+          f += (ks * (1.0 - rest / norm(d))) * d;
+          if (c > 0.0) f += c * (v[neighbour_[k]] - v[i]);
+        }
       }
       for (std::uint32_t k = triangle_begin_[i]; k < triangle_begin_[i + 1]; ++k) f += corner_force_[triangle_of_node_[k]];
       force[i] = f;

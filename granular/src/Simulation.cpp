@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <numeric>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -179,24 +180,38 @@ void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) 
   }
   membrane_ = std::move(membrane);
   node_index_ = std::move(index);
+  sortNodesByBody();
   carried_by_ = std::move(carried_by);
   node_x_.resize(node_index_.size());
   node_v_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
 }
 
+void Simulation::sortNodesByBody() {
+  nodes_by_body_.resize(node_index_.size());
+  std::iota(nodes_by_body_.begin(), nodes_by_body_.end(), 0u);
+  std::sort(nodes_by_body_.begin(), nodes_by_body_.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return node_index_[a] < node_index_[b]; });
+}
+
 void Simulation::addMembraneForces() {
   if (node_index_.empty()) return;
   const auto t0 = Clock::now();
   const std::int64_t nodes = static_cast<std::int64_t>(node_index_.size());
+  // Gathers and scatters walk the bodies in storage order (the nodes lie scattered among the
+  // grains; the membrane-order arrays are small enough to stay in cache).
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t k = 0; k < nodes; ++k) {
+  for (std::int64_t m = 0; m < nodes; ++m) {
+    const std::uint32_t k = nodes_by_body_[m];
     node_x_[k] = bodies_.position[node_index_[k]];
     node_v_[k] = bodies_.velocity[node_index_[k]];
   }
   membrane_.calcForces(node_x_, node_v_, node_f_, threads_);
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t k = 0; k < nodes; ++k) bodies_.wrench[node_index_[k]].force += node_f_[k];
+  for (std::int64_t m = 0; m < nodes; ++m) {
+    const std::uint32_t k = nodes_by_body_[m];
+    bodies_.wrench[node_index_[k]].force += node_f_[k];
+  }
   // What acts on a carried node acts on its plane (torque about the plane's point), in membrane order.
   for (std::size_t k = 0; k < node_index_.size(); ++k) {
     if (carried_by_[k] < 0) continue;
@@ -241,6 +256,7 @@ void Simulation::rebuildNeighbors() {
     std::vector<std::size_t> new_index(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
     for (auto& i : node_index_) i = new_index[i];
+    sortNodesByBody();
   }
 }
 

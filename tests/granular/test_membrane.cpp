@@ -298,7 +298,7 @@ TEST_CASE("The membrane's dashpots: a damped oscillator, and no drag on a rigid 
   const double decay = std::log(peaks.front().second / peaks.back().second) / (peaks.back().first - peaks.front().first);
   CHECK(decay == Approx(rate).epsilon(2e-2));
 
-  // A uniformly moving membrane feels no dashpot: its three nodes keep their speed.
+  // A uniformly moving membrane feels no dashpot: its three nodes keep their speed
   MembraneParams stiff;
   stiff.pressure = 0.0;
   stiff.damping = 1e-2;
@@ -308,5 +308,6 @@ TEST_CASE("The membrane's dashpots: a damped oscillator, and no drag on a rigid 
   const Membrane tri(stiff, {0, 1, 2}, {Triangle{0, 1, 2}});
   tri.calcForces(x, v, with);
   tri.calcForces(x, {}, without);
-  for (int k = 0; k < 3; ++k) CHECK(with[k] == without[k]);
+  // (to round-off: the springs and dashpots are summed as k_s x + c v per node)
+  for (int k = 0; k < 3; ++k) CHECK(norm(with[k] - without[k]) <= 1e-13 * norm(without[k]));
 }

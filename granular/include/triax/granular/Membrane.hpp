@@ -61,7 +61,8 @@ class Membrane {
   // Per node, CSR: lattice neighbours, and the triangles it is a corner of.
   std::vector<std::uint32_t> neighbour_begin_, neighbour_;
   std::vector<std::uint32_t> triangle_begin_, triangle_of_node_;
-  mutable std::vector<Vec3> corner_force_;  // scratch of calcForces: per triangle, a third of its pressure force
+  // Scratch of calcForces: per triangle, a third of its pressure force [N]; per node, k_s x + c v.
+  mutable std::vector<Vec3> corner_force_, spring_pull_;
 };
 
 // A membrane on the outside of a vertical cylinder, and the bodies that carry it.

@@ -160,6 +160,7 @@ class Simulation {
   void moveCarriedNodes();
   void placeCarriedNodes();
   void rebuildNeighbors();
+  void sortNodesByBody();
 
   Model model_;
   BodyStore bodies_;
@@ -185,6 +186,7 @@ class Simulation {
   WallLoad cylinder_load_;
   Membrane membrane_;
   std::vector<std::size_t> node_index_;  // per membrane node: its body index
+  std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
   std::vector<Vec3> carried_offset_;     // per membrane node: its place in the carrying plane's frame [m]
   std::vector<Vec3> node_x_, node_v_, node_f_;  // gathered positions, velocities, membrane forces, membrane order
