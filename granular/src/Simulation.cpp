@@ -182,6 +182,9 @@ void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) 
   node_index_ = std::move(index);
   sortNodesByBody();
   carried_by_ = std::move(carried_by);
+  carried_nodes_.clear();
+  for (std::size_t k = 0; k < carried_by_.size(); ++k)
+    if (carried_by_[k] >= 0) carried_nodes_.push_back(static_cast<std::uint32_t>(k));
   node_x_.resize(node_index_.size());
   node_v_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
@@ -213,8 +216,7 @@ void Simulation::addMembraneForces() {
     bodies_.wrench[node_index_[k]].force += node_f_[k];
   }
   // What acts on a carried node acts on its plane (torque about the plane's point), in membrane order.
-  for (std::size_t k = 0; k < node_index_.size(); ++k) {
-    if (carried_by_[k] < 0) continue;
+  for (const std::uint32_t k : carried_nodes_) {
     const std::size_t i = node_index_[k];
     const PlaneWall& plane = planes_[carried_by_[k]];
     WallLoad& load = plane_loads_[carried_by_[k]];
@@ -226,8 +228,7 @@ void Simulation::addMembraneForces() {
 
 // A carried node moves with its plane's velocity at its place (the contact law sees it), ...
 void Simulation::moveCarriedNodes() {
-  for (std::size_t k = 0; k < carried_by_.size(); ++k) {
-    if (carried_by_[k] < 0) continue;
+  for (const std::uint32_t k : carried_nodes_) {
     const PlaneWall& p = planes_[carried_by_[k]];
     const Vec3 place = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
     bodies_.velocity[node_index_[k]] = p.velocity + cross(p.angular_velocity, place - p.point);
@@ -237,8 +238,7 @@ void Simulation::moveCarriedNodes() {
 // ... and ends the step exactly at its place in the plane's frame (not where dt times that
 // velocity took it, which drifts from the pose to second order in a turn).
 void Simulation::placeCarriedNodes() {
-  for (std::size_t k = 0; k < carried_by_.size(); ++k) {
-    if (carried_by_[k] < 0) continue;
+  for (const std::uint32_t k : carried_nodes_) {
     const std::size_t i = node_index_[k];
     const PlaneWall& p = planes_[carried_by_[k]];
     bodies_.position[i] = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);

@@ -188,6 +188,7 @@ class Simulation {
   std::vector<std::size_t> node_index_;  // per membrane node: its body index
   std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
+  std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
   std::vector<Vec3> carried_offset_;     // per membrane node: its place in the carrying plane's frame [m]
   std::vector<Vec3> node_x_, node_v_, node_f_;  // gathered positions, velocities, membrane forces, membrane order
   PhaseTimes times_;
