@@ -282,16 +282,26 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
                                      spin_.data()};
   double moved2 = 0.0;
   std::int64_t bad = -1;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : moved2, bad)
-  for (std::int64_t k = 0; k < blocks; ++k) {
-    WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
-    const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
-    // The block stays in cache between the sweep and its wall contacts.
-    const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
-    const detail::IntegrationSweep done = sweep(b, begin, end, context);
-    moved2 = std::max(moved2, done.moved2);
-    if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
-    addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
+  // Each thread sweeps the blocks that begin among the bodies of its slabs (threadSlabs).
+#pragma omp parallel num_threads(threads_) reduction(max : moved2, bad)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::vector<std::size_t> slab_of_thread = threadSlabs(static_cast<std::size_t>(omp_get_num_threads()));
+    auto firstBlock = [&](std::size_t slab) {
+      const std::size_t body = slab < list_.slabCount() ? list_.slabBegin(slab) : n;
+      return static_cast<std::int64_t>((body + kBlock - 1) / kBlock);
+    };
+    const std::int64_t last = t + 1 < slab_of_thread.size() - 1 ? firstBlock(slab_of_thread[t + 1]) : blocks;
+    for (std::int64_t k = t == 0 ? 0 : firstBlock(slab_of_thread[t]); k < last; ++k) {
+      WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
+      const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
+      // The block stays in cache between the sweep and its wall contacts.
+      const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
+      const detail::IntegrationSweep done = sweep(b, begin, end, context);
+      moved2 = std::max(moved2, done.moved2);
+      if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
+      addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
+    }
   }
   if (bad >= 0)
     throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
@@ -317,21 +327,41 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   }
 }
 
+// Of `threads` threads, thread t takes slabs [S_t, S_t+1) of the contact loop (both parities) and, in the body pass, the
+// blocks that begin among their bodies: each thread about its share of the list's entries (slabs
+// differ by tens of percent: the sample's ends are thinner), and the bodies it swept still in its
+// core's cache when it reaches their contacts. Which thread takes a slab or a block changes no sum.
+std::vector<std::size_t> Simulation::threadSlabs(std::size_t threads) const {
+  const std::size_t slabs = list_.slabCount();
+  const std::size_t entries = list_.entryCount();
+  std::vector<std::size_t> first(threads + 1, slabs);
+  first[0] = 0;
+  std::size_t t = 1;
+  for (std::size_t k = 0; k < slabs; ++k) {
+    const std::size_t middle = (list_.slabEntryBegin(k) + list_.slabEntryEnd(k)) / 2;  // a slab goes where its middle entry falls
+    while (t < threads && middle >= entries * t / threads) first[t++] = k;
+  }
+  return first;
+}
+
 void Simulation::addPairForces(double dt_history) {
   const auto t0 = Clock::now();
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
-  const std::int64_t slabs = static_cast<std::int64_t>(list_.slabCount());
-  // Static schedule: each thread keeps the same contiguous run of slabs in both phases (and the
-  // same bodies as in the body pass), so the data stays in its core's cache.
-  for (std::int64_t parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = parity; k < slabs; k += 2) {
-      const detail::PairRange range{list_.owners.data(), list_.partners.data(), list_.history_x.data(),
-                                    list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
-                                    list_.slabEntryEnd(k)};
-      kernel(context, range);
+  // Each thread keeps its run of slabs (threadSlabs) in both phases, and the bodies it swept.
+  for (std::size_t parity = 0; parity < 2; ++parity) {
+#pragma omp parallel num_threads(threads_)
+    {
+      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+      const std::vector<std::size_t> slab_of_thread = threadSlabs(static_cast<std::size_t>(omp_get_num_threads()));
+      for (std::size_t k = slab_of_thread[t]; k < slab_of_thread[t + 1]; ++k) {
+        if (k % 2 != parity) continue;
+        const detail::PairRange range{list_.owners.data(), list_.partners.data(), list_.history_x.data(),
+                                      list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
+                                      list_.slabEntryEnd(k)};
+        kernel(context, range);
+      }
     }
   }
   times_.pairs += secondsSince(t0);

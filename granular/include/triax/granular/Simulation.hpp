@@ -156,6 +156,7 @@ class Simulation {
   };
   void applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending, double dt_history);
   void addPairForces(double dt_history);
+  std::vector<std::size_t> threadSlabs(std::size_t threads) const;
   void addMembraneForces();
   void moveCarriedNodes();
   void placeCarriedNodes();
