@@ -18,7 +18,8 @@
 // then odd slabs; a pair only reaches into the next slab, so no two threads write one body.
 // The body pass runs over fixed blocks of kBlock bodies, and wall loads are summed per block,
 // then in block order. Every sum is taken in an order fixed by the state alone: results are
-// bitwise identical for any thread count.
+// bitwise identical for any thread count (which thread takes a slab or a block changes nothing;
+// each takes a run of slabs holding its share of the list's entries, and their bodies' blocks).
 #include <cstdint>
 #include <utility>
 #include <vector>
