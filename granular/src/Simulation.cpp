@@ -158,6 +158,7 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   for (std::size_t k = 0; k < node_index_.size(); ++k)
     if (const int w = carried_by_[k]; w >= 0)
       carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), bodies_.position[node_index_[k]] - planes_[w].point);
+  gatherNodes(0, bodies_.size());
   addMembraneForces();
 }
 
@@ -197,18 +198,24 @@ void Simulation::sortNodesByBody() {
             [&](std::uint32_t a, std::uint32_t b) { return node_index_[a] < node_index_[b]; });
 }
 
+// The nodes' positions and velocities in membrane order, from the bodies in [begin, end) (the
+// body pass calls it for each block it has just moved, while the block is in cache).
+void Simulation::gatherNodes(std::size_t begin, std::size_t end) {
+  const auto by_body = [&](std::uint32_t k, std::size_t i) { return node_index_[k] < i; };
+  const auto first = std::lower_bound(nodes_by_body_.begin(), nodes_by_body_.end(), begin, by_body);
+  for (auto m = first; m != nodes_by_body_.end() && node_index_[*m] < end; ++m) {
+    node_x_[*m] = bodies_.position[node_index_[*m]];
+    node_v_[*m] = bodies_.velocity[node_index_[*m]];
+  }
+}
+
 void Simulation::addMembraneForces() {
   if (node_index_.empty()) return;
   const auto t0 = Clock::now();
   const std::int64_t nodes = static_cast<std::int64_t>(node_index_.size());
-  // Gathers and scatters walk the bodies in storage order (the nodes lie scattered among the
-  // grains; the membrane-order arrays are small enough to stay in cache).
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t m = 0; m < nodes; ++m) {
-    const std::uint32_t k = nodes_by_body_[m];
-    node_x_[k] = bodies_.position[node_index_[k]];
-    node_v_[k] = bodies_.velocity[node_index_[k]];
-  }
+  // node_x_ and node_v_ are current (the body pass and placeCarriedNodes gathered them). The
+  // scatter walks the bodies in storage order (the nodes lie scattered among the grains; the
+  // membrane-order arrays are small enough to stay in cache).
   membrane_.calcForces(node_x_, node_v_, node_f_, threads_);
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t m = 0; m < nodes; ++m) {
@@ -242,6 +249,7 @@ void Simulation::placeCarriedNodes() {
     const std::size_t i = node_index_[k];
     const PlaneWall& p = planes_[carried_by_[k]];
     bodies_.position[i] = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
+    node_x_[k] = bodies_.position[i];
     detail::packRecords(bodies_, i, mobility_[i], kin_[i], spin_[i]);
   }
 }
@@ -301,6 +309,7 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
       moved2 = std::max(moved2, done.moved2);
       if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
       addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
+      gatherNodes(begin, end);
     }
   }
   if (bad >= 0)

@@ -163,6 +163,7 @@ class Simulation {
   void placeCarriedNodes();
   void rebuildNeighbors();
   void sortNodesByBody();
+  void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
   BodyStore bodies_;
