@@ -64,9 +64,10 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
-    std::printf("  %s: %zu bodies, %.1f steps/s (%.3f ms a step); split: contacts %.1f %%, bodies %.1f %%, "
+    std::printf("  %s: %zu bodies, %zu list entries, %.1f steps/s (%.3f ms a step); split: contacts %.1f %%, bodies %.1f %%, "
                 "neighbour list %.1f %% (%zu rebuilds), membrane springs and pressure %.1f %%\n",
-                what, sim.bodies().size(), static_cast<double>(steps) / seconds, 1e3 * seconds / static_cast<double>(steps),
+                what, sim.bodies().size(), sim.neighborList().entryCount(), static_cast<double>(steps) / seconds,
+                1e3 * seconds / static_cast<double>(steps),
                 100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
                 sim.neighborList().builds() - builds, 100 * p.membrane / total);
     return seconds;
