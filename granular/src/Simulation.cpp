@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <array>
-#include <numeric>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -295,12 +295,12 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   {
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     const std::vector<std::size_t> slab_of_thread = threadSlabs(static_cast<std::size_t>(omp_get_num_threads()));
-    auto firstBlock = [&](std::size_t slab) {
+    auto firstBlock = [&](std::size_t slab) {  // the first block that begins in the slab or above
       const std::size_t body = slab < list_.slabCount() ? list_.slabBegin(slab) : n;
       return static_cast<std::int64_t>((body + kBlock - 1) / kBlock);
     };
-    const std::int64_t last = t + 1 < slab_of_thread.size() - 1 ? firstBlock(slab_of_thread[t + 1]) : blocks;
-    for (std::int64_t k = t == 0 ? 0 : firstBlock(slab_of_thread[t]); k < last; ++k) {
+    const std::int64_t last = firstBlock(slab_of_thread[t + 1]);
+    for (std::int64_t k = firstBlock(slab_of_thread[t]); k < last; ++k) {
       WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
       const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
       // The block stays in cache between the sweep and its wall contacts.
@@ -336,10 +336,11 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   }
 }
 
-// Of `threads` threads, thread t takes slabs [S_t, S_t+1) of the contact loop (both parities) and, in the body pass, the
-// blocks that begin among their bodies: each thread about its share of the list's entries (slabs
-// differ by tens of percent: the sample's ends are thinner), and the bodies it swept still in its
-// core's cache when it reaches their contacts. Which thread takes a slab or a block changes no sum.
+// Of `threads` threads, thread t takes slabs [S_t, S_t+1) of the contact loop (both parities) and,
+// in the body pass, the blocks that begin among their bodies: each thread about its share of the
+// list's entries (slabs differ by tens of percent: the sample's ends are thinner), and the bodies
+// it swept still in its core's cache when it reaches their contacts. Which thread takes a slab or
+// a block changes no sum.
 std::vector<std::size_t> Simulation::threadSlabs(std::size_t threads) const {
   const std::size_t slabs = list_.slabCount();
   const std::size_t entries = list_.entryCount();
@@ -347,7 +348,8 @@ std::vector<std::size_t> Simulation::threadSlabs(std::size_t threads) const {
   first[0] = 0;
   std::size_t t = 1;
   for (std::size_t k = 0; k < slabs; ++k) {
-    const std::size_t middle = (list_.slabEntryBegin(k) + list_.slabEntryEnd(k)) / 2;  // a slab goes where its middle entry falls
+    // A slab goes to the thread whose share holds its middle entry.
+    const std::size_t middle = (list_.slabEntryBegin(k) + list_.slabEntryEnd(k)) / 2;
     while (t < threads && middle >= entries * t / threads) first[t++] = k;
   }
   return first;
