@@ -25,7 +25,7 @@ struct V3 {
   __m512d x, y, z;
 };
 
-// Eight consecutive Vec3 (24 doubles) into three vectors, and back.
+// Eight consecutive Vec3 (24 doubles) into three vectors.
 inline V3 loadVec3(const Vec3* p) {
   const double* d = &p->x;
   const __m512d a = _mm512_loadu_pd(d), b = _mm512_loadu_pd(d + 8), c = _mm512_loadu_pd(d + 16);
@@ -36,20 +36,6 @@ inline V3 loadVec3(const Vec3* p) {
   const __m512d z = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(a, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), b),
                                                0xE0, _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 4, 7), c);
   return {x, y, z};
-}
-
-inline void storeVec3(Vec3* p, const V3& v) {
-  double* d = &p->x;
-  // Output element e of vector k holds component e % 3 of body e / 3 (e counted over all 24).
-  const __m512d a = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(v.x, _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), v.y),
-                                               0x24, _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0), v.z);
-  const __m512d b = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(v.x, _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), v.y),
-                                               0x49, _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0), v.z);
-  const __m512d c = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(v.x, _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), v.y),
-                                               0x92, _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7), v.z);
-  _mm512_storeu_pd(d, a);
-  _mm512_storeu_pd(d + 8, b);
-  _mm512_storeu_pd(d + 16, c);
 }
 
 // Eight consecutive records of `stride` doubles, fields offset..offset+3, as four vectors.
@@ -81,7 +67,11 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     const Quad t = loadFields4(&b.wrench[0].force.x, 8, 4, i);  // ty, tz, contacts, -
     const __m512d m = _mm512_loadu_pd(&b.mass[i]);
     const __m512d inv_m = _mm512_loadu_pd(&b.inv_mass[i]), inv_i = _mm512_loadu_pd(&b.inv_inertia[i]);
-    const __m512d radius = _mm512_loadu_pd(&b.radius[i]);
+    // The bodies' position, radius and velocity from their kinematic records, spin from the spin records.
+    __m512d kin[8];
+    for (int l = 0; l < 8; ++l) kin[l] = _mm512_load_pd(&ctx.kin[i + static_cast<std::size_t>(l)].x);
+    transpose8x8(kin);
+    const __m512d radius = kin[3];
     const __m512d am = _mm512_mul_pd(vdt, inv_m);
     const __m512d ai = _mm512_mul_pd(vdt, inv_i);
     // dampingMobility: (1/m + r^2 / I), times the contact count (at least 1) for the network scheme.
@@ -92,21 +82,19 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     }
     _mm512_storeu_pd(&ctx.mobility[i], mobility);
     for (int l = 0; l < 8; ++l) _mm512_store_pd(&b.wrench[i + static_cast<std::size_t>(l)].force.x, _mm512_setzero_pd());
-    V3 v = loadVec3(&b.velocity[i]);
+    V3 v{kin[4], kin[5], kin[6]};
     v.x = _mm512_add_pd(v.x, _mm512_mul_pd(am, _mm512_add_pd(f.a, _mm512_mul_pd(gx, m))));
     v.y = _mm512_add_pd(v.y, _mm512_mul_pd(am, _mm512_add_pd(f.b, _mm512_mul_pd(gy, m))));
     v.z = _mm512_add_pd(v.z, _mm512_mul_pd(am, _mm512_add_pd(f.c, _mm512_mul_pd(gz, m))));
-    storeVec3(&b.velocity[i], v);
-    V3 w = loadVec3(&b.angular_velocity[i]);
+    const Quad spin = loadFields4(&ctx.spin[0].wx, 4, 0, i);
+    V3 w{spin.a, spin.b, spin.c};
     w.x = _mm512_add_pd(w.x, _mm512_mul_pd(ai, f.d));
     w.y = _mm512_add_pd(w.y, _mm512_mul_pd(ai, t.a));
     w.z = _mm512_add_pd(w.z, _mm512_mul_pd(ai, t.b));
-    storeVec3(&b.angular_velocity[i], w);
-    V3 x = loadVec3(&b.position[i]);
+    V3 x{kin[0], kin[1], kin[2]};
     x.x = _mm512_add_pd(x.x, _mm512_mul_pd(vdt, v.x));
     x.y = _mm512_add_pd(x.y, _mm512_mul_pd(vdt, v.y));
     x.z = _mm512_add_pd(x.z, _mm512_mul_pd(vdt, v.z));
-    storeVec3(&b.position[i], x);
 
     // Orientation (advanceOrientation), for the bodies that rotate.
     const Quad q = loadFields4(&b.orientation[0].w, 4, 0, i);  // w, x, y, z

@@ -8,18 +8,22 @@ namespace triax::detail {
 IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c) {
   IntegrationSweep out;
   for (std::size_t i = begin; i < end; ++i) {
-    const double mobility = dampingMobility(c.scheme, b.inv_mass[i], b.inv_inertia[i], b.radius[i], b.wrench[i].contacts);
+    KinematicRecord& k = c.kin[i];
+    SpinRecord& s = c.spin[i];
+    const double mobility = dampingMobility(c.scheme, b.inv_mass[i], b.inv_inertia[i], k.radius, b.wrench[i].contacts);
+    Vec3 x{k.x, k.y, k.z}, v{k.vx, k.vy, k.vz}, w{s.wx, s.wy, s.wz};
     if (c.move) {
-      integrateBody(b, i, c.dt, c.gravity);
+      integrateBody(b, i, c.dt, c.gravity, x, v, w);
       // A non-finite velocity makes the position non-finite in the same step: one test for both.
-      const double d2 = norm2(b.position[i] - c.built_at[i]);
+      const double d2 = norm2(x - c.built_at[i]);
       if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
       out.moved2 = std::max(out.moved2, d2);
     }
     b.wrench[i] = {};
-    c.near[i] = screenWalls(c.walls, b.position[i], b.radius[i]);
+    c.near[i] = screenWalls(c.walls, x, k.radius);
     c.mobility[i] = mobility;
-    packRecords(b, i, mobility, c.kin[i], c.spin[i]);
+    k = {x.x, x.y, x.z, k.radius, v.x, v.y, v.z, mobility};
+    s = {w.x, w.y, w.z, 0.0};
   }
   return out;
 }

@@ -24,9 +24,11 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-SphereKinematics kinematics(const BodyStore& b, std::size_t i) {
-  return {b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
+SphereKinematics kinematics(const detail::KinematicRecord& k, const detail::SpinRecord& s) {
+  return {{k.x, k.y, k.z}, {k.vx, k.vy, k.vz}, {s.wx, s.wy, s.wz}, k.radius};
 }
+
+Vec3 positionOf(const detail::KinematicRecord& k) { return {k.x, k.y, k.z}; }
 
 using detail::kCylinderBit;
 
@@ -69,8 +71,8 @@ Simulation::Simulation(Model model, BodyStore bodies, SimulationRestart r, Membr
   plane_history_ = std::move(r.plane_histories);
   cylinder_history_ = std::move(r.cylinder_history);
   wall_touch_ = std::move(r.wall_touch);
-  // The records of the contact loop are packed afresh by every body pass; the forces of the
-  // saved state are in the bodies' wrenches and the plane loads already.
+  // The forces of the saved state are in the bodies' wrenches and the plane loads already.
+  packRecords();
   if (membrane.nodeCount() > 0) {
     attachMembrane(std::move(membrane), std::move(r.carried_by));
     carried_offset_ = std::move(r.carried_offsets);
@@ -157,7 +159,7 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   carried_offset_.assign(node_index_.size(), Vec3{});
   for (std::size_t k = 0; k < node_index_.size(); ++k)
     if (const int w = carried_by_[k]; w >= 0)
-      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), bodies_.position[node_index_[k]] - planes_[w].point);
+      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kin_[node_index_[k]]) - planes_[w].point);
   gatherNodes(0, bodies_.size());
   addMembraneForces();
 }
@@ -204,8 +206,9 @@ void Simulation::gatherNodes(std::size_t begin, std::size_t end) {
   const auto by_body = [&](std::uint32_t k, std::size_t i) { return node_index_[k] < i; };
   const auto first = std::lower_bound(nodes_by_body_.begin(), nodes_by_body_.end(), begin, by_body);
   for (auto m = first; m != nodes_by_body_.end() && node_index_[*m] < end; ++m) {
-    node_x_[*m] = bodies_.position[node_index_[*m]];
-    node_v_[*m] = bodies_.velocity[node_index_[*m]];
+    const detail::KinematicRecord& r = kin_[node_index_[*m]];
+    node_x_[*m] = {r.x, r.y, r.z};
+    node_v_[*m] = {r.vx, r.vy, r.vz};
   }
 }
 
@@ -228,7 +231,7 @@ void Simulation::addMembraneForces() {
     const PlaneWall& plane = planes_[carried_by_[k]];
     WallLoad& load = plane_loads_[carried_by_[k]];
     load.force += bodies_.wrench[i].force;
-    load.torque += cross(bodies_.position[i] - plane.point, bodies_.wrench[i].force);
+    load.torque += cross(positionOf(kin_[i]) - plane.point, bodies_.wrench[i].force);
   }
   times_.membrane += secondsSince(t0);
 }
@@ -238,7 +241,9 @@ void Simulation::moveCarriedNodes() {
   for (const std::uint32_t k : carried_nodes_) {
     const PlaneWall& p = planes_[carried_by_[k]];
     const Vec3 place = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
-    bodies_.velocity[node_index_[k]] = p.velocity + cross(p.angular_velocity, place - p.point);
+    const Vec3 v = p.velocity + cross(p.angular_velocity, place - p.point);
+    detail::KinematicRecord& r = kin_[node_index_[k]];
+    r.vx = v.x, r.vy = v.y, r.vz = v.z;
   }
 }
 
@@ -246,15 +251,16 @@ void Simulation::moveCarriedNodes() {
 // velocity took it, which drifts from the pose to second order in a turn).
 void Simulation::placeCarriedNodes() {
   for (const std::uint32_t k : carried_nodes_) {
-    const std::size_t i = node_index_[k];
     const PlaneWall& p = planes_[carried_by_[k]];
-    bodies_.position[i] = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
-    node_x_[k] = bodies_.position[i];
-    detail::packRecords(bodies_, i, mobility_[i], kin_[i], spin_[i]);
+    const Vec3 x = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
+    detail::KinematicRecord& r = kin_[node_index_[k]];
+    r.x = x.x, r.y = x.y, r.z = x.z;
+    node_x_[k] = x;
   }
 }
 
 void Simulation::rebuildNeighbors() {
+  syncBodies();
   const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, threads_);
   for (auto& h : plane_history_) applyOrder(h, order);
   applyOrder(cylinder_history_, order);
@@ -266,6 +272,35 @@ void Simulation::rebuildNeighbors() {
     for (auto& i : node_index_) i = new_index[i];
     sortNodesByBody();
   }
+  packRecords();
+}
+
+void Simulation::packRecords() {
+  const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) detail::packRecords(bodies_, static_cast<std::size_t>(i), mobility_[i], kin_[i], spin_[i]);
+  bodies_behind_ = false;
+}
+
+// During a run the packed records hold the bodies' positions, velocities and spins; the body
+// store's copies are brought up to date only when someone looks.
+void Simulation::syncBodies() const {
+  if (!bodies_behind_) return;
+  const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const detail::KinematicRecord& k = kin_[i];
+    const detail::SpinRecord& s = spin_[i];
+    bodies_.position[i] = {k.x, k.y, k.z};
+    bodies_.velocity[i] = {k.vx, k.vy, k.vz};
+    bodies_.angular_velocity[i] = {s.wx, s.wy, s.wz};
+  }
+  bodies_behind_ = false;
+}
+
+const BodyStore& Simulation::bodies() const {
+  syncBodies();
+  return bodies_;
 }
 
 
@@ -312,6 +347,7 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
       gatherNodes(begin, end);
     }
   }
+  if (integrate) bodies_behind_ = true;
   if (bad >= 0)
     throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
                              std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
@@ -329,9 +365,6 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   if (integrate && moved2 > half_skin * half_skin) {
     const auto t1 = Clock::now();
     rebuildNeighbors();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i)
-      detail::packRecords(b, static_cast<std::size_t>(i), mobility_[i], kin_[i], spin_[i]);
     times_.neighbor += secondsSince(t1);
   }
 }
@@ -394,7 +427,7 @@ void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_his
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint16_t near = b.touches_walls[i] ? near_[i] : 0;
     if ((near | wall_touch_[i]) == 0) continue;
-    const SphereKinematics ki = kinematics(b, i);
+    const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
       Touch t;
@@ -433,7 +466,7 @@ void Simulation::applyWallContacts(detail::WallContactBatch& batch, const Pendin
     wrench.torque -= c.lever * cross(n, ft);
     wrench.contacts += 1.0;
     *c.history = {batch.sx[k], batch.sy[k], batch.sz[k]};
-    const Vec3 contact_point = bodies_.position[c.body] - c.lever * n;
+    const Vec3 contact_point = positionOf(kin_[c.body]) - c.lever * n;
     c.load->force -= force;
     c.load->torque -= cross(contact_point - *c.reference, force);
     ++c.load->contacts;
@@ -455,7 +488,7 @@ std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs
   for (std::size_t e = 0; e < list_.entryCount(); ++e) {
     const auto i = list_.owners[e], j = list_.partners[e];
     Touch t;
-    if (touchSpheres(kinematics(b, i), kinematics(b, j), t))
+    if (touchSpheres(kinematics(kin_[i], spin_[i]), kinematics(kin_[j], spin_[j]), t))
       pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
   }
   std::sort(pairs.begin(), pairs.end());
@@ -463,16 +496,18 @@ std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs
 }
 
 void Simulation::scaleVelocities(double factor) {
+  syncBodies();
   BodyStore& b = bodies_;
   for (std::size_t i = 0; i < b.size(); ++i) {
     if (b.fixed[i]) continue;
     b.velocity[i] = factor * b.velocity[i];
     b.angular_velocity[i] = factor * b.angular_velocity[i];
   }
+  packRecords();
 }
 
 double Simulation::calcKineticEnergy() const {
-  const BodyStore& b = bodies_;
+  const BodyStore& b = bodies();
   double e = 0.0;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
@@ -487,12 +522,13 @@ double Simulation::calcElasticEnergy() const {
   double e = 0.0;
   for (std::size_t k = 0; k < list_.entryCount(); ++k) {
     Touch t;
-    if (touchSpheres(kinematics(b, list_.owners[k]), kinematics(b, list_.partners[k]), t))
+    const std::size_t i = list_.owners[k], j = list_.partners[k];
+    if (touchSpheres(kinematics(kin_[i], spin_[i]), kinematics(kin_[j], spin_[j]), t))
       e += contactElasticEnergy(law, t.input.overlap, list_.history(k));
   }
   for (std::size_t i = 0; i < b.size(); ++i) {
     if (!b.touches_walls[i]) continue;
-    const SphereKinematics ki = kinematics(b, i);
+    const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       Touch t;
       if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, plane_history_[w][i]);
@@ -504,14 +540,26 @@ double Simulation::calcElasticEnergy() const {
   return e;
 }
 
+double Simulation::calcContactPower() const {
+  double p = 0.0;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    const detail::KinematicRecord& k = kin_[i];
+    const detail::SpinRecord& s = spin_[i];
+    const Wrench& w = bodies_.wrench[i];
+    p += dot(w.force, {k.vx, k.vy, k.vz}) + dot(w.torque, {s.wx, s.wy, s.wz});
+  }
+  return p;
+}
+
 Vec3 Simulation::calcLinearMomentum() const {
+  const BodyStore& b = bodies();
   Vec3 p;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) p += bodies_.mass[i] * bodies_.velocity[i];
+  for (std::size_t i = 0; i < b.size(); ++i) p += b.mass[i] * b.velocity[i];
   return p;
 }
 
 Vec3 Simulation::calcAngularMomentum(const Vec3& origin) const {
-  const BodyStore& b = bodies_;
+  const BodyStore& b = bodies();
   Vec3 l;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];

@@ -28,14 +28,6 @@ BodyStore grainsById(const BodyStore& bodies) {
   return sorted;
 }
 
-// Rate of work of the contact forces and torques on the bodies [W].
-double power(const BodyStore& b) {
-  double p = 0.0;
-  for (std::size_t i = 0; i < b.size(); ++i)
-    p += dot(b.wrench[i].force, b.velocity[i]) + dot(b.wrench[i].torque, b.angular_velocity[i]);
-  return p;
-}
-
 double grainVolume(const BodyStore& grains) {
   double v = 0.0;
   for (const double r : grains.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
@@ -95,7 +87,7 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
     const double platen_force = push - (stabilising ? force_s : 0.0);
     push_sum += push;
     v_top += model.dt * platen_force / p.platen_mass;
-    if (quench_window && power(sim.bodies()) + platen_force * v_top < 0.0) {
+    if (quench_window && sim.calcContactPower() + platen_force * v_top < 0.0) {
       v_top = 0.0;
       sim.scaleVelocities(0.0);
     }

@@ -1,5 +1,5 @@
 // The time integration: the leap-frog and quaternion steps against their formulas, and the
-// AVX-512 sweep against the portable one, bit for bit.
+// body sweeps (which advance the packed records) against them and each other, bit for bit.
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <random>
@@ -79,6 +79,13 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
     std::vector<detail::KinematicRecord> kin_a(n), kin_c(n);
     std::vector<detail::SpinRecord> spin_a(n), spin_c(n);
     for (std::size_t k = 0; k < n; ++k) a.wrench[k].contacts = c.wrench[k].contacts = static_cast<double>(k % 9);
+    // The records hold the state the sweeps advance (packed from the store, as Simulation does).
+    for (std::size_t k = 0; k < n; ++k) {
+      detail::packRecords(a, k, 0.0, kin_a[k], spin_a[k]);
+      detail::packRecords(c, k, 0.0, kin_c[k], spin_c[k]);
+    }
+    BodyStore formula = a;  // integrateBody on the store, for the expected state
+    for (std::size_t k = 0; k < n; ++k) integrateBody(formula, k, 1e-6, g);
     auto context = [&](std::vector<std::uint16_t>& near, std::vector<double>& mob, std::vector<detail::KinematicRecord>& kin,
                        std::vector<detail::SpinRecord>& spin) {
       return detail::SweepContext{true, 1e-6, g, built.data(), {planes.data(), planes.size(), &cylinder},
@@ -95,10 +102,16 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
     for (auto v : near_a) flagged += v != 0;
     CHECK(flagged > 0);
     INFO(n << " bodies");
-    CHECK(std::memcmp(a.position.data(), c.position.data(), n * sizeof(Vec3)) == 0);
-    CHECK(std::memcmp(a.velocity.data(), c.velocity.data(), n * sizeof(Vec3)) == 0);
-    CHECK(std::memcmp(a.angular_velocity.data(), c.angular_velocity.data(), n * sizeof(Vec3)) == 0);
     CHECK(std::memcmp(a.orientation.data(), c.orientation.data(), n * sizeof(Quaternion)) == 0);
+    CHECK(std::memcmp(a.orientation.data(), formula.orientation.data(), n * sizeof(Quaternion)) == 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const detail::KinematicRecord& r = kin_a[k];
+      REQUIRE(Vec3{r.x, r.y, r.z} == formula.position[k]);
+      REQUIRE(Vec3{r.vx, r.vy, r.vz} == formula.velocity[k]);
+      REQUIRE(Vec3{spin_a[k].wx, spin_a[k].wy, spin_a[k].wz} == formula.angular_velocity[k]);
+      REQUIRE(r.radius == a.radius[k]);
+      REQUIRE(r.mobility == mob_a[k]);
+    }
     CHECK(ra.moved2 == rc.moved2);
     CHECK(ra.first_bad == SIZE_MAX);
     CHECK(rc.first_bad == SIZE_MAX);
@@ -111,6 +124,7 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
   std::vector<double> mob(16);
   std::vector<detail::KinematicRecord> kin(16);
   std::vector<detail::SpinRecord> spin(16);
+  for (std::size_t k = 0; k < 16; ++k) detail::packRecords(bad, k, 0.0, kin[k], spin[k]);
   const detail::SweepContext context{true, 1e-6, {}, built.data(), {}, TangentialDamping::ImplicitNetwork,
                                      near.data(), mob.data(), kin.data(), spin.data()};
   CHECK(detail::integrateAvx512(bad, 0, 16, context).first_bad == 11);

@@ -24,13 +24,14 @@ TEST_CASE("Momentum and angular momentum are conserved in a frictional cluster",
   }
   REQUIRE(b.size() > 200);
   Simulation sim(Model{}, std::move(b), 2, kernel);
-  const auto& body = sim.bodies();
   auto centre = [&] {
+    const BodyStore& now = sim.bodies();
     Vec3 c;
     double m = 0;
-    for (std::size_t i = 0; i < body.size(); ++i) { c += body.mass[i] * body.position[i]; m += body.mass[i]; }
+    for (std::size_t i = 0; i < now.size(); ++i) { c += now.mass[i] * now.position[i]; m += now.mass[i]; }
     return (1.0 / m) * c;
   };
+  const BodyStore& body = sim.bodies();
   // Scales of the quantities, for round-off.
   double p_scale = 0, l_scale = 0;
   for (std::size_t i = 0; i < body.size(); ++i) {

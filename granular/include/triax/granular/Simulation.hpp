@@ -82,7 +82,10 @@ class Simulation {
   void advance(std::int64_t steps = 1);
 
   const Model& model() const { return model_; }
-  const BodyStore& bodies() const { return bodies_; }
+  // The bodies as they stand now. During advance() their positions, velocities and spins live in
+  // the contact loop's packed records; this call copies them into the store (a cheap no-op when
+  // nothing has moved since), so call it again after advance() rather than keep the reference.
+  const BodyStore& bodies() const;
   double time() const { return time_; }
   std::int64_t stepCount() const { return step_; }
 
@@ -133,6 +136,7 @@ class Simulation {
 
   double calcKineticEnergy() const;   // translational + rotational [J]
   double calcElasticEnergy() const;   // stored in contacts, walls included [J]
+  double calcContactPower() const;    // rate of work of the contact forces and torques [W]
   Vec3 calcLinearMomentum() const;    // [kg m/s]
   Vec3 calcAngularMomentum(const Vec3& origin) const;  // orbital + spin [kg m^2/s]
 
@@ -162,11 +166,16 @@ class Simulation {
   void moveCarriedNodes();
   void placeCarriedNodes();
   void rebuildNeighbors();
+  void packRecords();        // kin_ and spin_ from bodies_
+  void syncBodies() const;   // bodies_ from kin_ and spin_, where they are behind
   void sortNodesByBody();
   void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
-  BodyStore bodies_;
+  // Positions, velocities and spins live in kin_ and spin_ during a run; bodies_ gets them when
+  // looked at (bodies(), syncBodies()).
+  mutable BodyStore bodies_;
+  mutable bool bodies_behind_ = false;  // kin_ and spin_ are newer than bodies_
   int threads_ = 1;
   double time_ = 0.0;
   std::int64_t step_ = 0;

@@ -1,8 +1,10 @@
 #pragma once
 // The sweep of the body pass over a range of bodies: per body, the damping mobility from the
 // contact count of the pass that is ending, one step of Integrator.hpp, the displacement since
-// the last list build, a cleared wrench, the walls it may touch, and the packed records of the
-// contact loop. Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
+// the last list build, a cleared wrench and the walls it may touch. The body's position, radius,
+// velocity and spin are read from and written to the packed records of the contact loop (during
+// a run they are the only current copy; Simulation brings the BodyStore's up to date on demand);
+// its orientation stays in the BodyStore. Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
 // time, which does the same operations in the same order without fused multiply-adds, so the two
 // give bitwise identical results. Internal to the granular library.
 #include <cstddef>
@@ -39,8 +41,8 @@ struct SweepContext {
   TangentialDamping scheme = TangentialDamping::ImplicitNetwork;
   std::uint16_t* near = nullptr;   // out, per body: screenWalls
   double* mobility = nullptr;      // out, per body: the damping mobility [1/kg]
-  KinematicRecord* kin = nullptr;  // out, per body
-  SpinRecord* spin = nullptr;      // out, per body
+  KinematicRecord* kin = nullptr;  // in and out, per body
+  SpinRecord* spin = nullptr;      // in and out, per body
 };
 
 IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
