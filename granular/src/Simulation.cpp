@@ -245,6 +245,7 @@ void Simulation::moveCarriedNodes() {
     detail::KinematicRecord& r = kin_[node_index_[k]];
     r.vx = v.x, r.vy = v.y, r.vz = v.z;
   }
+  if (!carried_nodes_.empty()) bodies_behind_ = true;
 }
 
 // ... and ends the step exactly at its place in the plane's frame (not where dt times that
@@ -257,6 +258,7 @@ void Simulation::placeCarriedNodes() {
     r.x = x.x, r.y = x.y, r.z = x.z;
     node_x_[k] = x;
   }
+  if (!carried_nodes_.empty()) bodies_behind_ = true;
 }
 
 void Simulation::rebuildNeighbors() {

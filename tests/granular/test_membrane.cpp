@@ -174,13 +174,20 @@ TEST_CASE("Platens carry the end rings: they move with the plane and their load 
   CHECK(sim.planeLoads()[0].force.z == Approx(2.0 * m * params.spring_stiffness * dz).epsilon(1e-12));
   CHECK(std::abs(sim.planeLoads()[1].force.x) < 1e-12);
   const std::size_t builds = sim.neighborList().builds();
-  sim.advance(3000);  // 1.5 mm: the top ring changes cells, so the bodies are re-sorted on the way
+  // 1.5 mm: the top ring changes cells, so the bodies are re-sorted on the way; the ring is on
+  // its plane after every step, rebuilding ones included.
+  double worst = 0.0;
+  for (int step = 0; step < 3000; ++step) {
+    sim.advance(1);
+    const auto& index = sim.membraneNodeIndex();
+    for (std::size_t k = 0; k < c.nodes.size(); ++k)
+      if (carried[k] == 1)
+        worst = std::max(worst, std::abs(sim.bodies().position[index[k]].z - sim.planes()[1].point.z));
+  }
   REQUIRE(sim.neighborList().builds() > builds);
   const auto& index = sim.membraneNodeIndex();
   for (std::size_t k = 0; k < c.nodes.size(); ++k) REQUIRE(sim.bodies().id[index[k]] == c.membrane.nodeIds()[k]);
-  for (std::size_t k = 0; k < c.nodes.size(); ++k)
-    if (carried[k] == 1)
-      CHECK(sim.bodies().position[index[k]].z - sim.planes()[1].point.z == Approx(0.0).margin(1e-15));
+  CHECK(worst <= 1e-15);
   CHECK(sim.planes()[1].point.z == Approx(height - 3000 * 1e-6 * 0.5).epsilon(1e-12));
 }
 
