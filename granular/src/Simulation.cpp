@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -426,7 +427,18 @@ void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_his
   };
   // The sweep marked the walls each body may touch (near_); the law runs only there, and the
   // history of a wall a body has left is cleared.
+  // Most bodies are near no wall and touched none: passed over four at a time.
+  auto noneOfFour = [&](std::size_t i) {
+    std::uint64_t near4, touched4;
+    std::memcpy(&near4, &near_[i], sizeof near4);
+    std::memcpy(&touched4, &wall_touch_[i], sizeof touched4);
+    return (near4 | touched4) == 0;
+  };
   for (std::size_t i = begin; i < end; ++i) {
+    if (i + 4 <= end && noneOfFour(i)) {
+      i += 3;
+      continue;
+    }
     const std::uint16_t near = b.touches_walls[i] ? near_[i] : 0;
     if ((near | wall_touch_[i]) == 0) continue;
     const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
