@@ -84,7 +84,8 @@ class Simulation {
   const Model& model() const { return model_; }
   // The bodies as they stand now. During advance() their positions, velocities and spins live in
   // the contact loop's packed records; this call copies them into the store (a cheap no-op when
-  // nothing has moved since), so call it again after advance() rather than keep the reference.
+  // nothing has moved since), so call it again after advance() rather than keep the reference;
+  // not for concurrent calls on one Simulation.
   const BodyStore& bodies() const;
   double time() const { return time_; }
   std::int64_t stepCount() const { return step_; }
