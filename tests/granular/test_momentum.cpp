@@ -49,3 +49,19 @@ TEST_CASE("Momentum and angular momentum are conserved in a frictional cluster",
   CHECK(norm(sim.calcLinearMomentum() - p0) <= 1e-13 * p_scale);
   CHECK(norm(sim.calcAngularMomentum(centre()) - l0) <= 1e-12 * l_scale);
 }
+
+TEST_CASE("The contact power is the sum of F.v + T.w over the bodies", "[momentum]") {
+  // A confined piece of the benchmark packing whose top plane pushes down: contacts do work.
+  PackedSystem sys = lowerPacking(2.5e-3, 0.05);
+  Simulation sim(sys.model, sys.bodies, 2);
+  sim.advance(50);
+  const BodyStore& b = sim.bodies();
+  double sum = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double p = dot(b.wrench[i].force, b.velocity[i]) + dot(b.wrench[i].torque, b.angular_velocity[i]);
+    sum += p;
+    scale += std::abs(p);
+  }
+  REQUIRE(scale > 0.0);
+  CHECK(std::abs(sim.calcContactPower() - sum) <= 1e-12 * scale);
+}
