@@ -30,7 +30,7 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
               sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
               wall_contacts);
   sim.resetPhaseTimes();
-  const std::size_t builds_before = sim.neighborList().builds();
+  const std::size_t builds_before = sim.neighborList().builds(), refreshes_before = sim.neighborList().refreshes();
   const auto t0 = std::chrono::steady_clock::now();
   sim.advance(steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -39,9 +39,11 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   std::printf("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
               static_cast<double>(n) * static_cast<double>(steps) / seconds);
   std::printf("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
-              "neighbour list %.1f %% (%zu rebuilds)\n",
+              "neighbour list %.1f %% (%zu rebuilds, %zu refreshes)\n",
               100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
-              sim.neighborList().builds() - builds_before);
+              sim.neighborList().builds() - builds_before, sim.neighborList().refreshes() - refreshes_before);
+  std::printf("  lists: %zu candidates, %zu in the contact list\n", sim.neighborList().candidateCount(),
+              sim.neighborList().entryCount());
   std::printf("  end: %zu grain-grain contacts, kinetic energy %.4e J, top plane force %.6e N\n",
               sim.pairContactCount(), sim.calcKineticEnergy(), sim.planeLoads().at(1).force.z);
 }
@@ -58,18 +60,18 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
   auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance) {
     advance(warm_up);
     sim.resetPhaseTimes();
-    const std::size_t builds = sim.neighborList().builds();
+    const std::size_t builds = sim.neighborList().builds(), refreshes = sim.neighborList().refreshes();
     const auto t0 = std::chrono::steady_clock::now();
     advance(steps);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
     std::printf("  %s: %zu bodies, %zu list entries, %.1f steps/s (%.3f ms a step); split: contacts %.1f %%, bodies %.1f %%, "
-                "neighbour list %.1f %% (%zu rebuilds), membrane springs and pressure %.1f %%\n",
+                "neighbour list %.1f %% (%zu rebuilds, %zu refreshes), membrane springs and pressure %.1f %%\n",
                 what, sim.bodies().size(), sim.neighborList().entryCount(), static_cast<double>(steps) / seconds,
                 1e3 * seconds / static_cast<double>(steps),
                 100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
-                sim.neighborList().builds() - builds, 100 * p.membrane / total);
+                sim.neighborList().builds() - builds, sim.neighborList().refreshes() - refreshes, 100 * p.membrane / total);
     return seconds;
   };
   std::printf("threads %d, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n", threads,

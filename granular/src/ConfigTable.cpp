@@ -143,6 +143,7 @@ void readContactTable(const toml::table& root, const std::string& source, Model&
 void readNeighborTable(const toml::table& root, const std::string& source, Model& m) {
   TableReader neighbor(root, "neighbor", source);
   m.skin = neighbor.number("skin", m.skin);
+  m.contact_skin = neighbor.number("contact_skin", m.contact_skin);
   neighbor.finish();
 }
 

@@ -52,7 +52,7 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
   IntegrationSweep out;
   const double dt = ctx.dt;
   const Vec3& gravity = ctx.gravity;
-  const Vec3* built_at = ctx.built_at;
+  const Vec3* listed_at = ctx.listed_at;
   const WallScreen& walls = ctx.walls;
   const CylinderWall* cyl = walls.cylinder;
   const bool damped = ctx.scheme != TangentialDamping::Explicit;
@@ -119,7 +119,7 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
          _mm512_mask_mul_pd(q.c, rotates, r.c, inv), _mm512_mask_mul_pd(q.d, rotates, r.d, inv)};
     store4(&b.orientation[i].w, r);
 
-    const V3 o = loadVec3(&built_at[i]);
+    const V3 o = loadVec3(&listed_at[i]);
     const __m512d dx = _mm512_sub_pd(x.x, o.x), dy = _mm512_sub_pd(x.y, o.y), dz = _mm512_sub_pd(x.z, o.z);
     const __m512d d2 = dot3(dx, dy, dz, dx, dy, dz);
     const __mmask8 finite = _mm512_cmp_pd_mask(d2, huge, _CMP_LT_OQ);

@@ -15,7 +15,7 @@ IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t 
     if (c.move) {
       integrateBody(b, i, c.dt, c.gravity, x, v, w);
       // A non-finite velocity makes the position non-finite in the same step: one test for both.
-      const double d2 = norm2(x - c.built_at[i]);
+      const double d2 = norm2(x - c.listed_at[i]);
       if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
       out.moved2 = std::max(out.moved2, d2);
     }

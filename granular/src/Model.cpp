@@ -29,6 +29,10 @@ void Model::validate() const {
   requireNonNegative(contact.mu, "contact.mu");
   requirePositive(dt, "time.dt");
   requireNonNegative(skin, "neighbor.skin");
+  requireNonNegative(contact_skin, "neighbor.contact_skin");
+  if (contact_skin > skin)
+    throw InputError("neighbor.contact_skin (" + std::to_string(contact_skin) + " m) must not exceed neighbor.skin (" +
+                     std::to_string(skin) + " m)");
   if (!isFinite(gravity)) throw InputError("gravity.g must be finite");
   if (planes.size() > 15) throw InputError("at most 15 planes, got " + std::to_string(planes.size()));
   for (const auto& p : planes) {

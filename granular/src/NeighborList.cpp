@@ -89,13 +89,29 @@ Grid makeGrid(const BodyStore& b, double skin) {
   return g;
 }
 
+// Candidate rows made slab by slab (rows[k] holds the partners of slab k's bodies, one body
+// after the other; offsets[i + 1] the length of row i) joined into compressed rows.
+void joinRows(const std::vector<std::vector<std::uint32_t>>& rows, const std::vector<std::uint32_t>& slab_begin,
+              std::vector<std::uint32_t>& offsets, std::vector<std::uint32_t>& partners, int threads) {
+  std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
+  partners.resize(offsets.back());
+  const auto slabs = static_cast<std::int64_t>(rows.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t k = 0; k < slabs; ++k) {
+    const auto& row = rows[static_cast<std::size_t>(k)];
+    std::copy(row.begin(), row.end(), partners.begin() + offsets[slab_begin[k]]);
+  }
+}
+
 }  // namespace
 
-std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, int threads) {
+std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double contact_skin, int threads) {
+  if (!(contact_skin >= 0.0 && contact_skin <= skin))
+    throw InputError("neighbor.contact_skin must lie in [0, skin], got " + std::to_string(contact_skin) + " m with skin " +
+                     std::to_string(skin) + " m");
+  skin_ = skin;
+  contact_skin_ = contact_skin;
   const std::size_t n = b.size();
-  // The old list, in the old storage order, to carry its histories over.
-  const std::vector<std::uint32_t> old_offsets = std::move(offsets), old_partners = std::move(partners);
-  const std::vector<double> old_x = std::move(history_x), old_y = std::move(history_y), old_z = std::move(history_z);
 
   // Sort into cell order (z slowest), ties by id: the order depends on the state alone.
   const Grid grid = makeGrid(b, skin);
@@ -137,49 +153,108 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, int th
         }
   };
   const std::int64_t slabs = static_cast<std::int64_t>(slabCount());
-  std::vector<std::vector<std::uint32_t>> slab_partners(static_cast<std::size_t>(slabs));
-  offsets.assign(n + 1, 0);
+  std::vector<std::vector<std::uint32_t>> slab_rows(static_cast<std::size_t>(slabs));
+  candidate_offsets_.assign(n + 1, 0);
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
   for (std::int64_t k = 0; k < slabs; ++k) {
-    auto& out = slab_partners[static_cast<std::size_t>(k)];
+    auto& out = slab_rows[static_cast<std::size_t>(k)];
     for (std::size_t i = slab_begin_[k]; i < slab_begin_[k + 1]; ++i) {
       const std::size_t before = out.size();
       scanRow(i, out);
-      offsets[i + 1] = static_cast<std::uint32_t>(out.size() - before);
+      candidate_offsets_[i + 1] = static_cast<std::uint32_t>(out.size() - before);
     }
   }
-  std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
-  partners.resize(offsets[n]);
-  owners.resize(offsets[n]);
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::int64_t k = 0; k < slabs; ++k) {
-    const auto& row = slab_partners[static_cast<std::size_t>(k)];
-    std::copy(row.begin(), row.end(), partners.begin() + offsets[slab_begin_[k]]);
-    for (std::size_t i = slab_begin_[k]; i < slab_begin_[k + 1]; ++i)
-      std::fill(owners.begin() + offsets[i], owners.begin() + offsets[i + 1], static_cast<std::uint32_t>(i));
-  }
-  history_x.assign(partners.size(), 0.0);
-  history_y.assign(partners.size(), 0.0);
-  history_z.assign(partners.size(), 0.0);
-  // A pair listed before sits in the old row of its lower old index, whose partners ascend:
-  // a binary search finds it. The stored s is of the lower storage index relative to the higher.
-  if (old_offsets.size() == n + 1)
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::size_t e = 0; e < partners.size(); ++e) {
-      const std::uint32_t a = order[owners[e]], c = order[partners[e]];
-      const std::uint32_t lo = std::min(a, c), hi = std::max(a, c);
-      const auto first = old_partners.begin() + old_offsets[lo], last = old_partners.begin() + old_offsets[lo + 1];
-      const auto it = std::lower_bound(first, last, hi);
-      if (it == last || *it != hi) continue;
-      const auto k = static_cast<std::size_t>(it - old_partners.begin());
-      const double sign = a == lo ? 1.0 : -1.0;
-      history_x[e] = sign * old_x[k];
-      history_y[e] = sign * old_y[k];
-      history_z[e] = sign * old_z[k];
-    }
+  joinRows(slab_rows, slab_begin_, candidate_offsets_, candidate_partners_, threads);
   build_position_ = b.position;
+  makeContactList(b, &order, threads);
   ++builds_;
   return order;
+}
+
+bool NeighborList::refresh(const BodyStore& b, int threads) {
+  const std::size_t n = b.size();
+  if (build_position_.size() != n || candidate_offsets_.size() != n + 1) return false;
+  const double allowed = 0.5 * (skin_ - contact_skin_);
+  double moved2 = 0.0;
+  const auto count = static_cast<std::int64_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : moved2)
+  for (std::int64_t i = 0; i < count; ++i) moved2 = std::max(moved2, norm2(b.position[i] - build_position_[i]));
+  if (moved2 > allowed * allowed) return false;
+  makeContactList(b, nullptr, threads);
+  ++refreshes_;
+  return true;
+}
+
+void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::uint32_t>* order, int threads) {
+  const std::size_t n = b.size();
+  // The list it replaces carries its histories over; its memory is reused next time.
+  Rows& old = previous_;
+  std::swap(old.offsets, offsets);
+  std::swap(old.partners, partners);
+  std::swap(old.x, history_x);
+  std::swap(old.y, history_y);
+  std::swap(old.z, history_z);
+  const bool carry = old.offsets.size() == n + 1;
+  // History of the pair (i, j) in the old list, oriented i relative to j. Same order: the old
+  // row of i, whose partners ascend like the candidates', is walked along (cursor). Re-sorted:
+  // the pair sits in the old row of its lower old index; a binary search finds it.
+  auto oldHistory = [&](std::uint32_t i, std::uint32_t j, std::size_t& cursor) -> Vec3 {
+    if (!order) {
+      const std::size_t row_end = old.offsets[i + 1];
+      while (cursor < row_end && old.partners[cursor] < j) ++cursor;
+      if (cursor == row_end || old.partners[cursor] != j) return {};
+      return {old.x[cursor], old.y[cursor], old.z[cursor]};
+    }
+    const std::uint32_t a = (*order)[i], c = (*order)[j];
+    const std::uint32_t lo = std::min(a, c), hi = std::max(a, c);
+    const auto first = old.partners.begin() + old.offsets[lo], last = old.partners.begin() + old.offsets[lo + 1];
+    const auto it = std::lower_bound(first, last, hi);
+    if (it == last || *it != hi) return {};
+    const auto k = static_cast<std::size_t>(it - old.partners.begin());
+    const double sign = a == lo ? 1.0 : -1.0;  // stored: s of the lower storage index relative to the higher
+    return {sign * old.x[k], sign * old.y[k], sign * old.z[k]};
+  };
+
+  // Pass 1: row i's kept partners go to the start of its candidate row in a scratch array.
+  std::vector<std::uint32_t>& kept = kept_partners_;
+  kept.resize(candidate_partners_.size());
+  offsets.assign(n + 1, 0);
+  const auto rows = static_cast<std::int64_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t row = 0; row < rows; ++row) {
+    const auto i = static_cast<std::uint32_t>(row);
+    std::uint32_t* out = &kept[candidate_offsets_[i]];
+    std::uint32_t count = 0;
+    for (auto c = candidate_offsets_[i]; c < candidate_offsets_[i + 1]; ++c) {
+      const std::uint32_t j = candidate_partners_[c];
+      const double reach = b.radius[i] + b.radius[j] + contact_skin_;
+      out[count] = j;  // kept only if close: no branch
+      count += norm2(b.position[i] - b.position[j]) < reach * reach ? 1 : 0;
+    }
+    offsets[i + 1] = count;
+  }
+  std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
+  // Pass 2: the rows in place, with their histories.
+  const std::size_t entries = offsets[n];
+  partners.resize(entries);
+  owners.resize(entries);
+  history_x.resize(entries);
+  history_y.resize(entries);
+  history_z.resize(entries);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::int64_t row = 0; row < rows; ++row) {
+    const auto i = static_cast<std::uint32_t>(row);
+    const std::uint32_t* in = &kept[candidate_offsets_[i]];
+    std::size_t cursor = carry ? old.offsets[i] : 0;
+    for (std::size_t e = offsets[i]; e < offsets[i + 1]; ++e) {
+      const std::uint32_t j = *in++;
+      const Vec3 h = carry ? oldHistory(i, j, cursor) : Vec3{};
+      partners[e] = j;
+      owners[e] = i;
+      history_x[e] = h.x, history_y[e] = h.y, history_z[e] = h.z;
+    }
+  }
+  listed_position_ = b.position;
 }
 
 std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int64_t> ids) const {
@@ -198,16 +273,25 @@ void NeighborList::importHistories(std::span<const std::int64_t> ids, std::span<
 }
 
 NeighborListState NeighborList::saved() const {
-  return {offsets, partners, owners, slab_begin_, history_x, history_y, history_z, build_position_};
+  return {offsets,         partners,           owners,
+          slab_begin_,     history_x,          history_y,
+          history_z,       build_position_,    candidate_offsets_,
+          candidate_partners_, listed_position_};
 }
 
-void NeighborList::restore(NeighborListState s, std::size_t bodies) {
+void NeighborList::restore(NeighborListState s, std::size_t bodies, double skin, double contact_skin) {
+  auto rowsFit = [&](const std::vector<std::uint32_t>& offs, const std::vector<std::uint32_t>& parts) {
+    bool fit = offs.size() == bodies + 1 && offs.back() == parts.size();
+    for (std::size_t k = 0; fit && k < bodies; ++k) fit = offs[k] <= offs[k + 1];
+    for (std::size_t e = 0; fit && e < parts.size(); ++e) fit = parts[e] < bodies;
+    return fit;
+  };
   const std::size_t entries = s.partners.size();
-  bool ok = s.offsets.size() == bodies + 1 && s.owners.size() == entries && s.history_x.size() == entries &&
-            s.history_y.size() == entries && s.history_z.size() == entries && s.build_position.size() == bodies &&
-            s.slab_begin.size() >= 2 && s.offsets.back() == entries && s.slab_begin.back() == bodies;
-  for (std::size_t e = 0; ok && e < entries; ++e) ok = s.partners[e] < bodies && s.owners[e] < bodies;
-  for (std::size_t k = 0; ok && k + 1 < s.offsets.size(); ++k) ok = s.offsets[k] <= s.offsets[k + 1];
+  bool ok = rowsFit(s.offsets, s.partners) && rowsFit(s.candidate_offsets, s.candidate_partners) &&
+            s.owners.size() == entries && s.history_x.size() == entries && s.history_y.size() == entries &&
+            s.history_z.size() == entries && s.build_position.size() == bodies && s.listed_position.size() == bodies &&
+            s.slab_begin.size() >= 2 && s.slab_begin.back() == bodies && contact_skin >= 0.0 && contact_skin <= skin;
+  for (std::size_t e = 0; ok && e < entries; ++e) ok = s.owners[e] < bodies;
   if (!ok) throw InputError("saved neighbour list is not consistent with " + std::to_string(bodies) + " bodies");
   offsets = std::move(s.offsets);
   partners = std::move(s.partners);
@@ -217,6 +301,11 @@ void NeighborList::restore(NeighborListState s, std::size_t bodies) {
   history_z = std::move(s.history_z);
   slab_begin_ = std::move(s.slab_begin);
   build_position_ = std::move(s.build_position);
+  candidate_offsets_ = std::move(s.candidate_offsets);
+  candidate_partners_ = std::move(s.candidate_partners);
+  listed_position_ = std::move(s.listed_position);
+  skin_ = skin;
+  contact_skin_ = contact_skin;
 }
 
 }  // namespace triax

@@ -61,7 +61,7 @@ Simulation::Simulation(Model model, BodyStore bodies, SimulationRestart r, Membr
                     std::all_of(bodies_.wrench.begin(), bodies_.wrench.end(),
                                 [](const Wrench& w) { return isFinite(w.force) && isFinite(w.torque); });
   if (!fits) throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count)");
-  list_.restore(std::move(r.list), n);
+  list_.restore(std::move(r.list), n, model_.skin, model_.contact_skin);
   time_ = r.time;
   step_ = r.step;
   planes_ = std::move(r.planes);
@@ -264,7 +264,7 @@ void Simulation::placeCarriedNodes() {
 
 void Simulation::rebuildNeighbors() {
   syncBodies();
-  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, threads_);
+  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
   for (auto& h : plane_history_) applyOrder(h, order);
   applyOrder(cylinder_history_, order);
   applyOrder(wall_touch_, order);
@@ -314,12 +314,12 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   const std::int64_t blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
   const std::size_t per_block = planes_.size() + 1;
   block_loads_.assign(static_cast<std::size_t>(blocks) * per_block, WallLoad{});
-  const std::vector<Vec3>& built_at = list_.buildPositions();
+  const std::vector<Vec3>& listed_at = list_.listedPositions();
   near_.resize(n);
   const detail::SweepContext context{integrate,
                                      model_.dt,
                                      model_.gravity,
-                                     built_at.data(),
+                                     listed_at.data(),
                                      {planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr},
                                      model_.tangential_damping,
                                      near_.data(),
@@ -364,10 +364,11 @@ void Simulation::updateBodies(bool integrate, double dt_history) {
   plane_loads_ = plane_contact_loads_;  // the membrane's carried nodes add theirs
   times_.bodies += secondsSince(t0);
 
-  const double half_skin = 0.5 * model_.skin;
+  const double half_skin = 0.5 * list_.contactSkin();
   if (integrate && moved2 > half_skin * half_skin) {
     const auto t1 = Clock::now();
-    rebuildNeighbors();
+    syncBodies();
+    if (!list_.refresh(bodies_, threads_)) rebuildNeighbors();
     times_.neighbor += secondsSince(t1);
   }
 }

@@ -259,6 +259,9 @@ void writeCheckpoint(const std::string& path, const TestState& s, const RunBookk
   h5.write("neighbors/history_y", l.history_y);
   h5.write("neighbors/history_z", l.history_z);
   h5.write("neighbors/build_position", vec3s(l.build_position), 3);
+  h5.write("neighbors/candidate_offsets", cast<std::int64_t>(l.candidate_offsets));
+  h5.write("neighbors/candidate_partners", cast<std::int64_t>(l.candidate_partners));
+  h5.write("neighbors/listed_position", vec3s(l.listed_position), 3);
   h5.write("membrane/carried_by", cast<std::int32_t>(r.carried_by));
   h5.write("membrane/carried_offsets", vec3s(r.carried_offsets), 3);
   h5.write("platen/q", s.platen.q);
@@ -367,6 +370,9 @@ void readCheckpoint(const std::string& path, const Model& model, TestState& s, R
   l.history_y = h5.doubles("neighbors/history_y", 1);
   l.history_z = h5.doubles("neighbors/history_z", 1);
   l.build_position = toVec3s(h5.doubles("neighbors/build_position", 3));
+  l.candidate_offsets = cast<std::uint32_t>(h5.integers("neighbors/candidate_offsets", 1));
+  l.candidate_partners = cast<std::uint32_t>(h5.integers("neighbors/candidate_partners", 1));
+  l.listed_position = toVec3s(h5.doubles("neighbors/listed_position", 3));
   r.carried_by = cast<int>(h5.integers("membrane/carried_by", 1));
   r.carried_offsets = toVec3s(h5.doubles("membrane/carried_offsets", 3));
   s.platen.q = h5.doubles("platen/q", 1);

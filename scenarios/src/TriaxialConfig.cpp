@@ -155,6 +155,7 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
   o << "[contact]\nkn = " << number(k.kn) << "\ngamma_n = " << number(k.gamma_n) << "\nkt = " << number(k.kt)
     << "\ngamma_t = " << number(k.gamma_t) << "\nmu = " << number(k.mu) << "\ntangential_damping = \"" << damping
     << "\"\n\n[time]\ndt = " << number(c.model.dt) << "\n\n[neighbor]\nskin = " << number(c.model.skin)
+    << "\ncontact_skin = " << number(c.model.contact_skin)
     << "\n\n[particles]\ncount = " << c.grains.count << "\ndiameter_mean = " << number(c.grains.diameter_mean)
     << "\ndiameter_sd = " << number(c.grains.diameter_sd) << "\ndensity = " << number(c.grains.density)
     << "\n\n[sample]\ndiameter = " << number(c.sample.diameter) << "\nheight = " << number(c.sample.height)

@@ -71,6 +71,7 @@ g = [0.5, -1.5, -9.81]
 
 [neighbor]
 skin = 2e-4
+contact_skin = 3e-5
 
 [[plane]]
 name = "bottom"
@@ -100,6 +101,7 @@ radius = 0.011
   CHECK(c.steps == 1234);
   CHECK(m.gravity == Vec3{0.5, -1.5, -9.81});
   CHECK(m.skin == 2e-4);
+  CHECK(m.contact_skin == 3e-5);
 
   REQUIRE(m.planes.size() == 2);
   CHECK(m.planes[0].name == "bottom");
@@ -145,6 +147,7 @@ dt = 1
 g = [0, 0, -10]
 [neighbor]
 skin = 0
+contact_skin = 0
 [[plane]]
 point = [0, 0, 0]
 normal = [0, 0, 1]
@@ -163,6 +166,7 @@ radius = 1
   CHECK(c.model.dt == 1.0);
   CHECK(c.model.gravity == Vec3{0, 0, -10});
   CHECK(c.model.skin == 0.0);
+  CHECK(c.model.contact_skin == 0.0);
   REQUIRE(c.model.planes.size() == 1);
   CHECK(c.model.planes[0].name == "plane0");  // the default name
   CHECK(c.model.planes[0].normal == Vec3{0, 0, 1});
@@ -225,6 +229,9 @@ TEST_CASE("Impossible values are errors naming the key", "[config][errors]") {
   REQUIRE_THROWS_WITH(read("[particles]\ndensity = 0\n"), Contains("test.toml") && Contains("particles.density"));
   REQUIRE_THROWS_WITH(read("[particles]\ndensity = -7500.0\n"), Contains("particles.density"));
   REQUIRE_THROWS_WITH(read("[neighbor]\nskin = -1e-4\n"), Contains("neighbor.skin"));
+  REQUIRE_THROWS_WITH(read("[neighbor]\ncontact_skin = -1e-6\n"), Contains("neighbor.contact_skin"));
+  REQUIRE_THROWS_WITH(read("[neighbor]\nskin = 1e-5\ncontact_skin = 2e-5\n"),
+                      Contains("neighbor.contact_skin") && Contains("must not exceed neighbor.skin"));
   REQUIRE_THROWS_WITH(read("[gravity]\ng = [0, 0]\n"), Contains("test.toml") && Contains("gravity.g"));
   REQUIRE_THROWS_WITH(read("[gravity]\ng = [0, 0, 0, 0]\n"), Contains("gravity.g"));
   REQUIRE_THROWS_WITH(read("[gravity]\ng = [0, 0, nan]\n"), Contains("gravity.g"));

@@ -1,5 +1,6 @@
 // The cell grid + Verlet list finds exactly the contacts an all-pairs search finds, through
-// many rebuilds, and the engine's forces equal the plain reference loop's.
+// many rebuilds and refreshes, refreshes carry every history, and the engine's forces equal the
+// plain reference loop's.
 #include <catch2/catch.hpp>
 #include <random>
 
@@ -26,12 +27,13 @@ std::vector<std::pair<std::int64_t, std::int64_t>> bruteForcePairs(const BodySto
 }
 
 // A hot polydisperse gas in a closed box of six planes, some bodies in exclusion groups.
-PackedSystem hotGas(std::size_t count, double skin) {
+PackedSystem hotGas(std::size_t count, double skin, double contact_skin) {
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> u(-1.0, 1.0), r(0.3e-3, 0.6e-3);
   const double half = 4e-3;
   PackedSystem sys;
   sys.model.skin = skin;
+  sys.model.contact_skin = contact_skin;
   for (int axis = 0; axis < 3; ++axis)
     for (double side : {-1.0, 1.0}) {
       Vec3 n, p;
@@ -51,7 +53,7 @@ PackedSystem hotGas(std::size_t count, double skin) {
 }  // namespace
 
 TEST_CASE("The Verlet list finds every contact the all-pairs search finds", "[neighbor]") {
-  PackedSystem gas = hotGas(600, 2e-5);
+  PackedSystem gas = hotGas(600, 2e-5, 5e-6);
   Simulation sim(gas.model, std::move(gas.bodies), 2);
   std::size_t contacts_seen = 0;
   for (int step = 0; step < 1500; ++step) {
@@ -62,7 +64,40 @@ TEST_CASE("The Verlet list finds every contact the all-pairs search finds", "[ne
     sim.advance(1);
   }
   CHECK(sim.neighborList().builds() > 50);
+  CHECK(sim.neighborList().refreshes() > 50);
   CHECK(contacts_seen > 1000);
+}
+
+TEST_CASE("Refreshing the contact list from the candidates keeps every history", "[neighbor]") {
+  // The bottom of the benchmark packing squeezed fast by its top plane, with one level
+  // (contact_skin = skin: every update is a rebuild) and with two (mostly refreshes): the same
+  // contacts, the same histories, up to the order of the force sums.
+  Model one_level, two_levels;
+  one_level.skin = one_level.contact_skin = two_levels.skin = 2e-5;
+  two_levels.contact_skin = 4e-6;
+  PackedSystem p = lowerPacking(2.5e-3, 0.5, one_level), q = lowerPacking(2.5e-3, 0.5, two_levels);
+  Simulation a(p.model, std::move(p.bodies), 2), b(q.model, std::move(q.bodies), 2);
+  a.advance(400);
+  b.advance(400);
+  INFO("builds " << a.neighborList().builds() << " and " << b.neighborList().builds() << ", refreshes "
+                 << b.neighborList().refreshes() << "; entries " << a.neighborList().entryCount() << " and "
+                 << b.neighborList().entryCount());
+  CHECK(a.neighborList().refreshes() == 0);
+  CHECK(b.neighborList().refreshes() > 2 * b.neighborList().builds());
+  CHECK(b.neighborList().entryCount() < a.neighborList().entryCount());
+  REQUIRE(a.calcTouchingPairs() == b.calcTouchingPairs());
+  const auto ha = a.pairHistories(), hb = b.pairHistories();
+  REQUIRE(ha.size() == hb.size());
+  REQUIRE(ha.size() > 1000);
+  double worst = 0.0, largest = 0.0;
+  for (std::size_t k = 0; k < ha.size(); ++k) {
+    REQUIRE(ha[k].id_a == hb[k].id_a);
+    REQUIRE(ha[k].id_b == hb[k].id_b);
+    worst = std::max(worst, norm(ha[k].displacement - hb[k].displacement));
+    largest = std::max(largest, norm(ha[k].displacement));
+  }
+  INFO("largest history difference " << worst << " m of " << largest << " m");
+  CHECK(worst < 1e-10 * largest);
 }
 
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {

@@ -51,7 +51,7 @@ class TableReader {
 };
 
 // The tables every granular config shares: [contact] into model.contact and
-// model.tangential_damping, [neighbor] skin into model.skin.
+// model.tangential_damping, [neighbor] skin and contact_skin into model.skin and model.contact_skin.
 void readContactTable(const toml::table& root, const std::string& source, Model& model);
 void readNeighborTable(const toml::table& root, const std::string& source, Model& model);
 

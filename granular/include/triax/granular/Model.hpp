@@ -1,5 +1,5 @@
 #pragma once
-// What a granular run is: the contact law, the time step, gravity, the neighbour skin and
+// What a granular run is: the contact law, the time step, gravity, the neighbour skins and
 // the walls. Fixed for the run (walls' current positions are state, in Simulation).
 #include <optional>
 #include <vector>
@@ -21,7 +21,8 @@ struct Model {
   TangentialDamping tangential_damping = TangentialDamping::ImplicitNetwork;
   double dt = 1e-6;     // [s]
   Vec3 gravity;         // [m/s^2]
-  double skin = 5e-5;   // neighbour-list skin [m] (about d/18: measured fastest, docs/performance.md)
+  double skin = 5e-5;   // skin of the neighbour candidates built on the cell grid [m]
+  double contact_skin = 1e-5;  // skin of the contact list the force loop walks [m], <= skin
   std::vector<PlaneWall> planes;
   std::optional<CylinderWall> cylinder;
 

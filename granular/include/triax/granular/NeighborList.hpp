@@ -1,22 +1,34 @@
 #pragma once
-// Verlet neighbour list with a skin, built on a cell grid, with contact histories.
+// Verlet neighbour list with a skin, built on a cell grid, with contact histories, in two levels.
 //
-// Layout. The list is a half list in compressed-row (CSR) form over storage indices:
+// Levels. A build on the cell grid lists the *candidates*: every pair closer than
+// r_i + r_j + skin. From them the *contact list* keeps the pairs closer than
+// r_i + r_j + contact_skin (contact_skin <= skin); the force loop walks only that one, so it
+// spends nothing on the many listed pairs that are not touching. The contact list is remade
+// from the candidates (a refresh: one pass over them, no sorting) whenever a body has moved more
+// than contact_skin/2 since it was last made (listedPositions()), and the candidates are rebuilt
+// on the grid only when a refresh could miss a pair: when some body has moved more than
+// (skin - contact_skin)/2 since the build. A pair closer than r_i + r_j + contact_skin at a
+// refresh was closer than r_i + r_j + contact_skin + 2 (skin - contact_skin)/2 = r_i + r_j + skin
+// at the build, so it is a candidate; a pair not in the contact list cannot touch before some
+// body has moved contact_skin/2.
+//
+// Layout. The contact list is a half list in compressed-row (CSR) form over storage indices:
 // the partners of body i are partners[offsets[i] .. offsets[i+1]), all j > i, ascending, and
 // owners[e] = i repeats the row of each entry so a loop can run over entries alone.
 // history_x/y/z[e] is the tangential displacement of i relative to j for entry e [m], one
-// array per component so a vector loop loads eight entries at once.
+// array per component so a vector loop loads eight entries at once. The candidates have the
+// same row form (without owners or histories).
 //
 // Ordering. A build re-sorts the bodies into cell order, z slowest, then by id inside a cell,
-// and returns the order so the owner can re-sort its own per-body arrays. The cell edge is at least the largest
-// interaction range 2 r_max + skin, so the z layers of cells ("slabs") have the property the
-// threaded force loop relies on: a pair (i < j) has j in the slab of i or in the next one.
-// Slabs depend on the geometry only, never on the thread count.
+// and returns the order so the owner can re-sort its own per-body arrays (a refresh keeps the
+// order). The cell edge is at least the largest interaction range 2 r_max + skin, so the z
+// layers of cells ("slabs") have the property the threaded force loop relies on: a pair (i < j)
+// has j in the slab of i or in the next one. Slabs depend on the geometry only, never on the
+// thread count.
 //
-// Rebuild rule. The list holds every pair closer than r_i + r_j + skin at build time. It
-// stays complete while no body has moved more than skin/2 since the build (buildPositions());
-// the owner checks that and rebuilds. Histories are keyed by the ids of the pair, so
-// they survive rebuilds and re-sorting. Pairs of one exclusion group are never listed.
+// Histories are keyed by the ids of the pair, so they survive refreshes, rebuilds and re-sorting.
+// Pairs of one exclusion group are never listed.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -35,7 +47,9 @@ struct PairHistory {
 struct NeighborListState {
   std::vector<std::uint32_t> offsets, partners, owners, slab_begin;
   std::vector<double> history_x, history_y, history_z;
-  std::vector<Vec3> build_position;
+  std::vector<Vec3> build_position;      // at the candidates' build [m]
+  std::vector<std::uint32_t> candidate_offsets, candidate_partners;
+  std::vector<Vec3> listed_position;  // when the contact list was last made [m]
 };
 
 class NeighborList {
@@ -52,17 +66,28 @@ class NeighborList {
   std::size_t slabEntryBegin(std::size_t k) const { return offsets[slab_begin_[k]]; }
   std::size_t slabEntryEnd(std::size_t k) const { return offsets[slab_begin_[k + 1]]; }
 
-  // Re-sorts the bodies into cell order and lists all pairs; returns the order applied
-  // (new index k held old index order[k]). Histories of pairs still listed are kept.
-  std::vector<std::uint32_t> build(BodyStore& bodies, double skin, int threads = 1);
+  // Re-sorts the bodies into cell order, lists the candidates and makes the contact list;
+  // returns the order applied (new index k held old index order[k]). Histories of pairs still
+  // listed are kept. Requires 0 <= contact_skin <= skin [m].
+  std::vector<std::uint32_t> build(BodyStore& bodies, double skin, double contact_skin, int threads = 1);
+
+  // Remakes the contact list from the candidates at the bodies' current positions (same
+  // storage order as the build), keeping histories; returns false, changing nothing, where the
+  // candidates may miss a pair (a body moved more than (skin - contact_skin)/2 since the
+  // build): then the caller builds.
+  bool refresh(const BodyStore& bodies, int threads = 1);
 
   std::size_t slabCount() const { return slab_begin_.size() - 1; }
   std::uint32_t slabBegin(std::size_t k) const { return slab_begin_[k]; }
   std::uint32_t slabEnd(std::size_t k) const { return slab_begin_[k + 1]; }
   std::size_t builds() const { return builds_; }
+  std::size_t refreshes() const { return refreshes_; }
+  std::size_t candidateCount() const { return candidate_partners_.size(); }
 
-  // Positions at the last build, in the current storage order [m].
-  const std::vector<Vec3>& buildPositions() const { return build_position_; }
+  // Positions when the contact list was last made (build or refresh), in storage order [m]:
+  // the list stays complete while no body is contact_skin/2 away from its own.
+  const std::vector<Vec3>& listedPositions() const { return listed_position_; }
+  double contactSkin() const { return contact_skin_; }
 
   // The non-zero histories, in the id frame.
   std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids) const;
@@ -70,13 +95,27 @@ class NeighborList {
   void importHistories(std::span<const std::int64_t> ids, std::span<const PairHistory> h);
 
   NeighborListState saved() const;
-  // The list exactly as saved, for `bodies` bodies; throws InputError if it is not consistent.
-  void restore(NeighborListState state, std::size_t bodies);
+  // The list exactly as saved, for `bodies` bodies and the skins it was made with [m]; throws
+  // InputError if it is not consistent.
+  void restore(NeighborListState state, std::size_t bodies, double skin, double contact_skin);
 
  private:
+  // Keeps the candidates closer than r_i + r_j + contact_skin_ as the contact list; histories
+  // come from the list it replaces, whose body k is now body (*order)[k] (null: the same order).
+  void makeContactList(const BodyStore& bodies, const std::vector<std::uint32_t>* order, int threads);
+
+  struct Rows {  // a contact list's arrays, kept to reuse their memory
+    std::vector<std::uint32_t> offsets, partners;
+    std::vector<double> x, y, z;
+  };
+  Rows previous_;
+  std::vector<std::uint32_t> kept_partners_;  // scratch of makeContactList
+
   std::vector<std::uint32_t> slab_begin_{0, 0};
-  std::vector<Vec3> build_position_;
-  std::size_t builds_ = 0;
+  std::vector<std::uint32_t> candidate_offsets_, candidate_partners_;
+  std::vector<Vec3> build_position_, listed_position_;
+  double skin_ = 0.0, contact_skin_ = 0.0;
+  std::size_t builds_ = 0, refreshes_ = 0;
 };
 
 }  // namespace triax

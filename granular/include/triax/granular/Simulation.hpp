@@ -6,7 +6,9 @@
 //   1. move the planes by dt times their velocity, or put a plane at the pose setPlanePose gave;
 //   2. one pass over the bodies: integrate each (Integrator.hpp) to v(t + dt/2), x(t + dt),
 //      then compute its wall contacts there and pack the records the contact loop reads;
-//   3. rebuild the neighbour list if any body moved more than skin/2 since the last build;
+//   3. remake the contact list if any body moved more than contact_skin/2 since it was last
+//      made: a refresh from the candidates, or a rebuild of the candidates where a refresh could
+//      miss a pair (NeighborList.hpp);
 //      membrane nodes carried by a plane are put where the plane's pose carries them;
 //   4. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2);
 //   5. add the membrane's spring and pressure forces at x(t + dt), and put what acts on the nodes
@@ -41,7 +43,7 @@ struct Touch;
 // Wall-clock seconds spent in each part of the step.
 struct PhaseTimes {
   double bodies = 0.0;    // integration, wall contacts, packing of the records
-  double neighbor = 0.0;  // neighbour-list rebuilds
+  double neighbor = 0.0;  // contact-list refreshes and neighbour-list rebuilds
   double pairs = 0.0;     // grain-grain contacts
   double membrane = 0.0;  // membrane springs and pressure
   double total() const { return bodies + neighbor + pairs + membrane; }

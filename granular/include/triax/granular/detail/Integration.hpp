@@ -1,7 +1,7 @@
 #pragma once
 // The sweep of the body pass over a range of bodies: per body, the damping mobility from the
 // contact count of the pass that is ending, one step of Integrator.hpp, the displacement since
-// the last list build, a cleared wrench and the walls it may touch. The body's position, radius,
+// the contact list was last made, a cleared wrench and the walls it may touch. The body's position, radius,
 // velocity and spin are read from and written to the packed records of the contact loop (during
 // a run they are the only current copy; Simulation brings the BodyStore's up to date on demand);
 // its orientation stays in the BodyStore. Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
@@ -18,7 +18,7 @@
 namespace triax::detail {
 
 struct IntegrationSweep {
-  double moved2 = 0.0;               // largest squared displacement from built_at [m^2]
+  double moved2 = 0.0;               // largest squared displacement from listed_at [m^2]
   std::size_t first_bad = SIZE_MAX;  // first body whose position became non-finite
 };
 
@@ -36,7 +36,7 @@ struct SweepContext {
   bool move = true;           // false: no integration step (the first force pass)
   double dt = 0.0;            // [s]
   Vec3 gravity;               // [m/s^2]
-  const Vec3* built_at = nullptr;  // positions at the last list build, per body
+  const Vec3* listed_at = nullptr;  // positions when the contact list was last made, per body
   WallScreen walls;
   TangentialDamping scheme = TangentialDamping::ImplicitNetwork;
   std::uint16_t* near = nullptr;   // out, per body: screenWalls
