@@ -37,7 +37,8 @@ TEST_CASE("An empty config gives the paper's values", "[config]") {
   CHECK(c.model.planes.empty());
   CHECK_FALSE(c.model.cylinder.has_value());
   CHECK(c.steps == 1000);
-  CHECK(c.model.skin == 5e-5);
+  CHECK(c.model.skin == 1e-4);
+  CHECK(c.model.contact_skin == 1e-5);
 }
 
 TEST_CASE("Empty tables also give the paper's values", "[config]") {

@@ -21,7 +21,8 @@ struct Model {
   TangentialDamping tangential_damping = TangentialDamping::ImplicitNetwork;
   double dt = 1e-6;     // [s]
   Vec3 gravity;         // [m/s^2]
-  double skin = 5e-5;   // skin of the neighbour candidates built on the cell grid [m]
+  // Neighbour lists (NeighborList.hpp; defaults measured fastest, docs/performance.md):
+  double skin = 1e-4;          // skin of the candidates built on the cell grid [m]
   double contact_skin = 1e-5;  // skin of the contact list the force loop walks [m], <= skin
   std::vector<PlaneWall> planes;
   std::optional<CylinderWall> cylinder;
