@@ -178,7 +178,7 @@ CylindricalMembrane makeCylindricalMembrane(const MembraneParams& params, double
 }
 
 std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies, std::span<const std::size_t> grains,
-                               std::span<const std::size_t> node_index, double axis_x, double axis_y) {
+                               std::span<const std::size_t> node_index, double axis_x, double axis_y, int threads) {
   const std::size_t n = membrane.nodeCount();
   if (n == 0) return 0;
   struct Cyl {
@@ -215,8 +215,10 @@ std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies
     bins[bin_high(node[k].z) * bins_around + bin_around(node[k].angle)].push_back(static_cast<std::uint32_t>(k));
 
   std::size_t outside = 0;
-  for (const std::size_t g : grains) {
-    const Cyl p = cylindrical(bodies.position[g]);
+  const auto count = static_cast<std::int64_t>(grains.size());
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : outside)
+  for (std::int64_t q = 0; q < count; ++q) {
+    const Cyl p = cylindrical(bodies.position[grains[q]]);
     if (p.z < z_min || p.z > z_max) {
       ++outside;
       continue;

@@ -140,7 +140,7 @@ TestMeasures TriaxialTest::measure() const {
     contacts += b.wrench[i].contacts;
   }
   m.coordination = contacts / static_cast<double>(grains.size());
-  m.grains_outside = countGrainsOutside(sim.membrane(), b, grains, sim.membraneNodeIndex(), 0.0, 0.0);
+  m.grains_outside = countGrainsOutside(sim.membrane(), b, grains, sim.membraneNodeIndex(), 0.0, 0.0, sim.threads());
   return m;
 }
 

@@ -263,6 +263,7 @@ TEST_CASE("Grains outside the membrane are counted", "[membrane]") {
   const std::vector<std::size_t> first_two{0, 1}, all{0, 1, 2, 3};
   CHECK(countGrainsOutside(c.membrane, b, first_two, node_index, 1e-3, -2e-3) == 0);
   CHECK(countGrainsOutside(c.membrane, b, all, node_index, 1e-3, -2e-3) == 2);
+  CHECK(countGrainsOutside(c.membrane, b, all, node_index, 1e-3, -2e-3, 2) == 2);
 }
 
 TEST_CASE("The membrane's dashpots: a damped oscillator, and no drag on a rigid motion", "[membrane]") {

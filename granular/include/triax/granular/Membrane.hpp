@@ -87,7 +87,8 @@ CylindricalMembrane makeCylindricalMembrane(const MembraneParams& params, double
 // Grains that have left the membrane: a grain is outside when its centre is farther from the
 // axis than the membrane node nearest to it in (angle, height), or lies above or below every
 // node. grains: indices of the grains in `bodies`; node_index: body index of each membrane node.
+// The grains are tested on `threads` threads (the count does not depend on it).
 std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies, std::span<const std::size_t> grains,
-                               std::span<const std::size_t> node_index, double axis_x, double axis_y);
+                               std::span<const std::size_t> node_index, double axis_x, double axis_y, int threads = 1);
 
 }  // namespace triax
