@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <numeric>
 #include <string>
 #include <utility>
 
@@ -189,30 +190,46 @@ std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies
     return Cyl{std::atan2(dy, dx), p.z, std::hypot(dx, dy)};
   };
   std::vector<Cyl> node(n);
-  double rho_sum = 0.0, z_min = 1e300, z_max = -1e300, edge = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
+  double rho_sum = 0.0, rho_min = 1e300, z_min = 1e300, z_max = -1e300, edge = 0.0;
+  const auto nodes = static_cast<std::int64_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : edge)
+  for (std::int64_t k = 0; k < nodes; ++k) {
     node[k] = cylindrical(bodies.position[node_index[k]]);
-    rho_sum += node[k].rho;
-    z_min = std::min(z_min, node[k].z);
-    z_max = std::max(z_max, node[k].z);
     for (const std::uint32_t j : membrane.neighbours(k))
       edge = std::max(edge, norm(bodies.position[node_index[j]] - bodies.position[node_index[k]]));
   }
+  for (const Cyl& c : node) {  // in node order: the mean does not depend on the thread count
+    rho_sum += c.rho;
+    rho_min = std::min(rho_min, c.rho);
+    z_min = std::min(z_min, c.z);
+    z_max = std::max(z_max, c.z);
+  }
   // Bins in (arc length on the mean radius, height) at least one longest edge wide: a point of
-  // the surface has a corner of its triangle within one edge, so a 3 x 3 search finds a node.
+  // the surface has a corner of its triangle within one edge, so a 3 x 3 search usually finds
+  // the nearest node (and the search below makes sure).
   const double rho_mean = rho_sum / static_cast<double>(n);
   const double two_pi = 2.0 * std::numbers::pi;
   const int bins_around = std::max(1, static_cast<int>(two_pi * rho_mean / std::max(edge, 1e-12)));
   const int bins_high = std::max(1, static_cast<int>((z_max - z_min) / std::max(edge, 1e-12)));
+  const double bin_width = std::min(two_pi * rho_mean / bins_around, (z_max - z_min) / bins_high);
   auto bin_around = [&](double angle) {
     return std::min(bins_around - 1, static_cast<int>((angle + std::numbers::pi) / two_pi * bins_around));
   };
   auto bin_high = [&](double z) {
     return std::clamp(static_cast<int>((z - z_min) / (z_max - z_min) * bins_high), 0, bins_high - 1);
   };
-  std::vector<std::vector<std::uint32_t>> bins(static_cast<std::size_t>(bins_around) * bins_high);
-  for (std::size_t k = 0; k < n; ++k)
-    bins[bin_high(node[k].z) * bins_around + bin_around(node[k].angle)].push_back(static_cast<std::uint32_t>(k));
+  // The nodes of bin b are bin_nodes[bin_begin[b] .. bin_begin[b + 1]).
+  const std::size_t bin_count = static_cast<std::size_t>(bins_around) * static_cast<std::size_t>(bins_high);
+  std::vector<std::uint32_t> bin_of(n), bin_begin(bin_count + 1, 0), bin_nodes(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    bin_of[k] = static_cast<std::uint32_t>(bin_high(node[k].z) * bins_around + bin_around(node[k].angle));
+    ++bin_begin[bin_of[k] + 1];
+  }
+  std::partial_sum(bin_begin.begin(), bin_begin.end(), bin_begin.begin());
+  {
+    std::vector<std::uint32_t> filled(bin_begin.begin(), bin_begin.end() - 1);
+    for (std::size_t k = 0; k < n; ++k) bin_nodes[filled[bin_of[k]]++] = static_cast<std::uint32_t>(k);
+  }
 
   std::size_t outside = 0;
   const auto count = static_cast<std::int64_t>(grains.size());
@@ -223,22 +240,40 @@ std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies
       ++outside;
       continue;
     }
+    if (p.rho <= rho_min) continue;  // nearer the axis than every node: inside, whichever is nearest
     const int ba = bin_around(p.angle), bh = bin_high(p.z);
     double best = 1e300, rho_nearest = 0.0;
-    for (int dh = -1; dh <= 1; ++dh) {
-      if (bh + dh < 0 || bh + dh >= bins_high) continue;
-      for (int da = -1; da <= 1; ++da) {
-        const int a = ((ba + da) % bins_around + bins_around) % bins_around;
-        for (const std::uint32_t k : bins[(bh + dh) * bins_around + a]) {
-          double dangle = std::remainder(node[k].angle - p.angle, two_pi);
-          const double arc = dangle * rho_mean, dz = node[k].z - p.z;
-          const double d2 = arc * arc + dz * dz;
-          if (d2 < best) {
-            best = d2;
-            rho_nearest = node[k].rho;
-          }
+    auto searchBin = [&](int a, int h) {
+      const std::size_t bin = static_cast<std::size_t>(h * bins_around + a);
+      for (std::uint32_t e = bin_begin[bin]; e < bin_begin[bin + 1]; ++e) {
+        const std::uint32_t k = bin_nodes[e];
+        // Both angles lie in [-pi, pi]: one wrap brings the difference there (std::remainder
+        // gives the same but costs tens of nanoseconds, and this runs ~10^6 times a check).
+        double dangle = node[k].angle - p.angle;
+        if (dangle > std::numbers::pi) dangle -= two_pi;
+        else if (dangle < -std::numbers::pi) dangle += two_pi;
+        const double arc = dangle * rho_mean, dz = node[k].z - p.z;
+        const double d2 = arc * arc + dz * dz;
+        if (d2 < best) {
+          best = d2;
+          rho_nearest = node[k].rho;
         }
       }
+    };
+    // The 3 x 3 bins around the grain first; a node outside a window of `reach` bins on each side
+    // is farther than reach bin widths, so where the nearest found is farther than that (or none
+    // is found: under a tilted platen a grain near the axis lies above the ring's local height),
+    // the window grows until it surely holds the nearest node.
+    for (int reach = 1;; reach *= 2) {
+      const bool all_around = 2 * reach + 1 >= bins_around;
+      for (int h = std::max(0, bh - reach); h <= std::min(bins_high - 1, bh + reach); ++h) {
+        if (all_around)
+          for (int a = 0; a < bins_around; ++a) searchBin(a, h);
+        else
+          for (int da = -reach; da <= reach; ++da) searchBin(((ba + da) % bins_around + bins_around) % bins_around, h);
+      }
+      const double surely = reach * bin_width;
+      if (best <= surely * surely || (all_around && bh - reach <= 0 && bh + reach >= bins_high - 1)) break;
     }
     if (p.rho > rho_nearest) ++outside;
   }

@@ -266,6 +266,29 @@ TEST_CASE("Grains outside the membrane are counted", "[membrane]") {
   CHECK(countGrainsOutside(c.membrane, b, all, node_index, 1e-3, -2e-3, 2) == 2);
 }
 
+TEST_CASE("A grain under a tilted platen, above the ring's height on the low side, is inside", "[membrane]") {
+  // The membrane sheared so its top ring follows a platen tilted by 0.3 rad about y: the ring is
+  // at 10 mm + x tan(0.3), 8.45 mm on the low side. A grain near the axis just under the platen's
+  // centre lies in (angle, height) above the low side's ring, where no node is near: its nearest
+  // node is the ring's, 4.8 mm farther out. Found in a test run to 20 %: a search of the 3 x 3
+  // bins around it found no node and counted it as escaped.
+  MembraneParams params;
+  const double height = 10e-3, tilt = std::tan(0.3);
+  const CylindricalMembrane c = makeCylindricalMembrane(params, 5e-3, 0.0, height, 0.0, 0.0, 100, 0);
+  BodyStore b;
+  b.add(sphere(0, {-0.2e-3, 0.0, height - 0.2e-3 * tilt - kRadius}, kRadius));  // under the platen, inside
+  b.add(sphere(1, {-6.0e-3, 0.0, 5e-3}, kRadius));                             // out, on the low side
+  std::vector<std::size_t> node_index;
+  for (SphereSpec s : c.nodes) {
+    s.position.z += s.position.x * tilt * s.position.z / height;
+    node_index.push_back(b.size());
+    b.add(s);
+  }
+  const std::vector<std::size_t> under{0}, both{0, 1};
+  CHECK(countGrainsOutside(c.membrane, b, under, node_index, 0.0, 0.0) == 0);
+  CHECK(countGrainsOutside(c.membrane, b, both, node_index, 0.0, 0.0) == 1);
+}
+
 TEST_CASE("The membrane's dashpots: a damped oscillator, and no drag on a rigid motion", "[membrane]") {
   // One free node tied to two fixed ones by zero-rest-length springs: the force on it is
   // -2 k_s (x - mid) - 2 c v, a damped oscillator of omega0^2 = 2 k_s / m and decay rate c / m.
