@@ -235,12 +235,15 @@ std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies
   const auto count = static_cast<std::int64_t>(grains.size());
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : outside)
   for (std::int64_t q = 0; q < count; ++q) {
-    const Cyl p = cylindrical(bodies.position[grains[q]]);
-    if (p.z < z_min || p.z > z_max) {
+    const Vec3& x = bodies.position[grains[q]];
+    if (x.z < z_min || x.z > z_max) {
       ++outside;
       continue;
     }
-    if (p.rho <= rho_min) continue;  // nearer the axis than every node: inside, whichever is nearest
+    // Nearer the axis than every node: inside, whichever node is nearest (most grains; their
+    // angle is not needed).
+    if (std::hypot(x.x - axis_x, x.y - axis_y) <= rho_min) continue;
+    const Cyl p = cylindrical(x);
     const int ba = bin_around(p.angle), bh = bin_high(p.z);
     double best = 1e300, rho_nearest = 0.0;
     auto searchBin = [&](int a, int h) {
