@@ -1,6 +1,7 @@
 #include "triax/granular/Model.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "triax/granular/Error.hpp"
@@ -31,8 +32,11 @@ void Model::validate() const {
   requireNonNegative(skin, "neighbor.skin");
   requireNonNegative(contact_skin, "neighbor.contact_skin");
   if (contact_skin > skin)
-    throw InputError("neighbor.contact_skin (" + std::to_string(contact_skin) + " m) must not exceed neighbor.skin (" +
-                     std::to_string(skin) + " m)");
+  {
+    char what[160];
+    std::snprintf(what, sizeof what, "neighbor.contact_skin (%g m) must not exceed neighbor.skin (%g m)", contact_skin, skin);
+    throw InputError(what);
+  }
   if (!isFinite(gravity)) throw InputError("gravity.g must be finite");
   if (planes.size() > 15) throw InputError("at most 15 planes, got " + std::to_string(planes.size()));
   for (const auto& p : planes) {
