@@ -5,6 +5,7 @@ add_library(triax_granular
   src/Membrane.cpp
   src/NeighborList.cpp
   src/Simulation.cpp
+  src/BodyContactPass.cpp
   src/ReferenceSimulation.cpp
   src/PairKernelPortable.cpp
   src/PairKernelAvx512.cpp

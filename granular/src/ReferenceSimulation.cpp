@@ -36,20 +36,20 @@ void ReferenceSimulation::computeForces(double dt_history) {
     return SphereKinematics{b.position[i], b.velocity[i], b.angular_velocity[i], b.radius[i]};
   };
   touching_.clear();
+  // Histories live while their pair touches: the pairs touching now get theirs carried over.
+  std::map<std::pair<std::int64_t, std::int64_t>, Vec3> kept_history;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j) {
       if (j == i || b.id[i] > b.id[j]) continue;  // each pair once, i the lower id
       if (b.group[i] >= 0 && b.group[i] == b.group[j]) continue;
-      const auto key = std::make_pair(b.id[i], b.id[j]);
       Touch t;
-      if (!touchSpheres(kin(i), kin(j), t)) {
-        pair_history_.erase(key);
-        continue;
-      }
+      if (!touchSpheres(kin(i), kin(j), t)) continue;
+      const auto key = std::make_pair(b.id[i], b.id[j]);
       t.input.mobility = mobility[i] + mobility[j];
-      Vec3& s = pair_history_[key];
+      const auto old = pair_history_.find(key);
+      Vec3 s = old == pair_history_.end() ? Vec3{} : old->second;
       const ContactForce f = evaluateContact(model_.contact, model_.dt, dt_history, t.input, s);
-      if (s == Vec3{}) pair_history_.erase(key);
+      if (s != Vec3{}) kept_history[key] = s;
       b.wrench[i].force += f.force_on_i;
       b.wrench[j].force -= f.force_on_i;
       b.wrench[i].torque -= t.lever_i * cross(t.input.normal, f.tangential);
@@ -58,6 +58,7 @@ void ReferenceSimulation::computeForces(double dt_history) {
       ++b.wrench[j].contacts;
       touching_.push_back(key);
     }
+  pair_history_ = std::move(kept_history);
   for (std::size_t i = 0; i < n; ++i) {
     if (!b.touches_walls[i]) continue;
     auto wall = [&](bool touches, const Touch& t, std::size_t w) {

@@ -41,8 +41,7 @@ Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel ke
   setPairKernel(kernel);
   allocate();
   rebuildNeighbors();
-  updateBodies(false, 0.0);
-  addPairForces(0.0);
+  bodyContactPass(false, 0.0);
 }
 
 Simulation::Simulation(Model model, BodyStore bodies, SimulationRestart r, Membrane membrane, int threads,
@@ -145,11 +144,9 @@ void Simulation::advance(std::int64_t steps) {
       posed_[k] = 0;
     }
     moveCarriedNodes();
-    updateBodies(true, model_.dt);
-    placeCarriedNodes();
+    bodyContactPass(true, model_.dt);
     time_ = static_cast<double>(step_ + 1) * model_.dt;
     ++step_;
-    addPairForces(model_.dt);
     addMembraneForces();
   }
 }
@@ -184,21 +181,23 @@ void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) 
   }
   membrane_ = std::move(membrane);
   node_index_ = std::move(index);
-  sortNodesByBody();
   carried_by_ = std::move(carried_by);
   carried_nodes_.clear();
   for (std::size_t k = 0; k < carried_by_.size(); ++k)
     if (carried_by_[k] >= 0) carried_nodes_.push_back(static_cast<std::uint32_t>(k));
+  sortNodesByBody();
   node_x_.resize(node_index_.size());
   node_v_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
 }
 
 void Simulation::sortNodesByBody() {
+  const auto by_body = [&](std::uint32_t a, std::uint32_t b) { return node_index_[a] < node_index_[b]; };
   nodes_by_body_.resize(node_index_.size());
   std::iota(nodes_by_body_.begin(), nodes_by_body_.end(), 0u);
-  std::sort(nodes_by_body_.begin(), nodes_by_body_.end(),
-            [&](std::uint32_t a, std::uint32_t b) { return node_index_[a] < node_index_[b]; });
+  std::sort(nodes_by_body_.begin(), nodes_by_body_.end(), by_body);
+  carried_by_body_ = carried_nodes_;
+  std::sort(carried_by_body_.begin(), carried_by_body_.end(), by_body);
 }
 
 // The nodes' positions and velocities in membrane order, from the bodies in [begin, end) (the
@@ -250,21 +249,24 @@ void Simulation::moveCarriedNodes() {
 }
 
 // ... and ends the step exactly at its place in the plane's frame (not where dt times that
-// velocity took it, which drifts from the pose to second order in a turn).
-void Simulation::placeCarriedNodes() {
-  for (const std::uint32_t k : carried_nodes_) {
+// velocity took it, which drifts from the pose to second order in a turn). The body pass calls
+// it for each block it has just moved.
+void Simulation::placeCarriedNodes(std::size_t begin, std::size_t end) {
+  const auto by_body = [&](std::uint32_t k, std::size_t i) { return node_index_[k] < i; };
+  const auto first = std::lower_bound(carried_by_body_.begin(), carried_by_body_.end(), begin, by_body);
+  for (auto m = first; m != carried_by_body_.end() && node_index_[*m] < end; ++m) {
+    const std::uint32_t k = *m;
     const PlaneWall& p = planes_[carried_by_[k]];
     const Vec3 x = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
     detail::KinematicRecord& r = kin_[node_index_[k]];
     r.x = x.x, r.y = x.y, r.z = x.z;
     node_x_[k] = x;
   }
-  if (!carried_nodes_.empty()) bodies_behind_ = true;
 }
 
-void Simulation::rebuildNeighbors() {
+std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
   syncBodies();
-  const std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
+  std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
   for (auto& h : plane_history_) applyOrder(h, order);
   applyOrder(cylinder_history_, order);
   applyOrder(wall_touch_, order);
@@ -276,6 +278,7 @@ void Simulation::rebuildNeighbors() {
     sortNodesByBody();
   }
   packRecords();
+  return order;
 }
 
 void Simulation::packRecords() {
@@ -306,114 +309,6 @@ const BodyStore& Simulation::bodies() const {
   return bodies_;
 }
 
-
-void Simulation::updateBodies(bool integrate, double dt_history) {
-  const auto t0 = Clock::now();
-  BodyStore& b = bodies_;
-  const std::size_t n = b.size();
-  const std::int64_t blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
-  const std::size_t per_block = planes_.size() + 1;
-  block_loads_.assign(static_cast<std::size_t>(blocks) * per_block, WallLoad{});
-  const std::vector<Vec3>& listed_at = list_.listedPositions();
-  near_.resize(n);
-  const detail::SweepContext context{integrate,
-                                     model_.dt,
-                                     model_.gravity,
-                                     listed_at.data(),
-                                     {planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr},
-                                     model_.tangential_damping,
-                                     near_.data(),
-                                     mobility_.data(),
-                                     kin_.data(),
-                                     spin_.data()};
-  double moved2 = 0.0;
-  std::int64_t bad = -1;
-  // Each thread sweeps the blocks that begin among the bodies of its slabs (threadSlabs).
-#pragma omp parallel num_threads(threads_) reduction(max : moved2, bad)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::vector<std::size_t> slab_of_thread = threadSlabs(static_cast<std::size_t>(omp_get_num_threads()));
-    auto firstBlock = [&](std::size_t slab) {  // the first block that begins in the slab or above
-      const std::size_t body = slab < list_.slabCount() ? list_.slabBegin(slab) : n;
-      return static_cast<std::int64_t>((body + kBlock - 1) / kBlock);
-    };
-    const std::int64_t last = firstBlock(slab_of_thread[t + 1]);
-    for (std::int64_t k = firstBlock(slab_of_thread[t]); k < last; ++k) {
-      WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
-      const std::size_t begin = static_cast<std::size_t>(k) * kBlock, end = std::min(n, begin + kBlock);
-      // The block stays in cache between the sweep and its wall contacts.
-      const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
-      const detail::IntegrationSweep done = sweep(b, begin, end, context);
-      moved2 = std::max(moved2, done.moved2);
-      if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
-      addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
-      gatherNodes(begin, end);
-    }
-  }
-  if (integrate) bodies_behind_ = true;
-  if (bad >= 0)
-    throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
-                             std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
-  plane_contact_loads_.assign(planes_.size(), WallLoad{});
-  cylinder_load_ = {};
-  for (std::int64_t k = 0; k < blocks; ++k) {
-    const WallLoad* loads = &block_loads_[static_cast<std::size_t>(k) * per_block];
-    for (std::size_t w = 0; w < planes_.size(); ++w) plane_contact_loads_[w] += loads[w];
-    cylinder_load_ += loads[per_block - 1];
-  }
-  plane_loads_ = plane_contact_loads_;  // the membrane's carried nodes add theirs
-  times_.bodies += secondsSince(t0);
-
-  const double half_skin = 0.5 * list_.contactSkin();
-  if (integrate && moved2 > half_skin * half_skin) {
-    const auto t1 = Clock::now();
-    syncBodies();
-    if (!list_.refresh(bodies_, threads_)) rebuildNeighbors();
-    times_.neighbor += secondsSince(t1);
-  }
-}
-
-// Of `threads` threads, thread t takes slabs [S_t, S_t+1) of the contact loop (both parities) and,
-// in the body pass, the blocks that begin among their bodies: each thread about its share of the
-// list's entries (slabs differ by tens of percent: the sample's ends are thinner), and the bodies
-// it swept still in its core's cache when it reaches their contacts. Which thread takes a slab or
-// a block changes no sum.
-std::vector<std::size_t> Simulation::threadSlabs(std::size_t threads) const {
-  const std::size_t slabs = list_.slabCount();
-  const std::size_t entries = list_.entryCount();
-  std::vector<std::size_t> first(threads + 1, slabs);
-  first[0] = 0;
-  std::size_t t = 1;
-  for (std::size_t k = 0; k < slabs; ++k) {
-    // A slab goes to the thread whose share holds its middle entry.
-    const std::size_t middle = (list_.slabEntryBegin(k) + list_.slabEntryEnd(k)) / 2;
-    while (t < threads && middle >= entries * t / threads) first[t++] = k;
-  }
-  return first;
-}
-
-void Simulation::addPairForces(double dt_history) {
-  const auto t0 = Clock::now();
-  const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
-                                    bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
-  const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
-  // Each thread keeps its run of slabs (threadSlabs) in both phases, and the bodies it swept.
-  for (std::size_t parity = 0; parity < 2; ++parity) {
-#pragma omp parallel num_threads(threads_)
-    {
-      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-      const std::vector<std::size_t> slab_of_thread = threadSlabs(static_cast<std::size_t>(omp_get_num_threads()));
-      for (std::size_t k = slab_of_thread[t]; k < slab_of_thread[t + 1]; ++k) {
-        if (k % 2 != parity) continue;
-        const detail::PairRange range{list_.owners.data(), list_.partners.data(), list_.history_x.data(),
-                                      list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
-                                      list_.slabEntryEnd(k)};
-        kernel(context, range);
-      }
-    }
-  }
-  times_.pairs += secondsSince(t0);
-}
 
 void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
                                WallLoad& cylinder_load) {

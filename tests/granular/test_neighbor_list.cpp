@@ -2,6 +2,7 @@
 // many rebuilds and refreshes, refreshes carry every history, and the engine's forces equal the
 // plain reference loop's.
 #include <catch2/catch.hpp>
+#include <numeric>
 #include <random>
 
 #include "TestSystems.hpp"
@@ -100,37 +101,72 @@ TEST_CASE("Refreshing the contact list from the candidates keeps every history",
   CHECK(worst < 1e-10 * largest);
 }
 
+namespace {
+
+// The largest difference between the engine's wrenches and the reference loop's, relative to
+// the largest force (in newtons where no body feels one); the contact counts must be equal.
+double worstWrenchDifference(const BodyStore& f, const BodyStore& p) {
+  std::map<std::int64_t, std::size_t> at;
+  for (std::size_t i = 0; i < p.size(); ++i) at[p.id[i]] = i;
+  double scale = 0, worst = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) scale = std::max(scale, norm(p.wrench[i].force));
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const std::size_t j = at.at(f.id[i]);
+    const double radius = p.radius[j];
+    worst = std::max({worst, norm(f.wrench[i].force - p.wrench[j].force), norm(f.wrench[i].torque - p.wrench[j].torque) / radius});
+    REQUIRE(f.wrench[i].contacts == p.wrench[j].contacts);
+  }
+  return scale > 0 ? worst / scale : worst;
+}
+
+}  // namespace
+
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   const PairKernel kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
   Simulation fast(sys.model, sys.bodies, 2, kernel);
   ReferenceSimulation plain(sys.model, sys.bodies);
-  auto compare = [&](double tolerance) {
-    const BodyStore& f = fast.bodies();
-    const BodyStore& p = plain.bodies();
-    std::map<std::int64_t, std::size_t> at;
-    for (std::size_t i = 0; i < p.size(); ++i) at[p.id[i]] = i;
-    double scale = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) scale = std::max(scale, norm(p.wrench[i].force));
-    double worst = 0;
-    for (std::size_t i = 0; i < f.size(); ++i) {
-      const std::size_t j = at.at(f.id[i]);
-      worst = std::max({worst, norm(f.wrench[i].force - p.wrench[j].force), norm(f.wrench[i].torque - p.wrench[j].torque) / kRadius});
-      REQUIRE(f.wrench[i].contacts == p.wrench[j].contacts);
-    }
-    INFO("largest force difference " << worst << " N of " << scale << " N");
-    CHECK(worst <= tolerance * scale);
-  };
-  compare(1e-13);
+  CHECK(worstWrenchDifference(fast.bodies(), plain.bodies()) <= 1e-13);
   fast.advance(200);
   plain.advance(200);
   CHECK(fast.calcTouchingPairs() == plain.touchingPairs());
-  compare(1e-9);
+  CHECK(worstWrenchDifference(fast.bodies(), plain.bodies()) <= 1e-9);
   const auto histories = fast.pairHistories();
   CHECK(histories.size() == plain.pairHistories().size());
   for (const auto& h : histories)
     CHECK(norm(h.displacement - plain.pairHistories().at({h.id_a, h.id_b})) <= 1e-9 * norm(h.displacement));
+}
+
+TEST_CASE("The engine's forces equal the reference loop's at every step while a few grains plough through", "[neighbor]") {
+  // A dense packing in which a few grains move at 6 m/s (more than contact_skin a step) up and down across the slabs: the list
+  // is remade every few steps, by refreshes and by rebuilds that re-sort the bodies, and the
+  // contacts of the slabs around the fast grains wait for the remade list (BodyContactPass.cpp);
+  // those, and only those, must run on it.
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
+  Model model;
+  model.skin = 2e-5;
+  model.contact_skin = 5e-6;
+  PackedSystem sys = lowerPacking(4.5e-3, 0.05, model);
+  std::vector<std::size_t> by_height(sys.bodies.size());
+  std::iota(by_height.begin(), by_height.end(), 0);
+  const auto off_middle = [&](std::size_t i) { return std::abs(sys.bodies.position[i].z - 2.2e-3); };
+  std::sort(by_height.begin(), by_height.end(), [&](std::size_t i, std::size_t j) { return off_middle(i) < off_middle(j); });
+  for (std::size_t k = 0; k < 8; ++k) sys.bodies.velocity[by_height[k]] = {0, 0, k % 2 ? 6.0 : -6.0};
+  Simulation fast(sys.model, sys.bodies, 2, kernel);
+  ReferenceSimulation plain(sys.model, sys.bodies);
+  double worst = 0;
+  for (int step = 0; step < 60; ++step) {
+    fast.advance(1);
+    plain.advance(1);
+    worst = std::max(worst, worstWrenchDifference(fast.bodies(), plain.bodies()));
+  }
+  INFO("builds " << fast.neighborList().builds() << ", refreshes " << fast.neighborList().refreshes() << ", slabs "
+                 << fast.neighborList().slabCount());
+  CHECK(fast.neighborList().builds() > 5);
+  CHECK(fast.neighborList().refreshes() > 5);
+  CHECK(worst <= 1e-10);
 }
 
 TEST_CASE("An empty system and a single body step without contacts", "[neighbor]") {

@@ -4,24 +4,27 @@
 //
 // One step, from forces F(t) at positions x(t):
 //   1. move the planes by dt times their velocity, or put a plane at the pose setPlanePose gave;
-//   2. one pass over the bodies: integrate each (Integrator.hpp) to v(t + dt/2), x(t + dt),
-//      then compute its wall contacts there and pack the records the contact loop reads;
-//   3. remake the contact list if any body moved more than contact_skin/2 since it was last
+//   2. integrate each body (Integrator.hpp) to v(t + dt/2), x(t + dt), then compute its wall
+//      contacts there; membrane nodes carried by a plane are put where the plane's pose carries
+//      them;
+//   3. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2), from the
+//      contact list;
+//   4. remake the contact list if any body moved more than contact_skin/2 since it was last
 //      made: a refresh from the candidates, or a rebuild of the candidates where a refresh could
-//      miss a pair (NeighborList.hpp);
-//      membrane nodes carried by a plane are put where the plane's pose carries them;
-//   4. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2);
+//      miss a pair (NeighborList.hpp); the contacts among such bodies run on the new list;
 //   5. add the membrane's spring and pressure forces at x(t + dt), and put what acts on the nodes
 //      carried by a plane into that plane's load.
-// Every contact advances its tangential displacement by v_t dt. The constructor computes the
-// first forces, with no tangential increment.
+// Steps 2-4 are one pass (BodyContactPass.cpp): a slab's contacts run as soon as the bodies
+// they reach are integrated, while those are in the core's cache. Every contact advances its
+// tangential displacement by v_t dt. The constructor computes the first forces, with no
+// tangential increment.
 //
-// Threads: the contact loop runs over the neighbour list's slabs, even slabs in parallel,
-// then odd slabs; a pair only reaches into the next slab, so no two threads write one body.
-// The body pass runs over fixed blocks of kBlock bodies, and wall loads are summed per block,
-// then in block order. Every sum is taken in an order fixed by the state alone: results are
-// bitwise identical for any thread count (which thread takes a slab or a block changes nothing;
-// each takes a run of slabs holding its share of the list's entries, and their bodies' blocks).
+// Threads: each takes a run of the neighbour list's slabs and the blocks of kBlock bodies
+// holding them. Wall loads are summed per block, then in block order; a body's wrench gets its
+// wall contacts, then those of even slabs, then those of odd slabs (a pair only reaches into
+// the next slab), then the membrane's forces. Every sum is taken in an order fixed by the state
+// alone: results are bitwise identical for any thread count (which thread takes a slab or a
+// block changes nothing).
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -34,6 +37,8 @@
 
 namespace triax::detail {
 struct WallContactBatch;
+struct IntegrationSweep;
+struct SweepContext;
 }
 
 namespace triax {
@@ -151,7 +156,6 @@ class Simulation {
 
   void allocate();
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
-  void updateBodies(bool integrate, double dt_history);
   void addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
                      WallLoad& cylinder_load);
   // A grain-wall contact whose law is pending in a detail::WallContactBatch.
@@ -163,12 +167,16 @@ class Simulation {
     WallLoad* load;         // the wall's load in this block
   };
   void applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending, double dt_history);
-  void addPairForces(double dt_history);
+  // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
+  void bodyContactPass(bool integrate, double dt_history);
+  detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
+  void remakeContactList(bool slabs_left, double dt_history);
+  void balanceThreads(const std::vector<double>& busy, const std::vector<std::size_t>& extra_cap);
   std::vector<std::size_t> threadSlabs(std::size_t threads) const;
   void addMembraneForces();
   void moveCarriedNodes();
-  void placeCarriedNodes();
-  void rebuildNeighbors();
+  void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
+  std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
   void packRecords();        // kin_ and spin_ from bodies_
   void syncBodies() const;   // bodies_ from kin_ and spin_, where they are behind
   void sortNodesByBody();
@@ -196,6 +204,9 @@ class Simulation {
   std::vector<detail::SpinRecord> spin_;
   PairKernel kernel_ = PairKernel::Portable;
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
+  std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
+  std::vector<std::uint8_t> slab_left_;  // per slab: its contacts wait for the remade list
+  std::vector<std::size_t> extra_blocks_;  // per thread: blocks it sweeps below its slabs
   std::vector<WallLoad> plane_loads_;
   std::vector<WallLoad> plane_contact_loads_;
   WallLoad cylinder_load_;
@@ -204,6 +215,7 @@ class Simulation {
   std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
   std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
+  std::vector<std::uint32_t> carried_by_body_;  // the same in the order of their body indices
   std::vector<Vec3> carried_offset_;     // per membrane node: its place in the carrying plane's frame [m]
   std::vector<Vec3> node_x_, node_v_, node_f_;  // gathered positions, velocities, membrane forces, membrane order
   PhaseTimes times_;
