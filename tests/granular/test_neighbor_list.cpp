@@ -163,7 +163,7 @@ TEST_CASE("The engine's forces equal the reference loop's at every step while a 
     worst = std::max(worst, worstWrenchDifference(fast.bodies(), plain.bodies()));
   }
   INFO("builds " << fast.neighborList().builds() << ", refreshes " << fast.neighborList().refreshes() << ", slabs "
-                 << fast.neighborList().slabCount());
+                 << fast.neighborList().slabCount() << "; largest force difference " << worst << " of the largest force");
   CHECK(fast.neighborList().builds() > 5);
   CHECK(fast.neighborList().refreshes() > 5);
   CHECK(worst <= 1e-10);
