@@ -38,22 +38,25 @@ PlatenCoupler::PlatenCoupler(Simulation sim, std::size_t plane, rigid::PlatenSys
 }
 
 void PlatenCoupler::advance(std::int64_t steps) {
-  using Clock = std::chrono::steady_clock;
-  for (std::int64_t s = 0; s < steps; ++s) {
-    const auto t0 = Clock::now();
-    const WallLoad& grains = sim_.planeLoads()[plane_];
-    PlatenLoad load{grains.force, grains.torque};
-    if (extra_) {
-      const PlatenLoad more = extra_(platen_.state());
-      load.force += more.force;
-      load.torque += more.torque;
-    }
-    platen_.step(toEigen(load.force), toEigen(load.torque));
-    sim_.setPlanePose(plane_, planePoseOf(platen_.state()));
-    last_load_ = load;
-    coupling_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();
-    sim_.advance(1);
+  if (steps <= 0) return;
+  stepPlaten();
+  // The platen's later steps overlap the end of the grains' steps (Simulation::advance).
+  sim_.advance(steps, [this] { stepPlaten(); });
+}
+
+void PlatenCoupler::stepPlaten() {
+  const auto t0 = std::chrono::steady_clock::now();
+  const WallLoad& grains = sim_.planeLoads()[plane_];
+  PlatenLoad load{grains.force, grains.torque};
+  if (extra_) {
+    const PlatenLoad more = extra_(platen_.state());
+    load.force += more.force;
+    load.torque += more.torque;
   }
+  platen_.step(toEigen(load.force), toEigen(load.torque));
+  sim_.setPlanePose(plane_, planePoseOf(platen_.state()));
+  last_load_ = load;
+  coupling_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace triax::coupling

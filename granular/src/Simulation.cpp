@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -137,7 +138,7 @@ void Simulation::setPlanePose(std::size_t k, const PlanePose& pose) {
   posed_[k] = 1;
 }
 
-void Simulation::advance(std::int64_t steps) {
+void Simulation::advance(std::int64_t steps, const std::function<void()>& between) {
   for (std::int64_t s = 0; s < steps; ++s) {
     for (std::size_t k = 0; k < planes_.size(); ++k) {
       if (!posed_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
@@ -147,7 +148,7 @@ void Simulation::advance(std::int64_t steps) {
     bodyContactPass(true, model_.dt);
     time_ = static_cast<double>(step_ + 1) * model_.dt;
     ++step_;
-    addMembraneForces();
+    addMembraneForces(s + 1 < steps && between ? &between : nullptr);
   }
 }
 
@@ -159,7 +160,7 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
     if (const int w = carried_by_[k]; w >= 0)
       carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kin_[node_index_[k]]) - planes_[w].point);
   gatherNodes(0, bodies_.size());
-  addMembraneForces();
+  addMembraneForces(nullptr);
 }
 
 void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
@@ -212,28 +213,48 @@ void Simulation::gatherNodes(std::size_t begin, std::size_t end) {
   }
 }
 
-void Simulation::addMembraneForces() {
-  if (node_index_.empty()) return;
+void Simulation::addMembraneForces(const std::function<void()>* between) {
+  if (node_index_.empty()) {
+    if (between) (*between)();
+    return;
+  }
   const auto t0 = Clock::now();
   const std::int64_t nodes = static_cast<std::int64_t>(node_index_.size());
-  // node_x_ and node_v_ are current (the body pass and placeCarriedNodes gathered them). The
-  // scatter walks the bodies in storage order (the nodes lie scattered among the grains; the
-  // membrane-order arrays are small enough to stay in cache).
+  // node_x_ and node_v_ are current (the body pass gathered them).
   membrane_.calcForces(node_x_, node_v_, node_f_, threads_);
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t m = 0; m < nodes; ++m) {
-    const std::uint32_t k = nodes_by_body_[m];
-    bodies_.wrench[node_index_[k]].force += node_f_[k];
-  }
-  // What acts on a carried node acts on its plane (torque about the plane's point), in membrane order.
+  // What acts on a carried node acts on its plane (torque about the plane's point), in membrane
+  // order: its wrench so far plus its membrane force, the sum the scatter below stores.
   for (const std::uint32_t k : carried_nodes_) {
     const std::size_t i = node_index_[k];
-    const PlaneWall& plane = planes_[carried_by_[k]];
+    const Vec3 force = bodies_.wrench[i].force + node_f_[k];
     WallLoad& load = plane_loads_[carried_by_[k]];
-    load.force += bodies_.wrench[i].force;
-    load.torque += cross(positionOf(kin_[i]) - plane.point, bodies_.wrench[i].force);
+    load.force += force;
+    load.torque += cross(positionOf(kin_[i]) - planes_[carried_by_[k]].point, force);
+  }
+  // The loads are complete: `between` runs on thread 0 while the others scatter the membrane's
+  // forces into the bodies' wrenches, in storage order (the nodes lie scattered among the
+  // grains; the membrane-order arrays are small enough to stay in cache).
+  std::exception_ptr failure;
+#pragma omp parallel num_threads(threads_)
+  {
+    const std::int64_t team = omp_get_num_threads(), t = omp_get_thread_num();
+    const bool hook = between != nullptr;
+    if (hook && t == 0) {
+      try {
+        (*between)();
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    }
+    const std::int64_t workers = hook && team > 1 ? team - 1 : team, w = hook && team > 1 ? t - 1 : t;
+    if (w >= 0)
+      for (std::int64_t m = nodes * w / workers; m < nodes * (w + 1) / workers; ++m) {
+        const std::uint32_t k = nodes_by_body_[m];
+        bodies_.wrench[node_index_[k]].force += node_f_[k];
+      }
   }
   times_.membrane += secondsSince(t0);
+  if (failure) std::rethrow_exception(failure);
 }
 
 // A carried node moves with its plane's velocity at its place (the contact law sees it), ...

@@ -79,36 +79,55 @@ class PlatenSystem::Impl {
     start(s, 0);
   }
 
-  // Hands the state to a fresh integrator at step `step` (construction and restore).
+  // Takes the state as the one at step `step` (construction and restore): its prescribed
+  // coordinates and speeds put where the drive (and the lock) say.
   void start(SimTK::State& s, std::int64_t step) {
     step_ = step;
     s.setTime(timeOf(step));
     if (!spec_.tilt) platen_.lock(s, SimTK::Motion::Position);
-    integrator_ = std::make_unique<SimTK::SemiExplicitEulerIntegrator>(system_, spec_.step);
-    integrator_->setAllowInterpolation(false);
-    integrator_->initialize(s);
-    integrator_->stepTo(timeOf(step));  // the first stepTo after initialize does not advance
-    report(integrator_->getState());
+    state_s_ = s;
+    system_.realize(state_s_, SimTK::Stage::Time);
+    system_.prescribeQ(state_s_);
+    system_.realize(state_s_, SimTK::Stage::Position);
+    system_.prescribeU(state_s_);
+    system_.realize(state_s_, SimTK::Stage::Velocity);
+    report(state_s_);
     state_.applied_force.setZero();
     state_.applied_torque.setZero();
     state_.drive_load.setZero();
     state_.lock_load.setZero();
   }
 
+  // One step of Simbody's semi-explicit Euler, as its SemiExplicitEulerIntegrator takes it for a
+  // system without constraints (whose projections then change nothing): u1 = u0 + h udot(t0),
+  // q1 = q0 + h N(q0) u1, the prescribed coordinates from the drive. Written out because the
+  // integrator's event handling and its extra realizations cost more than the step itself.
   void step(const Eigen::Vector3d& force, const Eigen::Vector3d& torque) {
     require(force.allFinite() && torque.allFinite(), "the load at step " + std::to_string(step_) + " is not finite");
-    SimTK::State& s = integrator_->updAdvancedState();
+    SimTK::State& s = state_s_;
     load_.setOneBodyForce(s, platen_, SimTK::SpatialVec(toSimTK(torque), toSimTK(force)));
-    // What the drive and the lock carry under this load, at the start of the step.
     system_.realize(s, SimTK::Stage::Acceleration);
+    // What the drive and the lock carry under this load, at the start of the step.
     SimTK::Vector motion_forces;
     matter_.findMotionForces(s, motion_forces);
     const int cu = carrier_.getFirstUIndex(s), pu = platen_.getFirstUIndex(s);
     const Eigen::Vector3d drive{motion_forces[cu], motion_forces[cu + 1], motion_forces[cu + 2]};
     const Eigen::Vector2d lock{motion_forces[pu], motion_forces[pu + 1]};
-    integrator_->stepTo(timeOf(step_ + 1));
+    const double t0 = s.getTime(), t1 = timeOf(step_ + 1), h = t1 - t0;
+    const SimTK::Vector q0 = s.getQ(), u0 = s.getU(), udot0 = s.getUDot();
+    s.updU() = u0 + h * udot0;
+    s.updTime() = t1;
+    system_.realize(s, SimTK::Stage::Position);  // old q, new t
+    system_.prescribeU(s);
+    SimTK::Vector qdot(s.getNQ());
+    system_.multiplyByN(s, s.getU(), qdot);
+    s.updQ() = q0 + h * qdot;
+    system_.prescribeQ(s);
+    system_.realize(s, SimTK::Stage::Position);
+    system_.prescribeU(s);
+    system_.realize(s, SimTK::Stage::Velocity);
     ++step_;
-    report(integrator_->getState());
+    report(s);
     state_.applied_force = force;
     state_.applied_torque = torque;
     state_.drive_load = drive;
@@ -116,7 +135,7 @@ class PlatenSystem::Impl {
   }
 
   PlatenCheckpoint checkpoint() const {
-    const SimTK::State& s = integrator_->getState();
+    const SimTK::State& s = state_s_;
     PlatenCheckpoint c;
     c.step = step_;
     c.q.assign(&s.getQ()[0], &s.getQ()[0] + s.getNQ());
@@ -159,7 +178,7 @@ class PlatenSystem::Impl {
   SimTK::Force::DiscreteForces load_;
   SimTK::MobilizedBody::Translation carrier_;
   SimTK::MobilizedBody::Universal platen_;
-  std::unique_ptr<SimTK::SemiExplicitEulerIntegrator> integrator_;
+  SimTK::State state_s_;  // at step_
   std::int64_t step_ = 0;
   PlatenState state_;
 };

@@ -10,6 +10,8 @@
 //   4. the granular core advances one step: grains to x(t + h) with v(t + h/2), the plane already
 //      at its pose of t + h, and sums the new load L(t + h) about the plane's point (the centre).
 // Grains and platen thus share one leap-frog: both move from t to t + h under the forces of t.
+// Steps 1-3 of the next step run while the granular core ends this one (its membrane forces
+// still being added to the nodes on the other threads), as soon as L(t + h) is complete.
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -51,6 +53,8 @@ class PlatenCoupler {
   double couplingSeconds() const { return coupling_seconds_; }
 
  private:
+  void stepPlaten();  // steps 1-3
+
   Simulation sim_;
   std::size_t plane_;
   rigid::PlatenSystem platen_;

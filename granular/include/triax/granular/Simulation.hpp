@@ -26,6 +26,7 @@
 // alone: results are bitwise identical for any thread count (which thread takes a slab or a
 // block changes nothing).
 #include <cstdint>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -86,7 +87,11 @@ class Simulation {
              PairKernel kernel = PairKernel::Auto);
   SimulationRestart restartState() const;
 
-  void advance(std::int64_t steps = 1);
+  // Advances `steps` steps. `between`, if given, runs after each step but the last, as soon as
+  // the step's wall loads are complete (planeLoads), on one thread while the others add the
+  // membrane's forces to its nodes: it may read the loads and call setPlanePose for the next
+  // step (the coupler steps the platen there), nothing else.
+  void advance(std::int64_t steps = 1, const std::function<void()>& between = {});
 
   const Model& model() const { return model_; }
   // The bodies as they stand now. During advance() their positions, velocities and spins live in
@@ -173,7 +178,7 @@ class Simulation {
   void remakeContactList(bool slabs_left, double dt_history);
   void balanceThreads(const std::vector<double>& busy, const std::vector<std::size_t>& extra_cap);
   std::vector<std::size_t> threadSlabs(std::size_t threads) const;
-  void addMembraneForces();
+  void addMembraneForces(const std::function<void()>* between);
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
