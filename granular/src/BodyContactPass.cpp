@@ -18,7 +18,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cstdint>
 #include <numeric>
 #include <stdexcept>
@@ -28,14 +27,15 @@
 #include <immintrin.h>
 #endif
 
+#include "Stopwatch.hpp"
 #include "triax/granular/Simulation.hpp"
 #include "triax/granular/detail/Integration.hpp"
 
 namespace triax {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using detail::Clock;
+using detail::secondsSince;
 
 // Spins a while, then yields: the thread waited for may have lost its core.
 void pauseBriefly(int spins) {

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -13,6 +12,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "Stopwatch.hpp"
 #include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/detail/Integration.hpp"
@@ -21,10 +21,8 @@
 namespace triax {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using detail::Clock;
+using detail::secondsSince;
 
 SphereKinematics kinematics(const detail::KinematicRecord& k, const detail::SpinRecord& s) {
   return {{k.x, k.y, k.z}, {k.vx, k.vy, k.vz}, {s.wx, s.wy, s.wz}, k.radius};
