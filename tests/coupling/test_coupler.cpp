@@ -1,6 +1,6 @@
 // The coupler between the grains and the Simbody platen: a spring through the coupler, the
 // load Simbody receives against the grains' own forces, a grain that tilts the platen, the
-// membrane ring the platen carries.
+// membrane ring the platen carries, and steps taken in one call or one at a time.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -203,6 +203,35 @@ TEST_CASE("The membrane's top ring keeps its place on a tilting platen and loads
     const Eigen::Vector3d local = back * Eigen::Vector3d(x.x - p.position.x(), x.y - p.position.y(), x.z - p.position.z());
     const Vec3 start = c.nodes[k].position - Vec3{0, 0, height};
     REQUIRE(norm(Vec3{local.x(), local.y(), local.z()} - start) < 1e-15);
+  }
+}
+
+TEST_CASE("Steps taken in one call equal the same steps taken one at a time, bit for bit", "[coupler]") {
+  // Within one advance(n) the platen's step overlaps the end of the grains' step
+  // (Simulation::advance's `between`); it must see the same complete load as a step of its own.
+  MembraneParams params;
+  const double height = 8e-3;
+  const CarriedMembrane setup = carriedMembrane(params, height);
+  Model model = platenModel(height);
+  model.planes.insert(model.planes.begin(), PlaneWall{"bottom", {0, 0, 0}, {0, 0, 1}, {}});
+  auto makeCoupler = [&] {
+    Simulation sim(model, setup.bodies, 2);
+    sim.setMembrane(setup.lattice.membrane, setup.carried_by);
+    PlatenCoupler coupler(std::move(sim), 1, rigid::PlatenSystem(platenAt(height, 0.05, true)));
+    coupler.setExtraLoad([](const rigid::PlatenState&) { return PlatenLoad{{}, {2e-4, -1e-4, 0}}; });
+    return coupler;
+  };
+  PlatenCoupler together = makeCoupler(), apart = makeCoupler();
+  together.advance(300);
+  for (int k = 0; k < 300; ++k) apart.advance(1);
+  const rigid::PlatenCheckpoint a = together.platen().checkpoint(), b = apart.platen().checkpoint();
+  REQUIRE(std::abs(together.platen().state().tilt.x()) > 1e-6);
+  CHECK(a.q == b.q);
+  CHECK(a.u == b.u);
+  const BodyStore &x = together.granular().bodies(), &y = apart.granular().bodies();
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    REQUIRE(x.position[i] == y.position[i]);
+    REQUIRE(x.velocity[i] == y.velocity[i]);
   }
 }
 
