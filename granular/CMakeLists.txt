@@ -13,6 +13,7 @@ add_library(triax_granular
   src/IntegrationAvx512.cpp
   src/WallLawPortable.cpp
   src/WallLawAvx512.cpp
+  src/WallContactList.cpp
   src/Config.cpp
   src/ConfigTable.cpp
   src/ParticleCsv.cpp

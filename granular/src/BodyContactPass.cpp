@@ -73,7 +73,8 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                                            near_.data(),
                                            mobility_.data(),
                                            kin_.data(),
-                                           spin_.data()};
+                                           spin_.data(),
+                                           &orientation_};
   const detail::PairContext pair_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                          b.wrench.data(), static_cast<std::uint32_t>(n)};
   const auto pair_kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
@@ -200,7 +201,7 @@ detail::IntegrationSweep Simulation::sweepBlock(std::size_t block, const detail:
   const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
   const detail::IntegrationSweep done = sweep(bodies_, begin, end, context);
   WallLoad* loads = &block_loads_[block * per_block];
-  addWallForces(begin, end, dt_history, loads, loads[per_block - 1]);
+  addWallForces(block, dt_history, loads, loads[per_block - 1]);
   gatherNodes(begin, end);
   placeCarriedNodes(begin, end);
   return done;

@@ -97,7 +97,9 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     x.z = _mm512_add_pd(x.z, _mm512_mul_pd(vdt, v.z));
 
     // Orientation (advanceOrientation), for the bodies that rotate.
-    const Quad q = loadFields4(&b.orientation[0].w, 4, 0, i);  // w, x, y, z
+    OrientationArrays& orient = *ctx.orientation;
+    const Quad q{_mm512_loadu_pd(&orient.w[i]), _mm512_loadu_pd(&orient.x[i]), _mm512_loadu_pd(&orient.y[i]),
+                 _mm512_loadu_pd(&orient.z[i])};
     auto dot3 = [](__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m512d b1, __m512d b2) {
       return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(a0, b0), _mm512_mul_pd(a1, b1)), _mm512_mul_pd(a2, b2));
     };
@@ -117,7 +119,8 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
         _mm512_set1_epi64(0xff));
     r = {_mm512_mask_mul_pd(q.a, rotates, r.a, inv), _mm512_mask_mul_pd(q.b, rotates, r.b, inv),
          _mm512_mask_mul_pd(q.c, rotates, r.c, inv), _mm512_mask_mul_pd(q.d, rotates, r.d, inv)};
-    store4(&b.orientation[i].w, r);
+    _mm512_storeu_pd(&orient.w[i], r.a), _mm512_storeu_pd(&orient.x[i], r.b);
+    _mm512_storeu_pd(&orient.y[i], r.c), _mm512_storeu_pd(&orient.z[i], r.d);
 
     const V3 o = loadVec3(&listed_at[i]);
     const __m512d dx = _mm512_sub_pd(x.x, o.x), dy = _mm512_sub_pd(x.y, o.y), dz = _mm512_sub_pd(x.z, o.z);

@@ -13,7 +13,8 @@ IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t 
     const double mobility = dampingMobility(c.scheme, b.inv_mass[i], b.inv_inertia[i], k.radius, b.wrench[i].contacts);
     Vec3 x{k.x, k.y, k.z}, v{k.vx, k.vy, k.vz}, w{s.wx, s.wy, s.wz};
     if (c.move) {
-      integrateBody(b, i, c.dt, c.gravity, x, v, w);
+      advanceMotion(b, i, c.dt, c.gravity, x, v, w);
+      if (b.rotates[i]) c.orientation->set(i, advanceOrientation(c.orientation->get(i), w, c.dt));
       // A non-finite velocity makes the position non-finite in the same step: one test for both.
       const double d2 = norm2(x - c.listed_at[i]);
       if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;

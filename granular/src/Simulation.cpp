@@ -67,9 +67,7 @@ Simulation::Simulation(Model model, BodyStore bodies, SimulationRestart r, Membr
   plane_loads_ = std::move(r.plane_loads);
   plane_contact_loads_ = std::move(r.plane_contact_loads);
   cylinder_load_ = r.cylinder_load;
-  plane_history_ = std::move(r.plane_histories);
-  cylinder_history_ = std::move(r.cylinder_history);
-  wall_touch_ = std::move(r.wall_touch);
+  wall_contacts_.fromPerBody(r.plane_histories, r.cylinder_history, r.wall_touch, kCylinderBit);
   // The forces of the saved state are in the bodies' wrenches and the plane loads already.
   packRecords();
   if (membrane.nodeCount() > 0) {
@@ -85,12 +83,11 @@ void Simulation::allocate() {
   planes_ = model_.planes;
   plane_rotation_.assign(planes_.size(), Quaternion{});
   posed_.assign(planes_.size(), 0);
-  plane_history_.assign(planes_.size(), std::vector<Vec3>(n));
-  cylinder_history_.assign(n, Vec3{});
-  wall_touch_.assign(n, 0);
+  wall_contacts_.reset(n, kBlock);
   mobility_.assign(n, 0.0);
   kin_.resize(n + 1);
   spin_.resize(n + 1);
+  orientation_.resize(n);
   // The padding record: far from everything, so a padded vector lane never touches.
   kin_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
   plane_loads_.assign(planes_.size(), WallLoad{});
@@ -98,10 +95,11 @@ void Simulation::allocate() {
 }
 
 SimulationRestart Simulation::restartState() const {
-  return {time_,          step_,          planes_,           plane_rotation_,
-          plane_loads_,   plane_contact_loads_, cylinder_load_,  plane_history_,
-          cylinder_history_, wall_touch_,  list_.saved(),     carried_by_,
-          carried_offset_};
+  SimulationRestart r{time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_, cylinder_load_,
+                      std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(), carried_by_,
+                      carried_offset_};
+  wall_contacts_.toPerBody(r.plane_histories, r.cylinder_history, r.wall_touch, kCylinderBit);
+  return r;
 }
 
 void Simulation::setThreads(int threads) {
@@ -286,9 +284,7 @@ void Simulation::placeCarriedNodes(std::size_t begin, std::size_t end) {
 std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
   syncBodies();
   std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
-  for (auto& h : plane_history_) applyOrder(h, order);
-  applyOrder(cylinder_history_, order);
-  applyOrder(wall_touch_, order);
+  wall_contacts_.reorder(order);
   applyOrder(mobility_, order);
   if (!node_index_.empty()) {
     std::vector<std::size_t> new_index(order.size());
@@ -303,12 +299,15 @@ std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
 void Simulation::packRecords() {
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) detail::packRecords(bodies_, static_cast<std::size_t>(i), mobility_[i], kin_[i], spin_[i]);
+  for (std::int64_t i = 0; i < n; ++i) {
+    detail::packRecords(bodies_, static_cast<std::size_t>(i), mobility_[i], kin_[i], spin_[i]);
+    orientation_.set(static_cast<std::size_t>(i), bodies_.orientation[i]);
+  }
   bodies_behind_ = false;
 }
 
-// During a run the packed records hold the bodies' positions, velocities and spins; the body
-// store's copies are brought up to date only when someone looks.
+// During a run the packed records hold the bodies' positions, velocities and spins, and
+// orientation_ their orientations; the body store's copies are brought up to date only when someone looks.
 void Simulation::syncBodies() const {
   if (!bodies_behind_) return;
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
@@ -319,6 +318,7 @@ void Simulation::syncBodies() const {
     bodies_.position[i] = {k.x, k.y, k.z};
     bodies_.velocity[i] = {k.vx, k.vy, k.vz};
     bodies_.angular_velocity[i] = {s.wx, s.wy, s.wz};
+    bodies_.orientation[i] = orientation_.get(static_cast<std::size_t>(i));
   }
   bodies_behind_ = false;
 }
@@ -329,25 +329,35 @@ const BodyStore& Simulation::bodies() const {
 }
 
 
-void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
-                               WallLoad& cylinder_load) {
+void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load) {
   const BodyStore& b = bodies_;
+  const std::size_t begin = block * kBlock, end = std::min(b.size(), begin + kBlock);
+  const auto cylinder = static_cast<std::uint32_t>(planes_.size());
+  // The block's contacts of the last step, in body and wall order, read alongside the bodies;
+  // a contact not found again is dropped, and with it its history.
+  const std::vector<detail::WallContact>& last = wall_contacts_.last(block);
+  std::vector<detail::WallContact>& next = wall_contacts_.next(block);
+  next.clear();
+  std::size_t old = 0;
+  auto lastHistory = [&](std::uint32_t i, std::uint32_t w) {
+    while (old < last.size() && (last[old].body < i || (last[old].body == i && last[old].wall < w))) ++old;
+    return old < last.size() && last[old].body == i && last[old].wall == w ? last[old].s : Vec3{};
+  };
   detail::WallContactBatch batch;
   std::array<PendingWallContact, detail::WallContactBatch::kCapacity> pending;
-  auto collect = [&](std::size_t i, const Touch& t, Vec3& s, const Vec3& reference, WallLoad& load) {
+  auto collect = [&](std::uint32_t i, std::uint32_t w, const Touch& t, const Vec3& reference, WallLoad& load) {
     ContactInput in = t.input;
     in.mobility = mobility_[i];
-    pending[batch.add(in, s)] = {i, t.lever_i, &s, &reference, &load};
-    if (batch.full()) applyWallContacts(batch, pending.data(), dt_history);
+    next.push_back({lastHistory(i, w), i, w});
+    pending[batch.add(in, next.back().s)] = {i, t.lever_i, next.size() - 1, &reference, &load};
+    if (batch.full()) applyWallContacts(batch, pending.data(), next, dt_history);
   };
-  // The sweep marked the walls each body may touch (near_); the law runs only there, and the
-  // history of a wall a body has left is cleared.
-  // Most bodies are near no wall and touched none: passed over four at a time.
+  // The sweep marked the walls each body may touch (near_); the law runs only there. Most
+  // bodies are near no wall: passed over four at a time.
   auto noneOfFour = [&](std::size_t i) {
-    std::uint64_t near4, touched4;
+    std::uint64_t near4;
     std::memcpy(&near4, &near_[i], sizeof near4);
-    std::memcpy(&touched4, &wall_touch_[i], sizeof touched4);
-    return (near4 | touched4) == 0;
+    return near4 == 0;
   };
   for (std::size_t i = begin; i < end; ++i) {
     if (i + 4 <= end && noneOfFour(i)) {
@@ -355,35 +365,25 @@ void Simulation::addWallForces(std::size_t begin, std::size_t end, double dt_his
       continue;
     }
     const std::uint16_t near = b.touches_walls[i] ? near_[i] : 0;
-    if ((near | wall_touch_[i]) == 0) continue;
+    if (near == 0) continue;
+    const auto body = static_cast<std::uint32_t>(i);
     const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
-    for (std::size_t w = 0; w < planes_.size(); ++w) {
-      const std::uint16_t bit = static_cast<std::uint16_t>(1u << w);
+    for (std::uint32_t w = 0; w < cylinder; ++w) {
       Touch t;
-      if ((near & bit) && touchPlane(ki, planes_[w], t)) {
-        collect(i, t, plane_history_[w][i], planes_[w].point, plane_loads[w]);
-        wall_touch_[i] |= bit;
-      } else if (wall_touch_[i] & bit) {
-        plane_history_[w][i] = {};
-        wall_touch_[i] &= static_cast<std::uint16_t>(~bit);
-      }
+      if ((near & (1u << w)) && touchPlane(ki, planes_[w], t)) collect(body, w, t, planes_[w].point, plane_loads[w]);
     }
     Touch t;
-    if ((near & kCylinderBit) && touchCylinder(ki, *model_.cylinder, t)) {
-      collect(i, t, cylinder_history_[i], model_.cylinder->center, cylinder_load);
-      wall_touch_[i] |= kCylinderBit;
-    } else if (wall_touch_[i] & kCylinderBit) {
-      cylinder_history_[i] = {};
-      wall_touch_[i] &= static_cast<std::uint16_t>(~kCylinderBit);
-    }
+    if ((near & kCylinderBit) && touchCylinder(ki, *model_.cylinder, t))
+      collect(body, cylinder, t, model_.cylinder->center, cylinder_load);
   }
-  applyWallContacts(batch, pending.data(), dt_history);
+  applyWallContacts(batch, pending.data(), next, dt_history);
+  wall_contacts_.commit(block);
 }
 
 // The law over the batch, then each contact's force, torque and count into its body's wrench and
 // its wall's load, in the order they were collected.
 void Simulation::applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending,
-                                   double dt_history) {
+                                   std::vector<detail::WallContact>& contacts, double dt_history) {
   const auto law = kernel_ == PairKernel::Avx512 ? detail::wallLawAvx512 : detail::wallLawPortable;
   law(model_.contact, model_.dt, dt_history, batch);
   for (std::size_t k = 0; k < batch.size; ++k) {
@@ -394,7 +394,7 @@ void Simulation::applyWallContacts(detail::WallContactBatch& batch, const Pendin
     wrench.force += force;
     wrench.torque -= c.lever * cross(n, ft);
     wrench.contacts += 1.0;
-    *c.history = {batch.sx[k], batch.sy[k], batch.sz[k]};
+    contacts[c.slot].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
     const Vec3 contact_point = positionOf(kin_[c.body]) - c.lever * n;
     c.load->force -= force;
     c.load->torque -= cross(contact_point - *c.reference, force);
@@ -460,11 +460,11 @@ double Simulation::calcElasticEnergy() const {
     const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       Touch t;
-      if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, plane_history_[w][i]);
+      if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, wall_contacts_.history(i, w));
     }
     Touch t;
     if (model_.cylinder && touchCylinder(ki, *model_.cylinder, t))
-      e += contactElasticEnergy(law, t.input.overlap, cylinder_history_[i]);
+      e += contactElasticEnergy(law, t.input.overlap, wall_contacts_.history(i, planes_.size()));
   }
   return e;
 }

@@ -1,5 +1,6 @@
 // The time integration: the leap-frog and quaternion steps against their formulas, and the
 // body sweeps (which advance the packed records) against them and each other, bit for bit.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <random>
@@ -59,6 +60,40 @@ TEST_CASE("A body spinning at a constant rate turns by the right angle", "[integ
   CHECK(std::atan2(x_axis.y, x_axis.x) == Approx(omega * dt * 2000).epsilon(1e-7));
 }
 
+TEST_CASE("A simulation's free bodies move and turn by the integrator's steps, across rebuilds and a restart",
+          "[integration]") {
+  // 64 grains 4 mm apart (they never touch), added in an order the neighbour list re-sorts, fast
+  // enough for several rebuilds; their orientations live apart from the body store during a run.
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  BodyStore start;
+  for (int k = 63; k >= 0; --k)
+    start.add(sphere(k + 1, {4e-3 * (k % 4), 4e-3 * (k / 4 % 4), 4e-3 * (k / 16)}, 4e-4, {u(rng), u(rng), u(rng)},
+                     {300 * u(rng), 300 * u(rng), 300 * u(rng)}));
+  const Model model;  // no walls, no gravity
+  Simulation first(model, start, 1);
+  first.advance(150);
+  CHECK(first.bodies().id != start.id);  // re-sorted
+  Simulation resumed(model, first.bodies(), first.restartState(), Membrane{}, 1);
+  resumed.advance(150);
+
+  BodyStore expected = start;
+  for (int step = 0; step < 300; ++step)
+    for (std::size_t k = 0; k < expected.size(); ++k) integrateBody(expected, k, model.dt, {});
+  const BodyStore& got = resumed.bodies();
+  REQUIRE(got.size() == expected.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const std::size_t k = static_cast<std::size_t>(std::find(expected.id.begin(), expected.id.end(), got.id[i]) - expected.id.begin());
+    INFO("body " << got.id[i]);
+    REQUIRE(k < expected.size());
+    CHECK(got.position[i] == expected.position[k]);
+    CHECK(got.velocity[i] == expected.velocity[k]);
+    const Quaternion &q = got.orientation[i], &e = expected.orientation[k], &q0 = start.orientation[k];
+    CHECK(std::memcmp(&q, &e, sizeof q) == 0);
+    CHECK(std::abs(q.w - q0.w) > 1e-4);  // it did turn
+  }
+}
+
 TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integration]") {
   if (!detail::avx512Available()) {
     WARN("no AVX-512 on this CPU");
@@ -78,21 +113,25 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
     std::vector<double> mob_a(n), mob_c(n);
     std::vector<detail::KinematicRecord> kin_a(n), kin_c(n);
     std::vector<detail::SpinRecord> spin_a(n), spin_c(n);
+    detail::OrientationArrays orient_a, orient_c;
+    orient_a.resize(n), orient_c.resize(n);
     for (std::size_t k = 0; k < n; ++k) a.wrench[k].contacts = c.wrench[k].contacts = static_cast<double>(k % 9);
     // The records hold the state the sweeps advance (packed from the store, as Simulation does).
     for (std::size_t k = 0; k < n; ++k) {
       detail::packRecords(a, k, 0.0, kin_a[k], spin_a[k]);
       detail::packRecords(c, k, 0.0, kin_c[k], spin_c[k]);
+      orient_a.set(k, a.orientation[k]), orient_c.set(k, c.orientation[k]);
     }
     BodyStore formula = a;  // integrateBody on the store, for the expected state
     for (std::size_t k = 0; k < n; ++k) integrateBody(formula, k, 1e-6, g);
     auto context = [&](std::vector<std::uint16_t>& near, std::vector<double>& mob, std::vector<detail::KinematicRecord>& kin,
-                       std::vector<detail::SpinRecord>& spin) {
-      return detail::SweepContext{true, 1e-6, g, built.data(), {planes.data(), planes.size(), &cylinder},
-                                  TangentialDamping::ImplicitNetwork, near.data(), mob.data(), kin.data(), spin.data()};
+                       std::vector<detail::SpinRecord>& spin, detail::OrientationArrays& orient) {
+      return detail::SweepContext{true,       1e-6,        g,          built.data(), {planes.data(), planes.size(), &cylinder},
+                                  TangentialDamping::ImplicitNetwork, near.data(), mob.data(), kin.data(), spin.data(),
+                                  &orient};
     };
-    const auto ra = detail::integratePortable(a, 0, n, context(near_a, mob_a, kin_a, spin_a));
-    const auto rc = detail::integrateAvx512(c, 0, n, context(near_c, mob_c, kin_c, spin_c));
+    const auto ra = detail::integratePortable(a, 0, n, context(near_a, mob_a, kin_a, spin_a, orient_a));
+    const auto rc = detail::integrateAvx512(c, 0, n, context(near_c, mob_c, kin_c, spin_c, orient_c));
     CHECK(near_a == near_c);
     CHECK(mob_a == mob_c);
     CHECK(std::memcmp(kin_a.data(), kin_c.data(), n * sizeof(detail::KinematicRecord)) == 0);
@@ -102,8 +141,12 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
     for (auto v : near_a) flagged += v != 0;
     CHECK(flagged > 0);
     INFO(n << " bodies");
-    CHECK(std::memcmp(a.orientation.data(), c.orientation.data(), n * sizeof(Quaternion)) == 0);
-    CHECK(std::memcmp(a.orientation.data(), formula.orientation.data(), n * sizeof(Quaternion)) == 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      INFO("body " << k);
+      const Quaternion qa = orient_a.get(k), qc = orient_c.get(k), qf = formula.orientation[k];
+      REQUIRE(std::memcmp(&qa, &qc, sizeof qa) == 0);
+      REQUIRE(std::memcmp(&qa, &qf, sizeof qa) == 0);
+    }
     for (std::size_t k = 0; k < n; ++k) {
       const detail::KinematicRecord& r = kin_a[k];
       REQUIRE(Vec3{r.x, r.y, r.z} == formula.position[k]);
@@ -124,8 +167,10 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
   std::vector<double> mob(16);
   std::vector<detail::KinematicRecord> kin(16);
   std::vector<detail::SpinRecord> spin(16);
+  detail::OrientationArrays orient;
+  orient.resize(16);
   for (std::size_t k = 0; k < 16; ++k) detail::packRecords(bad, k, 0.0, kin[k], spin[k]);
-  const detail::SweepContext context{true, 1e-6, {}, built.data(), {}, TangentialDamping::ImplicitNetwork,
-                                     near.data(), mob.data(), kin.data(), spin.data()};
+  const detail::SweepContext context{true,        1e-6,       {},         built.data(), {}, TangentialDamping::ImplicitNetwork,
+                                     near.data(), mob.data(), kin.data(), spin.data(), &orient};
   CHECK(detail::integrateAvx512(bad, 0, 16, context).first_bad == 11);
 }

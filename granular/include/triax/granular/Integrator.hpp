@@ -11,12 +11,19 @@ namespace triax {
 
 // (Fixed bodies have inverse mass and inertia 0, non-rotating ones inverse inertia 0, so the
 // updates need no branch: gravity enters as the force m g.)
-// One step of body i whose position x, velocity v and spin w are held apart from the store.
-inline void integrateBody(BodyStore& b, std::size_t i, double dt, const Vec3& gravity, Vec3& x, Vec3& v, Vec3& w) {
+// The translation and spin of one step of body i, whose position x, velocity v and spin w are
+// held apart from the store; its orientation is left to the caller.
+inline void advanceMotion(const BodyStore& b, std::size_t i, double dt, const Vec3& gravity, Vec3& x, Vec3& v,
+                          Vec3& w) {
   const Wrench& f = b.wrench[i];
   v += (dt * b.inv_mass[i]) * (f.force + b.mass[i] * gravity);
   w += (dt * b.inv_inertia[i]) * f.torque;
   x += dt * v;
+}
+
+// One step of body i whose position x, velocity v and spin w are held apart from the store.
+inline void integrateBody(BodyStore& b, std::size_t i, double dt, const Vec3& gravity, Vec3& x, Vec3& v, Vec3& w) {
+  advanceMotion(b, i, dt, gravity, x, v, w);
   if (b.rotates[i]) b.orientation[i] = advanceOrientation(b.orientation[i], w, dt);
 }
 

@@ -34,12 +34,12 @@
 #include "triax/granular/Membrane.hpp"
 #include "triax/granular/Model.hpp"
 #include "triax/granular/NeighborList.hpp"
+#include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
+#include "triax/granular/detail/WallContactList.hpp"
 
 namespace triax::detail {
 struct WallContactBatch;
-struct IntegrationSweep;
-struct SweepContext;
 }
 
 namespace triax {
@@ -161,17 +161,17 @@ class Simulation {
 
   void allocate();
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
-  void addWallForces(std::size_t begin, std::size_t end, double dt_history, WallLoad* plane_loads,
-                     WallLoad& cylinder_load);
+  void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
   // A grain-wall contact whose law is pending in a detail::WallContactBatch.
   struct PendingWallContact {
     std::size_t body;
     double lever;           // from the centre to the contact point [m]
-    Vec3* history;          // where its tangential displacement lives
+    std::size_t slot;       // its entry in the block's new wall contacts
     const Vec3* reference;  // the wall's torque reference point
     WallLoad* load;         // the wall's load in this block
   };
-  void applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending, double dt_history);
+  void applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending,
+                         std::vector<detail::WallContact>& contacts, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
@@ -182,14 +182,14 @@ class Simulation {
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
-  void packRecords();        // kin_ and spin_ from bodies_
-  void syncBodies() const;   // bodies_ from kin_ and spin_, where they are behind
+  void packRecords();        // kin_, spin_ and orientation_ from bodies_
+  void syncBodies() const;   // bodies_ from kin_, spin_ and orientation_, where they are behind
   void sortNodesByBody();
   void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
-  // Positions, velocities and spins live in kin_ and spin_ during a run; bodies_ gets them when
-  // looked at (bodies(), syncBodies()).
+  // Positions, velocities, spins and orientations live in kin_, spin_ and orientation_ during a
+  // run; bodies_ gets them when looked at (bodies(), syncBodies()).
   mutable BodyStore bodies_;
   mutable bool bodies_behind_ = false;  // kin_ and spin_ are newer than bodies_
   int threads_ = 1;
@@ -199,14 +199,13 @@ class Simulation {
   std::vector<Quaternion> plane_rotation_;  // per plane: rotation from the model's plane
   std::vector<std::uint8_t> posed_;         // per plane: setPlanePose gave the next step's pose
   NeighborList list_;
-  std::vector<std::vector<Vec3>> plane_history_;  // per plane, per body: s of the body relative to the wall
-  std::vector<Vec3> cylinder_history_;
-  std::vector<std::uint16_t> wall_touch_;  // per body: bit w set if it touched plane w; bit 15: the cylinder
+  detail::WallContactList wall_contacts_;  // the grain-wall contacts of the last step, per block
   std::vector<double> mobility_;           // per body: damping mobility of this step [1/kg]
   std::vector<std::uint16_t> near_;        // per body: the walls it may touch this step (body pass only)
   // Per-step packed copies for the contact loop, one padding record at the end (index N).
   std::vector<detail::KinematicRecord> kin_;
   std::vector<detail::SpinRecord> spin_;
+  detail::OrientationArrays orientation_;  // likewise the orientations
   PairKernel kernel_ = PairKernel::Portable;
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]

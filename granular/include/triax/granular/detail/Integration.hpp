@@ -3,12 +3,13 @@
 // contact count of the pass that is ending, one step of Integrator.hpp, the displacement since
 // the contact list was last made, a cleared wrench and the walls it may touch. The body's position, radius,
 // velocity and spin are read from and written to the packed records of the contact loop (during
-// a run they are the only current copy; Simulation brings the BodyStore's up to date on demand);
-// its orientation stays in the BodyStore. Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
+// a run they are the only current copy; Simulation brings the BodyStore's up to date on demand),
+// its orientation from one array per component (OrientationArrays, likewise). Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
 // time, which does the same operations in the same order without fused multiply-adds, so the two
 // give bitwise identical results. Internal to the granular library.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Model.hpp"
@@ -29,6 +30,15 @@ struct WallScreen {
   const CylinderWall* cylinder = nullptr;  // null: none
 };
 
+// The bodies' orientations during a run, one array per quaternion component: the vector sweep
+// loads and stores them eight bodies at a time without transposes.
+struct OrientationArrays {
+  std::vector<double> w, x, y, z;
+  void resize(std::size_t n) { w.resize(n), x.resize(n), y.resize(n), z.resize(n); }
+  Quaternion get(std::size_t i) const { return {w[i], x[i], y[i], z[i]}; }
+  void set(std::size_t i, const Quaternion& q) { w[i] = q.w, x[i] = q.x, y[i] = q.y, z[i] = q.z; }
+};
+
 // Bit w of near[i]: body i overlaps plane w after the step; bit 15: it overlaps the cylinder.
 constexpr std::uint16_t kCylinderBit = 1u << 15;
 
@@ -43,6 +53,7 @@ struct SweepContext {
   double* mobility = nullptr;      // out, per body: the damping mobility [1/kg]
   KinematicRecord* kin = nullptr;  // in and out, per body
   SpinRecord* spin = nullptr;      // in and out, per body
+  OrientationArrays* orientation = nullptr;  // in and out, per body
 };
 
 IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);

@@ -1,0 +1,54 @@
+#pragma once
+// The grain-wall contacts of the last step with their tangential displacements, kept block by
+// block of bodies (the body pass's blocks), each block's in body order and then wall order.
+// The wall pass of a block reads its old contacts front to back while it appends the new ones:
+// one compact, sequential stream instead of a cache line per contact in per-body arrays (those
+// lines missed the cache at almost every wall contact). Internal to the granular library.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "triax/granular/Vec3.hpp"
+
+namespace triax::detail {
+
+struct WallContact {
+  Vec3 s;              // tangential displacement of the body relative to the wall [m]
+  std::uint32_t body;  // storage index
+  std::uint32_t wall;  // plane index; the cylinder is the plane count
+};
+
+class WallContactList {
+ public:
+  // No contacts, for `bodies` bodies in blocks of `block_size`.
+  void reset(std::size_t bodies, std::size_t block_size);
+
+  // Block b's contacts of the last step, and the list its new contacts go to (empty it first);
+  // commit(b) makes the new ones the last step's.
+  const std::vector<WallContact>& last(std::size_t b) const { return last_[b]; }
+  std::vector<WallContact>& next(std::size_t b) { return next_[b]; }
+  void commit(std::size_t b) { last_[b].swap(next_[b]); }
+
+  // The displacement of the body's contact with the wall, or zero where it had none.
+  Vec3 history(std::size_t body, std::size_t wall) const;
+  std::size_t size() const;
+
+  // The per-body form of restart files: per plane and for the cylinder a displacement per
+  // body, and per body a bit per wall it touched (bit w: plane w, `cylinder_bit`: the cylinder).
+  void fromPerBody(std::span<const std::vector<Vec3>> plane_histories, std::span<const Vec3> cylinder_history,
+                   std::span<const std::uint16_t> touch_bits, std::uint16_t cylinder_bit);
+  void toPerBody(std::vector<std::vector<Vec3>>& plane_histories, std::vector<Vec3>& cylinder_history,
+                 std::vector<std::uint16_t>& touch_bits, std::uint16_t cylinder_bit) const;
+
+  // The bodies were reordered: new body k was old body order[k].
+  void reorder(std::span<const std::uint32_t> order);
+
+ private:
+  void distribute(std::vector<WallContact> all);  // all sorted by body then wall, into the blocks
+
+  std::size_t bodies_ = 0, block_size_ = 1;
+  std::vector<std::vector<WallContact>> last_, next_;
+};
+
+}  // namespace triax::detail

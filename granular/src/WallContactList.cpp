@@ -1,0 +1,83 @@
+#include "triax/granular/detail/WallContactList.hpp"
+
+#include <algorithm>
+
+namespace triax::detail {
+namespace {
+
+bool before(const WallContact& a, const WallContact& b) { return a.body != b.body ? a.body < b.body : a.wall < b.wall; }
+
+}  // namespace
+
+void WallContactList::reset(std::size_t bodies, std::size_t block_size) {
+  bodies_ = bodies;
+  block_size_ = block_size;
+  const std::size_t blocks = (bodies + block_size - 1) / block_size;
+  last_.assign(blocks, {});
+  next_.assign(blocks, {});
+}
+
+Vec3 WallContactList::history(std::size_t body, std::size_t wall) const {
+  const std::vector<WallContact>& block = last_[body / block_size_];
+  const WallContact key{{}, static_cast<std::uint32_t>(body), static_cast<std::uint32_t>(wall)};
+  const auto it = std::lower_bound(block.begin(), block.end(), key, before);
+  return it != block.end() && it->body == body && it->wall == wall ? it->s : Vec3{};
+}
+
+std::size_t WallContactList::size() const {
+  std::size_t n = 0;
+  for (const auto& block : last_) n += block.size();
+  return n;
+}
+
+void WallContactList::fromPerBody(std::span<const std::vector<Vec3>> plane_histories,
+                                  std::span<const Vec3> cylinder_history, std::span<const std::uint16_t> touch_bits,
+                                  std::uint16_t cylinder_bit) {
+  const auto planes = static_cast<std::uint32_t>(plane_histories.size());
+  std::vector<WallContact> all;
+  for (std::uint32_t i = 0; i < touch_bits.size(); ++i) {
+    for (std::uint32_t w = 0; w < planes; ++w)
+      if (touch_bits[i] & (1u << w)) all.push_back({plane_histories[w][i], i, w});
+    if (touch_bits[i] & cylinder_bit) all.push_back({cylinder_history[i], i, planes});
+  }
+  distribute(std::move(all));
+}
+
+void WallContactList::toPerBody(std::vector<std::vector<Vec3>>& plane_histories, std::vector<Vec3>& cylinder_history,
+                                std::vector<std::uint16_t>& touch_bits, std::uint16_t cylinder_bit) const {
+  const std::size_t planes = plane_histories.size();
+  for (auto& h : plane_histories) h.assign(bodies_, Vec3{});
+  cylinder_history.assign(bodies_, Vec3{});
+  touch_bits.assign(bodies_, 0);
+  for (const auto& block : last_)
+    for (const WallContact& c : block) {
+      if (c.wall < planes) {
+        plane_histories[c.wall][c.body] = c.s;
+        touch_bits[c.body] |= static_cast<std::uint16_t>(1u << c.wall);
+      } else {
+        cylinder_history[c.body] = c.s;
+        touch_bits[c.body] |= cylinder_bit;
+      }
+    }
+}
+
+void WallContactList::reorder(std::span<const std::uint32_t> order) {
+  std::vector<std::uint32_t> new_index(order.size());
+  for (std::uint32_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
+  std::vector<WallContact> all;
+  all.reserve(size());
+  for (const auto& block : last_)
+    for (WallContact c : block) {
+      c.body = new_index[c.body];
+      all.push_back(c);
+    }
+  std::sort(all.begin(), all.end(), before);
+  distribute(std::move(all));
+}
+
+void WallContactList::distribute(std::vector<WallContact> all) {
+  for (auto& block : last_) block.clear();
+  for (const WallContact& c : all) last_[c.body / block_size_].push_back(c);
+}
+
+}  // namespace triax::detail
