@@ -217,7 +217,7 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
     for (std::size_t k = 0; k < slab_left_.size(); ++k)
       if (slab_left_[k]) std::fill(row_left.begin() + list_.slabBegin(k), row_left.begin() + list_.slabEnd(k), 1);
   }
-  syncBodies();
+  syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
   std::vector<std::uint32_t> order;  // new body k was old body order[k]; empty: the same order
   if (!list_.refresh(bodies_, threads_)) order = rebuildNeighbors();
   if (!slabs_left) return;

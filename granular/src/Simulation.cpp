@@ -323,6 +323,11 @@ void Simulation::syncBodies() const {
   bodies_behind_ = false;
 }
 
+void Simulation::syncPositions() {
+  if (!bodies_behind_) return;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) bodies_.position[i] = {kin_[i].x, kin_[i].y, kin_[i].z};
+}
+
 const BodyStore& Simulation::bodies() const {
   syncBodies();
   return bodies_;

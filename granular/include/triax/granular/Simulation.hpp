@@ -184,6 +184,7 @@ class Simulation {
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
   void packRecords();        // kin_, spin_ and orientation_ from bodies_
   void syncBodies() const;   // bodies_ from kin_, spin_ and orientation_, where they are behind
+  void syncPositions();      // bodies_'s positions alone from kin_
   void sortNodesByBody();
   void gatherNodes(std::size_t begin, std::size_t end);
 
