@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "Commands.hpp"
+#include "ContactLoopBench.hpp"
 #include "triax/coupling/PlatenCoupler.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/PackingFile.hpp"
@@ -117,6 +118,7 @@ Runner addBenchCommand(CLI::App& app) {
     std::int64_t steps = 10000;
     std::vector<int> threads;
     std::string kernel = "auto";
+    bool contact_loop = false;
   };
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
@@ -126,11 +128,19 @@ Runner addBenchCommand(CLI::App& app) {
                                  "Instead: a prepared sample folder; times a test step with and without the membrane");
   packing_option->excludes(sample_option);
   sample_option->excludes(packing_option);
-  cmd->add_option("--steps", o->steps, "Time steps to run (default 10000)");
+  auto* steps_option = cmd->add_option("--steps", o->steps, "Time steps to run (default 10000)");
+  cmd->add_flag("--contact-loop", o->contact_loop,
+                "Instead: the contact loop alone over the packing's list, portable and AVX-512 alternating, "
+                "one thread; --steps passes each (default 300)");
   cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
   cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
-  return [o]() {
+  return [o, steps_option]() {
     if (o->steps < 1) throw InputError("--steps must be at least 1");
+    if (o->contact_loop) {
+      if (!o->sample.empty() || o->packing.empty()) throw InputError("--contact-loop needs --packing FILE");
+      runContactLoop(readPacking(o->packing), steps_option->count() > 0 ? o->steps : 300);
+      return 0;
+    }
     std::vector<int> threads = o->threads;
     if (threads.empty()) threads = {1, omp_get_num_procs()};
     threads.erase(std::unique(threads.begin(), threads.end()), threads.end());

@@ -28,6 +28,7 @@ add_executable(triax
   PlotCommand.cpp
   SimCommand.cpp
   BenchCommand.cpp
+  ContactLoopBench.cpp
   PrepareCommand.cpp
   Progress.cpp
 )

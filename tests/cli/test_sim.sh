@@ -21,6 +21,16 @@ check "triax sim --help lists its options" bash -c "grep -qF -- '--particles' si
 run bench-help.log bench --help
 expect_ok "triax bench --help exits 0" bench-help.log
 check "triax bench --help prints usage" grep -q 'Usage' bench-help.log
+# The contact loop alone (a timing tool): both loops run and agree (their timings are not checked).
+run loop.log bench --packing "$data/packing-27000.txt" --contact-loop --steps 2
+expect_ok "triax bench --contact-loop runs" loop.log
+check "triax bench --contact-loop times the portable loop" grep -q 'portable: best' loop.log
+if grep -q 'AVX-512 : best' loop.log; then
+  check "the two contact loops' forces agree to 1e-12" \
+    awk '/differ by/ { found = 1; bad = ($(NF-3) + 0 > 1e-12) } END { exit (!found || bad) }' loop.log
+fi
+run loop-bad.log bench --contact-loop
+expect_error "triax bench --contact-loop without a packing is refused" loop-bad.log none '--contact-loop needs --packing'
 run none.log
 if [[ $rc -ne 0 && $rc -lt 128 ]]; then pass "triax without a command fails"; else fail "triax without a command: exit status $rc" none.log; fi
 
