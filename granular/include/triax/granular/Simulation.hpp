@@ -192,7 +192,7 @@ class Simulation {
   // Positions, velocities, spins and orientations live in kin_, spin_ and orientation_ during a
   // run; bodies_ gets them when looked at (bodies(), syncBodies()).
   mutable BodyStore bodies_;
-  mutable bool bodies_behind_ = false;  // kin_ and spin_ are newer than bodies_
+  mutable bool bodies_behind_ = false;  // kin_, spin_ and orientation_ are newer than bodies_
   int threads_ = 1;
   double time_ = 0.0;
   std::int64_t step_ = 0;

@@ -1,10 +1,11 @@
 #pragma once
 // The sweep of the body pass over a range of bodies: per body, the damping mobility from the
 // contact count of the pass that is ending, one step of Integrator.hpp, the displacement since
-// the contact list was last made, a cleared wrench and the walls it may touch. The body's position, radius,
-// velocity and spin are read from and written to the packed records of the contact loop (during
-// a run they are the only current copy; Simulation brings the BodyStore's up to date on demand),
-// its orientation from one array per component (OrientationArrays, likewise). Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
+// the contact list was last made, a cleared wrench and the walls it may touch. The body's
+// position, radius, velocity and spin are read from and written to the packed records of the
+// contact loop (during a run they are the only current copy; Simulation brings the BodyStore's
+// up to date on demand), its orientation to one array per component (OrientationArrays,
+// likewise). Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
 // time, which does the same operations in the same order without fused multiply-adds, so the two
 // give bitwise identical results. Internal to the granular library.
 #include <cstddef>
