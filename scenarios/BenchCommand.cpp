@@ -132,12 +132,16 @@ Runner addBenchCommand(CLI::App& app) {
   cmd->add_flag("--contact-loop", o->contact_loop,
                 "Instead: the contact loop alone over the packing's list, portable and AVX-512 alternating, "
                 "one thread; --steps passes each (default 300)");
-  cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
-  cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
-  return [o, steps_option]() {
+  auto* threads_option =
+      cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
+  auto* kernel_option =
+      cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
+  return [o, steps_option, threads_option, kernel_option]() {
     if (o->steps < 1) throw InputError("--steps must be at least 1");
     if (o->contact_loop) {
       if (!o->sample.empty() || o->packing.empty()) throw InputError("--contact-loop needs --packing FILE");
+      if (threads_option->count() > 0 || kernel_option->count() > 0)
+        throw InputError("--contact-loop runs both loops on one thread: it takes no --threads or --kernel");
       runContactLoop(readPacking(o->packing), steps_option->count() > 0 ? o->steps : 300);
       return 0;
     }

@@ -31,6 +31,8 @@ if grep -q 'AVX-512 : best' loop.log; then
 fi
 run loop-bad.log bench --contact-loop
 expect_error "triax bench --contact-loop without a packing is refused" loop-bad.log none '--contact-loop needs --packing'
+run loop-threads.log bench --packing "$data/packing-27000.txt" --contact-loop --threads 2
+expect_error "triax bench --contact-loop refuses --threads" loop-threads.log none 'takes no --threads or --kernel'
 run none.log
 if [[ $rc -ne 0 && $rc -lt 128 ]]; then pass "triax without a command fails"; else fail "triax without a command: exit status $rc" none.log; fi
 
