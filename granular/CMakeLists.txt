@@ -13,6 +13,8 @@ add_library(triax_granular
   src/IntegrationAvx512.cpp
   src/WallLawPortable.cpp
   src/WallLawAvx512.cpp
+  src/WallCollectPortable.cpp
+  src/WallCollectAvx512.cpp
   src/WallContactList.cpp
   src/Config.cpp
   src/ConfigTable.cpp
@@ -26,13 +28,15 @@ target_link_libraries(triax_granular
   PRIVATE triax_warnings)
 
 # Only the *Avx512 files are built for AVX-512; they run only where the CPU reports it (runtime
-# check). The two integration sweeps must do identical arithmetic: no contraction into FMAs.
+# check). The two integration sweeps, and the two wall collections, must do identical arithmetic:
+# no contraction into FMAs.
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mavx512f -mavx512dq -mavx512vl -mfma" TRIAX_COMPILER_HAS_AVX512)
 if(TRIAX_COMPILER_HAS_AVX512)
   set_source_files_properties(src/PairKernelAvx512.cpp src/WallLawAvx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
-  set_source_files_properties(src/IntegrationAvx512.cpp PROPERTIES
+  set_source_files_properties(src/IntegrationAvx512.cpp src/WallCollectAvx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off")
 endif()
-set_source_files_properties(src/IntegrationPortable.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/IntegrationPortable.cpp src/WallCollectPortable.cpp PROPERTIES
+                            COMPILE_OPTIONS "-ffp-contract=off")

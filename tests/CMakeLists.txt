@@ -16,6 +16,7 @@ endfunction()
 
 triax_test_executable(triax_tests_physics
   granular/test_contact_law.cpp
+  granular/test_wall_collect.cpp
   granular/test_collision.cpp
   granular/test_oblique_impact.cpp
   granular/test_drag.cpp

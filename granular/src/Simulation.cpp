@@ -24,9 +24,7 @@ namespace {
 using detail::Clock;
 using detail::secondsSince;
 
-SphereKinematics kinematics(const detail::KinematicRecord& k, const detail::SpinRecord& s) {
-  return {{k.x, k.y, k.z}, {k.vx, k.vy, k.vz}, {s.wx, s.wy, s.wz}, k.radius};
-}
+using detail::kinematicsOf;
 
 Vec3 positionOf(const detail::KinematicRecord& k) { return {k.x, k.y, k.z}; }
 
@@ -335,76 +333,59 @@ const BodyStore& Simulation::bodies() const {
 
 
 void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load) {
-  const BodyStore& b = bodies_;
-  const std::size_t begin = block * kBlock, end = std::min(b.size(), begin + kBlock);
-  const auto cylinder = static_cast<std::uint32_t>(planes_.size());
-  // The block's contacts of the last step, in body and wall order, read alongside the bodies;
+  const std::size_t begin = block * kBlock, end = std::min(bodies_.size(), begin + kBlock);
+  const detail::WallCollector& collector =
+      kernel_ == PairKernel::Avx512 ? detail::avx512WallCollector() : detail::portableWallCollector();
+  // The bodies the sweep found on some wall (near_); the rest are passed over.
+  std::array<std::uint32_t, kBlock + 8> body, near;
+  const detail::WallCandidates candidates{
+      kin_.data(), spin_.data(), body.data(), near.data(),
+      collector.findCandidates(near_.data(), bodies_.touches_walls.data(), begin, end, body.data(), near.data())};
+  // The block's contacts of the last step, in wall and body order, read alongside the new ones;
   // a contact not found again is dropped, and with it its history.
   const std::vector<detail::WallContact>& last = wall_contacts_.last(block);
   std::vector<detail::WallContact>& next = wall_contacts_.next(block);
   next.clear();
   std::size_t old = 0;
-  auto lastHistory = [&](std::uint32_t i, std::uint32_t w) {
-    while (old < last.size() && (last[old].body < i || (last[old].body == i && last[old].wall < w))) ++old;
-    return old < last.size() && last[old].body == i && last[old].wall == w ? last[old].s : Vec3{};
-  };
   detail::WallContactBatch batch;
-  std::array<PendingWallContact, detail::WallContactBatch::kCapacity> pending;
-  auto collect = [&](std::uint32_t i, std::uint32_t w, const Touch& t, const Vec3& reference, WallLoad& load) {
-    ContactInput in = t.input;
-    in.mobility = mobility_[i];
-    next.push_back({lastHistory(i, w), i, w});
-    pending[batch.add(in, next.back().s)] = {i, t.lever_i, next.size() - 1, &reference, &load};
-    if (batch.full()) applyWallContacts(batch, pending.data(), next, dt_history);
-  };
-  // The sweep marked the walls each body may touch (near_); the law runs only there. Most
-  // bodies are near no wall: passed over four at a time.
-  auto noneOfFour = [&](std::size_t i) {
-    std::uint64_t near4;
-    std::memcpy(&near4, &near_[i], sizeof near4);
-    return near4 == 0;
-  };
-  for (std::size_t i = begin; i < end; ++i) {
-    if (i + 4 <= end && noneOfFour(i)) {
-      i += 3;
-      continue;
+  // One wall at a time, in wall order: a body's wrench gets its walls' forces in wall order and
+  // a wall's load its bodies' in body order, whatever the batches.
+  const auto contactsWith = [&](std::uint32_t w, const auto& collect, const Vec3& reference, WallLoad& load) {
+    for (std::size_t first = 0; first < candidates.count;) {
+      first = collect(first);
+      const std::size_t slot = next.size();
+      for (std::size_t k = 0; k < batch.size; ++k) {
+        const std::uint32_t i = batch.body[k];
+        while (old < last.size() && (last[old].wall < w || (last[old].wall == w && last[old].body < i))) ++old;
+        const Vec3 s = old < last.size() && last[old].wall == w && last[old].body == i ? last[old].s : Vec3{};
+        batch.sx[k] = s.x, batch.sy[k] = s.y, batch.sz[k] = s.z;
+        next.push_back({s, i, w});
+      }
+      applyWallContacts(batch, next.data() + slot, reference, load, dt_history);
     }
-    const std::uint16_t near = b.touches_walls[i] ? near_[i] : 0;
-    if (near == 0) continue;
-    const auto body = static_cast<std::uint32_t>(i);
-    const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
-    for (std::uint32_t w = 0; w < cylinder; ++w) {
-      Touch t;
-      if ((near & (1u << w)) && touchPlane(ki, planes_[w], t)) collect(body, w, t, planes_[w].point, plane_loads[w]);
-    }
-    Touch t;
-    if ((near & kCylinderBit) && touchCylinder(ki, *model_.cylinder, t))
-      collect(body, cylinder, t, model_.cylinder->center, cylinder_load);
-  }
-  applyWallContacts(batch, pending.data(), next, dt_history);
+  };
+  for (std::uint32_t w = 0; w < planes_.size(); ++w)
+    contactsWith(
+        w, [&](std::size_t first) { return collector.collectPlane(candidates, first, planes_[w], 1u << w, batch); },
+        planes_[w].point, plane_loads[w]);
+  if (model_.cylinder)
+    contactsWith(
+        static_cast<std::uint32_t>(planes_.size()),
+        [&](std::size_t first) { return collector.collectCylinder(candidates, first, *model_.cylinder, batch); },
+        model_.cylinder->center, cylinder_load);
   wall_contacts_.commit(block);
 }
 
-// The law over the batch, then each contact's force, torque and count into its body's wrench and
-// its wall's load, in the order they were collected.
-void Simulation::applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending,
-                                   std::vector<detail::WallContact>& contacts, double dt_history) {
-  const auto law = kernel_ == PairKernel::Avx512 ? detail::wallLawAvx512 : detail::wallLawPortable;
-  law(model_.contact, model_.dt, dt_history, batch);
-  for (std::size_t k = 0; k < batch.size; ++k) {
-    const PendingWallContact& c = pending[k];
-    const Vec3 n{batch.nx[k], batch.ny[k], batch.nz[k]}, ft{batch.ftx[k], batch.fty[k], batch.ftz[k]};
-    const Vec3 force = batch.fn[k] * n + ft;
-    Wrench& wrench = bodies_.wrench[c.body];
-    wrench.force += force;
-    wrench.torque -= c.lever * cross(n, ft);
-    wrench.contacts += 1.0;
-    contacts[c.slot].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
-    const Vec3 contact_point = positionOf(kin_[c.body]) - c.lever * n;
-    c.load->force -= force;
-    c.load->torque -= cross(contact_point - *c.reference, force);
-    ++c.load->contacts;
-  }
+// The law over the batch (one wall's contacts), then each contact's force, torque and count into
+// its body's wrench and the wall's load, in the order they were collected; their displacements
+// into `contacts`, one per batch entry.
+void Simulation::applyWallContacts(detail::WallContactBatch& batch, detail::WallContact* contacts,
+                                   const Vec3& reference, WallLoad& load, double dt_history) {
+  const bool vector = kernel_ == PairKernel::Avx512;
+  (vector ? detail::wallLawAvx512 : detail::wallLawPortable)(model_.contact, model_.dt, dt_history, batch);
+  const detail::WallCollector& collector = vector ? detail::avx512WallCollector() : detail::portableWallCollector();
+  collector.applyForces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
+  for (std::size_t k = 0; k < batch.size; ++k) contacts[k].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
   batch.size = 0;
 }
 
@@ -422,7 +403,7 @@ std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs
   for (std::size_t e = 0; e < list_.entryCount(); ++e) {
     const auto i = list_.owners[e], j = list_.partners[e];
     Touch t;
-    if (touchSpheres(kinematics(kin_[i], spin_[i]), kinematics(kin_[j], spin_[j]), t))
+    if (touchSpheres(kinematicsOf(kin_[i], spin_[i]), kinematicsOf(kin_[j], spin_[j]), t))
       pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
   }
   std::sort(pairs.begin(), pairs.end());
@@ -457,12 +438,12 @@ double Simulation::calcElasticEnergy() const {
   for (std::size_t k = 0; k < list_.entryCount(); ++k) {
     Touch t;
     const std::size_t i = list_.owners[k], j = list_.partners[k];
-    if (touchSpheres(kinematics(kin_[i], spin_[i]), kinematics(kin_[j], spin_[j]), t))
+    if (touchSpheres(kinematicsOf(kin_[i], spin_[i]), kinematicsOf(kin_[j], spin_[j]), t))
       e += contactElasticEnergy(law, t.input.overlap, list_.history(k));
   }
   for (std::size_t i = 0; i < b.size(); ++i) {
     if (!b.touches_walls[i]) continue;
-    const SphereKinematics ki = kinematics(kin_[i], spin_[i]);
+    const SphereKinematics ki = kinematicsOf(kin_[i], spin_[i]);
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       Touch t;
       if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, wall_contacts_.history(i, w));

@@ -3,11 +3,13 @@
 #include <algorithm>
 
 namespace triax::detail {
-namespace {
 
-bool before(const WallContact& a, const WallContact& b) { return a.body != b.body ? a.body < b.body : a.wall < b.wall; }
-
-}  // namespace
+// The order of the lists: by block, then wall, then body.
+bool WallContactList::before(const WallContact& a, const WallContact& b) const {
+  const std::size_t block_a = a.body / block_size_, block_b = b.body / block_size_;
+  if (block_a != block_b) return block_a < block_b;
+  return a.wall != b.wall ? a.wall < b.wall : a.body < b.body;
+}
 
 void WallContactList::reset(std::size_t bodies, std::size_t block_size) {
   bodies_ = bodies;
@@ -20,7 +22,8 @@ void WallContactList::reset(std::size_t bodies, std::size_t block_size) {
 Vec3 WallContactList::history(std::size_t body, std::size_t wall) const {
   const std::vector<WallContact>& block = last_[body / block_size_];
   const WallContact key{{}, static_cast<std::uint32_t>(body), static_cast<std::uint32_t>(wall)};
-  const auto it = std::lower_bound(block.begin(), block.end(), key, before);
+  const auto it = std::lower_bound(block.begin(), block.end(), key,
+                                   [this](const WallContact& a, const WallContact& b) { return before(a, b); });
   return it != block.end() && it->body == body && it->wall == wall ? it->s : Vec3{};
 }
 
@@ -40,7 +43,7 @@ void WallContactList::fromPerBody(std::span<const std::vector<Vec3>> plane_histo
       if (touch_bits[i] & (1u << w)) all.push_back({plane_histories[w][i], i, w});
     if (touch_bits[i] & cylinder_bit) all.push_back({cylinder_history[i], i, planes});
   }
-  distribute(std::move(all));
+  sortAndDistribute(std::move(all));
 }
 
 void WallContactList::toPerBody(std::vector<std::vector<Vec3>>& plane_histories, std::vector<Vec3>& cylinder_history,
@@ -71,11 +74,11 @@ void WallContactList::reorder(std::span<const std::uint32_t> order) {
       c.body = new_index[c.body];
       all.push_back(c);
     }
-  std::sort(all.begin(), all.end(), before);
-  distribute(std::move(all));
+  sortAndDistribute(std::move(all));
 }
 
-void WallContactList::distribute(std::vector<WallContact> all) {
+void WallContactList::sortAndDistribute(std::vector<WallContact> all) {
+  std::sort(all.begin(), all.end(), [this](const WallContact& a, const WallContact& b) { return before(a, b); });
   for (auto& block : last_) block.clear();
   for (const WallContact& c : all) last_[c.body / block_size_].push_back(c);
 }

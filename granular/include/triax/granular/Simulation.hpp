@@ -162,16 +162,8 @@ class Simulation {
   void allocate();
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
-  // A grain-wall contact whose law is pending in a detail::WallContactBatch.
-  struct PendingWallContact {
-    std::size_t body;
-    double lever;           // from the centre to the contact point [m]
-    std::size_t slot;       // its entry in the block's new wall contacts
-    const Vec3* reference;  // the wall's torque reference point
-    WallLoad* load;         // the wall's load in this block
-  };
-  void applyWallContacts(detail::WallContactBatch& batch, const PendingWallContact* pending,
-                         std::vector<detail::WallContact>& contacts, double dt_history);
+  void applyWallContacts(detail::WallContactBatch& batch, detail::WallContact* contacts, const Vec3& reference,
+                         WallLoad& load, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);

@@ -1,7 +1,8 @@
 #pragma once
 // The grain-wall contacts of the last step with their tangential displacements, kept block by
-// block of bodies (the body pass's blocks), each block's in body order and then wall order.
-// The wall pass of a block reads its old contacts front to back while it appends the new ones:
+// block of bodies (the body pass's blocks), each block's in wall order and then body order (the
+// wall pass's order, WallContacts.hpp). The wall pass of a block reads its old contacts front to
+// back while it appends the new ones:
 // one compact, sequential stream instead of a cache line per contact in per-body arrays (those
 // lines missed the cache at almost every wall contact). Internal to the granular library.
 #include <cstddef>
@@ -45,7 +46,8 @@ class WallContactList {
   void reorder(std::span<const std::uint32_t> order);
 
  private:
-  void distribute(std::vector<WallContact> all);  // all sorted by body then wall, into the blocks
+  bool before(const WallContact& a, const WallContact& b) const;  // by block, then wall, then body
+  void sortAndDistribute(std::vector<WallContact> all);           // into the blocks, each in order
 
   std::size_t bodies_ = 0, block_size_ = 1;
   std::vector<std::vector<WallContact>> last_, next_;
