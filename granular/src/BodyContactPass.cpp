@@ -1,14 +1,15 @@
 // The body pass and the grain-grain contact loop of a step, fused (Simulation.hpp, steps 2-4).
 //
-// Each thread takes a run of slabs (threadSlabs, boundaries on even slabs) and the blocks of
-// their bodies. It integrates its blocks in order and runs a slab's contacts as soon as the
-// bodies they reach (the slab and the next one) are integrated, while their records are still in
-// its core's cache. Sums keep the order of the unfused step: a body's wrench gets its wall
-// contacts (in the sweep of its block), then the contacts of even slabs, then those of odd
-// slabs. So an odd slab's contacts wait for those of the even slab above it, and a thread's last
-// (odd) slab waits for the next thread to have integrated its first slabs and run the first even
-// one, which that thread does first (a flag, not a barrier). Which thread takes which slab or
-// block changes no sum: the split between threads is balanced on measured times.
+// The work of a step is the sweeps of the blocks of bodies and the contacts of the slabs, taken
+// by pairs of slabs (2u, 2u+1). Threads work in teams of two on a run of pairs (one team for two
+// threads; a third thread is a team of its own): one thread claims pairs from the bottom up, the
+// other from the top down, until they meet, so a thread slowed down (by another tenant of the
+// host, say) leaves more of the step to the other. For each pair it claims, a thread sweeps the
+// blocks holding the pair's bodies (or waits for the thread that claimed such a block) and runs
+// the pair's contacts while the records are in its core's cache. Sums keep one order: a body's
+// wrench gets its wall contacts (in the sweep of its block), then the contacts of even slabs,
+// then those of odd slabs. So an odd slab's contacts wait for those of the even slabs on either
+// side (flags, not barriers). Which thread takes which pair or block changes no sum.
 //
 // A slab's contacts run on the contact list as it stands when every body they reach has moved
 // less than contact_skin/2 since it was made (then the list holds every touching pair there).
@@ -57,12 +58,15 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   block_moved2_.assign(blocks, 0.0);
   near_.resize(n);
   const std::size_t slabs = list_.slabCount();
+  const std::size_t pairs = (slabs + 1) / 2;  // pair u: slabs 2u and 2u + 1
   slab_left_.assign(slabs, 0);
   const std::size_t threads_wanted = static_cast<std::size_t>(threads_);
-  if (extra_blocks_.size() < threads_wanted + 1) extra_blocks_.resize(threads_wanted + 1, 0);
   std::vector<double> busy(threads_wanted, 0.0), sweeping(threads_wanted, 0.0);
-  std::vector<std::size_t> extra_cap(threads_wanted, 0);  // per thread: most blocks it can take below its slabs
-  std::size_t team = 1;
+  // Per step: blocks free (0), being swept (1) or swept (2); pairs claimed; even slabs' contacts done.
+  std::vector<std::atomic<std::uint8_t>> block_state(blocks), pair_claimed(pairs), even_done(slabs);
+  for (auto& f : block_state) f.store(0, std::memory_order_relaxed);
+  for (auto& f : pair_claimed) f.store(0, std::memory_order_relaxed);
+  for (auto& f : even_done) f.store(0, std::memory_order_relaxed);
 
   const detail::SweepContext sweep_context{integrate,
                                            model_.dt,
@@ -80,9 +84,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   const auto pair_kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
   const double half_skin = 0.5 * list_.contactSkin(), limit2 = half_skin * half_skin;
   const auto bodyStart = [&](std::size_t s) -> std::size_t { return s < slabs ? list_.slabBegin(s) : n; };
-  const auto blockOf = [&](std::size_t body) { return body >= n ? blocks : body / kBlock; };
 
-  std::vector<std::atomic<int>> ready(threads_wanted);  // thread t has run its first slab's contacts
   double moved2 = 0.0;
   std::int64_t bad = -1;
   int left = 0;
@@ -90,77 +92,77 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   {
     const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::vector<std::size_t> first = threadSlabs(threads);
-    // Blocks: those whose last body lies in the thread's slabs, and extra_blocks_[t] below them.
-    std::vector<std::size_t> first_block(threads + 1, blocks);
-    first_block[0] = 0;
-    for (std::size_t u = 1; u < threads; ++u) {
-      const std::size_t own = blockOf(bodyStart(first[u]));
-      first_block[u] = own - std::min(extra_blocks_[u], own - first_block[u - 1]);
-      if (u == t) extra_cap[t] = own - first_block[u - 1];
-    }
-    if (t == 0) team = threads;
-    const std::size_t a = first[t], e = first[t + 1], last_block = first_block[t + 1];
-    std::size_t swept = first_block[t];
+    const std::vector<std::size_t> first_pair = teamPairs(threads);
+    const std::size_t team_begin = first_pair[t / 2], team_end = first_pair[t / 2 + 1];
+    const bool from_top = t % 2 == 1;
     const auto t_start = Clock::now();
     double waited = 0.0;
-
-    bool next_ready = t + 1 == threads;
-    const auto awaitNext = [&] {
-      if (next_ready) return;
+    const auto waitFor = [&](const std::atomic<std::uint8_t>& flag, std::uint8_t value) {
+      if (flag.load(std::memory_order_acquire) == value) return;
       const auto w0 = Clock::now();
-      for (int spins = 0; !(next_ready = ready[t + 1].load(std::memory_order_acquire) != 0); ++spins) pauseBriefly(spins);
+      for (int spins = 0; flag.load(std::memory_order_acquire) != value; ++spins) pauseBriefly(spins);
       waited += secondsSince(w0);
     };
-    // Integrates own blocks until the bodies below body_end are done (by this thread or the next).
-    const auto sweepThrough = [&](std::size_t body_end) {
+    // Block blk swept, by this thread if no other has claimed it.
+    const auto sweep = [&](std::size_t blk) {
+      std::uint8_t expected = 0;
+      if (!block_state[blk].compare_exchange_strong(expected, 1, std::memory_order_acq_rel))
+        return waitFor(block_state[blk], 2);
       const auto s0 = Clock::now();
-      bool any = false;
-      for (; swept < last_block && swept * kBlock < body_end; ++swept, any = true) {
-        const detail::IntegrationSweep done = sweepBlock(swept, sweep_context, dt_history);
-        block_moved2_[swept] = done.moved2;
-        moved2 = std::max(moved2, done.moved2);
-        if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
-      }
-      if (any) sweeping[t] += secondsSince(s0);
-      if (std::min(n, swept * kBlock) < body_end) awaitNext();
+      const detail::IntegrationSweep done = sweepBlock(blk, sweep_context, dt_history);
+      block_moved2_[blk] = done.moved2;
+      moved2 = std::max(moved2, done.moved2);
+      if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
+      sweeping[t] += secondsSince(s0);
+      block_state[blk].store(2, std::memory_order_release);
+    };
+    // The blocks holding bodies [begin, end) swept, upwards or downwards.
+    const auto sweepBodies = [&](std::size_t begin, std::size_t end, bool downwards) {
+      if (begin >= end) return;
+      const std::size_t lo = begin / kBlock, hi = (end - 1) / kBlock;
+      for (std::size_t k = 0; k <= hi - lo; ++k) sweep(downwards ? hi - k : lo + k);
     };
     // Slab k's contacts, if the list holds every touching pair among the bodies they reach.
     const auto contactsOf = [&](std::size_t k) {
       const std::size_t reach_end = bodyStart(std::min(k + 2, slabs));
       double reach_moved2 = 0.0;
-      for (std::size_t blk = blockOf(bodyStart(k)); blk < blocks && blk * kBlock < reach_end; ++blk)
+      for (std::size_t blk = bodyStart(k) / kBlock; blk < blocks && blk * kBlock < reach_end; ++blk)
         reach_moved2 = std::max(reach_moved2, block_moved2_[blk]);
       if (reach_moved2 > limit2) {
         slab_left_[k] = 1;
         left = 1;
-        return;
+      } else {
+        pair_kernel(pair_context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(),
+                                   list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
+                                   list_.slabEntryEnd(k)});
       }
-      pair_kernel(pair_context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(),
-                                 list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
-                                 list_.slabEntryEnd(k)});
+      if (k % 2 == 0) even_done[k].store(1, std::memory_order_release);
     };
-    const auto signal = [&] {
-      if (t > 0) ready[t].store(1, std::memory_order_release);
+    // Odd slab k's contacts, once the even slab above it is done (the one below is).
+    const auto oddContactsOf = [&](std::size_t k) {
+      if (k >= slabs) return;
+      if (k + 1 < slabs) waitFor(even_done[k + 1], 1);
+      contactsOf(k);
     };
+    const auto claim = [&](std::size_t u) { return pair_claimed[u].exchange(1, std::memory_order_acq_rel) == 0; };
 
-    if (a == e) {  // no slabs: pass the next thread's flag on
-      sweepThrough(bodyStart(e));
-      awaitNext();
-      signal();
-    }
-    for (std::size_t k = a; k < e; ++k) {
-      sweepThrough(bodyStart(std::min(k + 2, slabs)));
-      if (k % 2 == 0) {
-        contactsOf(k);
-        if (k == a) signal();
-        if (k > a) contactsOf(k - 1);  // after the even slab above it
-      } else if (k + 1 == e) {
-        awaitNext();  // the next thread's first (even) slab is done
-        contactsOf(k);
+    if (!from_top) {
+      std::size_t u = team_begin;
+      for (; u < team_end && claim(u); ++u) {
+        sweepBodies(bodyStart(2 * u), bodyStart(2 * u + 2), false);
+        contactsOf(2 * u);
+        if (u > team_begin) contactsOf(2 * u - 1);  // the odd slab below, after both its even neighbours
+      }
+      if (u > team_begin) oddContactsOf(2 * u - 1);  // the last pair's odd slab, after the even slab above
+    } else {
+      for (std::size_t u = team_end; u-- > team_begin && claim(u);) {
+        sweepBodies(bodyStart(2 * u), bodyStart(2 * u + 2), true);
+        contactsOf(2 * u);
+        oddContactsOf(2 * u + 1);  // the even slab above it is this thread's or the next team's
       }
     }
-    sweepThrough(bodyStart(e));
+    // Blocks beyond the slabs, if any.
+    sweepBodies(bodyStart(slabs), n, false);
     busy[t] = secondsSince(t_start) - waited;
   }
   if (integrate) bodies_behind_ = true;
@@ -175,9 +177,6 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     cylinder_load_ += loads[per_block - 1];
   }
   plane_loads_ = plane_contact_loads_;  // the membrane's carried nodes add theirs
-  busy.resize(team);
-  extra_cap.resize(team);
-  balanceThreads(busy, extra_cap);
   // The pass's time, split between the body pass and the contacts as the threads spent it.
   const double pass = secondsSince(t0);
   const double total_busy = std::accumulate(busy.begin(), busy.end(), 0.0);
@@ -246,34 +245,20 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
   for (std::size_t m = 0; m < entries.size(); ++m) list_.setHistory(entries[m], {sx[m], sy[m], sz[m]});
 }
 
-// Moves a block of the body pass at a time to the thread that finished earlier, at each
-// boundary (the upper thread takes extra blocks below its slabs). Results do not depend on it.
-void Simulation::balanceThreads(const std::vector<double>& busy, const std::vector<std::size_t>& extra_cap) {
-  constexpr double kMargin = 2e-6;  // [s] about the time of a block's sweep: no dithering below it
-  for (std::size_t t = 1; t < busy.size(); ++t) {
-    std::size_t& extra = extra_blocks_[t];
-    extra = std::min(extra, extra_cap[t]);
-    if (busy[t - 1] > busy[t] + kMargin && extra < extra_cap[t]) ++extra;
-    else if (busy[t] > busy[t - 1] + kMargin && extra > 0) --extra;
-  }
-}
-
-// Of `threads` threads, thread t takes slabs [S_t, S_t+1): a run holding about its share of the
-// list's entries (slabs differ by tens of percent: the sample's ends are thinner), its first slab
-// even (the contact order needs it), rounded up so the upper thread has the smaller share and
-// balanceThreads evens it out with blocks of the body pass.
-std::vector<std::size_t> Simulation::threadSlabs(std::size_t threads) const {
-  const std::size_t slabs = list_.slabCount();
+// Of `threads` threads in teams of two, team m takes pairs of slabs [P_m, P_m+1): a run holding
+// about its share of the list's entries (slabs differ by tens of percent: the sample's ends are
+// thinner), a share in proportion to its threads.
+std::vector<std::size_t> Simulation::teamPairs(std::size_t threads) const {
+  const std::size_t slabs = list_.slabCount(), pairs = (slabs + 1) / 2, teams = (threads + 1) / 2;
   const std::size_t entries = list_.entryCount();
-  std::vector<std::size_t> first(threads + 1, slabs);
+  std::vector<std::size_t> first(teams + 1, pairs);
   first[0] = 0;
-  std::size_t t = 1;
-  for (std::size_t k = 0; k < slabs; ++k) {
-    // A slab goes to the thread whose share holds its middle entry.
-    const std::size_t middle = (list_.slabEntryBegin(k) + list_.slabEntryEnd(k)) / 2;
-    while (t < threads && middle >= entries * t / threads) first[t++] = k;
+  std::size_t m = 1;
+  for (std::size_t u = 0; u < pairs; ++u) {
+    // A pair goes to the team whose share holds its middle entry.
+    const std::size_t middle = (list_.slabEntryBegin(2 * u) + list_.slabEntryEnd(std::min(2 * u + 1, slabs - 1))) / 2;
+    while (m < teams && middle * threads >= entries * std::min(threads, 2 * m)) first[m++] = u;
   }
-  for (std::size_t u = 1; u < threads; ++u) first[u] = std::min(slabs, (first[u] + 1) & ~std::size_t{1});
   return first;
 }
 

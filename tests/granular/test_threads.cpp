@@ -16,7 +16,7 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
 
 }  // namespace
 
-TEST_CASE("1, 2 and 3 threads give bitwise identical states after 1000 steps", "[threads]") {
+TEST_CASE("1, 2, 3 and 4 threads give bitwise identical states after 1000 steps", "[threads]") {
   const PairKernel kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(3.8e-3, 0.01);  // about 2000 grains, dense, confined
@@ -28,7 +28,7 @@ TEST_CASE("1, 2 and 3 threads give bitwise identical states after 1000 steps", "
   };
   const Simulation one = run(1);
   CHECK(one.neighborList().slabCount() > 2);
-  for (int threads : {2, 3}) {
+  for (int threads : {2, 3, 4}) {  // one team of two, a team and a thread alone, two teams
     const Simulation many = run(threads);
     const BodyStore& a = one.bodies();
     const BodyStore& b = many.bodies();

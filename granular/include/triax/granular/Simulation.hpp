@@ -19,12 +19,12 @@
 // tangential displacement by v_t dt. The constructor computes the first forces, with no
 // tangential increment.
 //
-// Threads: each takes a run of the neighbour list's slabs and the blocks of kBlock bodies
-// holding them. Wall loads are summed per block, then in block order; a body's wrench gets its
-// wall contacts, then those of even slabs, then those of odd slabs (a pair only reaches into
-// the next slab), then the membrane's forces. Every sum is taken in an order fixed by the state
-// alone: results are bitwise identical for any thread count (which thread takes a slab or a
-// block changes nothing).
+// Threads: they claim pairs of the neighbour list's slabs, two threads from either end of a run
+// (BodyContactPass.cpp), and integrate the blocks of kBlock bodies holding them. Wall loads are
+// summed per block, then in block order; a body's wrench gets its wall contacts, then those of
+// even slabs, then those of odd slabs (a pair only reaches into the next slab), then the
+// membrane's forces. Every sum is taken in an order fixed by the state alone: results are
+// bitwise identical for any thread count (which thread takes a slab or a block changes nothing).
 #include <cstdint>
 #include <functional>
 #include <utility>
@@ -168,8 +168,7 @@ class Simulation {
   void bodyContactPass(bool integrate, double dt_history);
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_left, double dt_history);
-  void balanceThreads(const std::vector<double>& busy, const std::vector<std::size_t>& extra_cap);
-  std::vector<std::size_t> threadSlabs(std::size_t threads) const;
+  std::vector<std::size_t> teamPairs(std::size_t threads) const;
   void addMembraneForces(const std::function<void()>* between);
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
@@ -203,7 +202,6 @@ class Simulation {
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   std::vector<std::uint8_t> slab_left_;  // per slab: its contacts wait for the remade list
-  std::vector<std::size_t> extra_blocks_;  // per thread: blocks it sweeps below its slabs
   std::vector<WallLoad> plane_loads_;
   std::vector<WallLoad> plane_contact_loads_;
   WallLoad cylinder_load_;
