@@ -75,7 +75,6 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                                            {planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr},
                                            model_.tangential_damping,
                                            near_.data(),
-                                           mobility_.data(),
                                            kin_.data(),
                                            spin_.data(),
                                            &orientation_};

@@ -59,14 +59,16 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
   const bool by_count = ctx.scheme == TangentialDamping::ImplicitNetwork;
   const __m512d vdt = _mm512_set1_pd(dt), h = _mm512_set1_pd(0.5 * dt);
   const __m512d gx = _mm512_set1_pd(gravity.x), gy = _mm512_set1_pd(gravity.y), gz = _mm512_set1_pd(gravity.z);
+  const bool weightless = gravity == Vec3{};  // advanceMotion: no mass term, no mass stream
   const __m512d three_halves = _mm512_set1_pd(1.5), half = _mm512_set1_pd(0.5), huge = _mm512_set1_pd(1e300);
   __m512d moved2 = _mm512_setzero_pd();
   std::size_t i = begin;
   for (; i + 8 <= end; i += 8) {
     const Quad f = loadFields4(&b.wrench[0].force.x, 8, 0, i);  // fx, fy, fz, tx
     const Quad t = loadFields4(&b.wrench[0].force.x, 8, 4, i);  // ty, tz, contacts, -
-    const __m512d m = _mm512_loadu_pd(&b.mass[i]);
-    const __m512d inv_m = _mm512_loadu_pd(&b.inv_mass[i]), inv_i = _mm512_loadu_pd(&b.inv_inertia[i]);
+    const __m512d inv_m = _mm512_loadu_pd(&b.inv_mass[i]);
+    const Quad spin = loadFields4(&ctx.spin[0].wx, 4, 0, i);  // wx, wy, wz, inverse inertia
+    const __m512d inv_i = spin.d;
     // The bodies' position, radius and velocity from their kinematic records, spin from the spin records.
     __m512d kin[8];
     for (int l = 0; l < 8; ++l) kin[l] = _mm512_load_pd(&ctx.kin[i + static_cast<std::size_t>(l)].x);
@@ -80,13 +82,18 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
       mobility = _mm512_add_pd(inv_m, _mm512_mul_pd(_mm512_mul_pd(radius, radius), inv_i));
       if (by_count) mobility = _mm512_mul_pd(mobility, _mm512_max_pd(t.c, _mm512_set1_pd(1.0)));
     }
-    _mm512_storeu_pd(&ctx.mobility[i], mobility);
     for (int l = 0; l < 8; ++l) _mm512_store_pd(&b.wrench[i + static_cast<std::size_t>(l)].force.x, _mm512_setzero_pd());
     V3 v{kin[4], kin[5], kin[6]};
-    v.x = _mm512_add_pd(v.x, _mm512_mul_pd(am, _mm512_add_pd(f.a, _mm512_mul_pd(gx, m))));
-    v.y = _mm512_add_pd(v.y, _mm512_mul_pd(am, _mm512_add_pd(f.b, _mm512_mul_pd(gy, m))));
-    v.z = _mm512_add_pd(v.z, _mm512_mul_pd(am, _mm512_add_pd(f.c, _mm512_mul_pd(gz, m))));
-    const Quad spin = loadFields4(&ctx.spin[0].wx, 4, 0, i);
+    if (weightless) {
+      v.x = _mm512_add_pd(v.x, _mm512_mul_pd(am, f.a));
+      v.y = _mm512_add_pd(v.y, _mm512_mul_pd(am, f.b));
+      v.z = _mm512_add_pd(v.z, _mm512_mul_pd(am, f.c));
+    } else {
+      const __m512d m = _mm512_loadu_pd(&b.mass[i]);
+      v.x = _mm512_add_pd(v.x, _mm512_mul_pd(am, _mm512_add_pd(f.a, _mm512_mul_pd(gx, m))));
+      v.y = _mm512_add_pd(v.y, _mm512_mul_pd(am, _mm512_add_pd(f.b, _mm512_mul_pd(gy, m))));
+      v.z = _mm512_add_pd(v.z, _mm512_mul_pd(am, _mm512_add_pd(f.c, _mm512_mul_pd(gz, m))));
+    }
     V3 w{spin.a, spin.b, spin.c};
     w.x = _mm512_add_pd(w.x, _mm512_mul_pd(ai, f.d));
     w.y = _mm512_add_pd(w.y, _mm512_mul_pd(ai, t.a));
@@ -158,7 +165,7 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     __m512d rec[8] = {x.x, x.y, x.z, radius, v.x, v.y, v.z, mobility};
     transpose8x8(rec);
     for (int l = 0; l < 8; ++l) _mm512_store_pd(&ctx.kin[i + static_cast<std::size_t>(l)].x, rec[l]);
-    store4(&ctx.spin[i].wx, {w.x, w.y, w.z, _mm512_setzero_pd()});
+    store4(&ctx.spin[i].wx, {w.x, w.y, w.z, inv_i});
   }
   out.moved2 = _mm512_reduce_max_pd(moved2);
   if (i < end) {

@@ -22,9 +22,8 @@ IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t 
     }
     b.wrench[i] = {};
     c.near[i] = screenWalls(c.walls, x, k.radius);
-    c.mobility[i] = mobility;
     k = {x.x, x.y, x.z, k.radius, v.x, v.y, v.z, mobility};
-    s = {w.x, w.y, w.z, 0.0};
+    s = {w.x, w.y, w.z, s.inv_inertia};
   }
   return out;
 }

@@ -82,7 +82,6 @@ void Simulation::allocate() {
   plane_rotation_.assign(planes_.size(), Quaternion{});
   posed_.assign(planes_.size(), 0);
   wall_contacts_.reset(n, kBlock);
-  mobility_.assign(n, 0.0);
   kin_.resize(n + 1);
   spin_.resize(n + 1);
   orientation_.resize(n);
@@ -283,22 +282,24 @@ std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
   syncBodies();
   std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
   wall_contacts_.reorder(order);
-  applyOrder(mobility_, order);
+  std::vector<double> mobility(order.size());  // this step's, in the new order
+  for (std::size_t k = 0; k < order.size(); ++k) mobility[k] = kin_[order[k]].mobility;
   if (!node_index_.empty()) {
     std::vector<std::size_t> new_index(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
     for (auto& i : node_index_) i = new_index[i];
     sortNodesByBody();
   }
-  packRecords();
+  packRecords(&mobility);
   return order;
 }
 
-void Simulation::packRecords() {
+void Simulation::packRecords(const std::vector<double>* mobility) {
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    detail::packRecords(bodies_, static_cast<std::size_t>(i), mobility_[i], kin_[i], spin_[i]);
+    const double m = mobility ? (*mobility)[i] : kin_[i].mobility;
+    detail::packRecords(bodies_, static_cast<std::size_t>(i), m, kin_[i], spin_[i]);
     orientation_.set(static_cast<std::size_t>(i), bodies_.orientation[i]);
   }
   bodies_behind_ = false;

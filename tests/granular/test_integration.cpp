@@ -100,17 +100,17 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
     return;
   }
   std::mt19937_64 rng(9);
-  for (std::size_t n : {8u, 29u, 1000u}) {
+  // With gravity, and without (then the sweeps leave out the mass term).
+  for (const auto& [n, g] : std::vector<std::pair<std::size_t, Vec3>>{
+           {8, {0.1, -0.2, -9.81}}, {29, {0.1, -0.2, -9.81}}, {1000, {0.1, -0.2, -9.81}}, {29, {}}, {1000, {}}}) {
     BodyStore a = randomBodies(n, rng);
     BodyStore c = a;
     std::vector<Vec3> built = a.position;
     for (auto& p : built) p.x += 1e-5;
-    const Vec3 g{0.1, -0.2, -9.81};
     // Walls that some bodies touch: two planes and a cylinder.
     const std::vector<PlaneWall> planes{{"low", {0, 0, -8e-3}, {0, 0, 1}, {}}, {"side", {5e-3, 0, 0}, {-0.6, 0.8, 0}, {}}};
     const CylinderWall cylinder{{1e-4, 0, 0}, {0, 0.6, 0.8}, 9e-3};
     std::vector<std::uint16_t> near_a(n), near_c(n);
-    std::vector<double> mob_a(n), mob_c(n);
     std::vector<detail::KinematicRecord> kin_a(n), kin_c(n);
     std::vector<detail::SpinRecord> spin_a(n), spin_c(n);
     detail::OrientationArrays orient_a, orient_c;
@@ -124,16 +124,14 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
     }
     BodyStore formula = a;  // integrateBody on the store, for the expected state
     for (std::size_t k = 0; k < n; ++k) integrateBody(formula, k, 1e-6, g);
-    auto context = [&](std::vector<std::uint16_t>& near, std::vector<double>& mob, std::vector<detail::KinematicRecord>& kin,
+    auto context = [&](std::vector<std::uint16_t>& near, std::vector<detail::KinematicRecord>& kin,
                        std::vector<detail::SpinRecord>& spin, detail::OrientationArrays& orient) {
-      return detail::SweepContext{true,       1e-6,        g,          built.data(), {planes.data(), planes.size(), &cylinder},
-                                  TangentialDamping::ImplicitNetwork, near.data(), mob.data(), kin.data(), spin.data(),
-                                  &orient};
+      return detail::SweepContext{true,       1e-6,       g,          built.data(), {planes.data(), planes.size(), &cylinder},
+                                  TangentialDamping::ImplicitNetwork, near.data(), kin.data(), spin.data(), &orient};
     };
-    const auto ra = detail::integratePortable(a, 0, n, context(near_a, mob_a, kin_a, spin_a, orient_a));
-    const auto rc = detail::integrateAvx512(c, 0, n, context(near_c, mob_c, kin_c, spin_c, orient_c));
+    const auto ra = detail::integratePortable(a, 0, n, context(near_a, kin_a, spin_a, orient_a));
+    const auto rc = detail::integrateAvx512(c, 0, n, context(near_c, kin_c, spin_c, orient_c));
     CHECK(near_a == near_c);
-    CHECK(mob_a == mob_c);
     CHECK(std::memcmp(kin_a.data(), kin_c.data(), n * sizeof(detail::KinematicRecord)) == 0);
     CHECK(std::memcmp(spin_a.data(), spin_c.data(), n * sizeof(detail::SpinRecord)) == 0);
     CHECK(std::memcmp(a.wrench.data(), c.wrench.data(), n * sizeof(Wrench)) == 0);
@@ -153,7 +151,10 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
       REQUIRE(Vec3{r.vx, r.vy, r.vz} == formula.velocity[k]);
       REQUIRE(Vec3{spin_a[k].wx, spin_a[k].wy, spin_a[k].wz} == formula.angular_velocity[k]);
       REQUIRE(r.radius == a.radius[k]);
-      REQUIRE(r.mobility == mob_a[k]);
+      // The mobility from this pass's contact count, the inverse inertia kept in the spin record.
+      REQUIRE(r.mobility == dampingMobility(TangentialDamping::ImplicitNetwork, a.inv_mass[k], a.inv_inertia[k],
+                                            a.radius[k], static_cast<double>(k % 9)));
+      REQUIRE(spin_a[k].inv_inertia == a.inv_inertia[k]);
     }
     CHECK(ra.moved2 == rc.moved2);
     CHECK(ra.first_bad == SIZE_MAX);
@@ -164,13 +165,12 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
   bad.wrench[11].force.y = NAN;
   std::vector<Vec3> built = bad.position;
   std::vector<std::uint16_t> near(16);
-  std::vector<double> mob(16);
   std::vector<detail::KinematicRecord> kin(16);
   std::vector<detail::SpinRecord> spin(16);
   detail::OrientationArrays orient;
   orient.resize(16);
   for (std::size_t k = 0; k < 16; ++k) detail::packRecords(bad, k, 0.0, kin[k], spin[k]);
   const detail::SweepContext context{true,        1e-6,       {},         built.data(), {}, TangentialDamping::ImplicitNetwork,
-                                     near.data(), mob.data(), kin.data(), spin.data(), &orient};
+                                     near.data(), kin.data(), spin.data(), &orient};
   CHECK(detail::integrateAvx512(bad, 0, 16, context).first_bad == 11);
 }

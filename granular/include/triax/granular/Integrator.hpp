@@ -16,7 +16,8 @@ namespace triax {
 inline void advanceMotion(const BodyStore& b, std::size_t i, double dt, const Vec3& gravity, Vec3& x, Vec3& v,
                           Vec3& w) {
   const Wrench& f = b.wrench[i];
-  v += (dt * b.inv_mass[i]) * (f.force + b.mass[i] * gravity);
+  // Without gravity the mass is not read (the vector sweep skips its stream; the same bits).
+  v += (dt * b.inv_mass[i]) * (gravity == Vec3{} ? f.force : f.force + b.mass[i] * gravity);
   w += (dt * b.inv_inertia[i]) * f.torque;
   x += dt * v;
 }

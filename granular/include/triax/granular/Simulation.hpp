@@ -173,7 +173,9 @@ class Simulation {
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
-  void packRecords();        // kin_, spin_ and orientation_ from bodies_
+  // kin_, spin_ and orientation_ from bodies_; the damping mobility from `mobility` (per body),
+  // else kept as the records hold it.
+  void packRecords(const std::vector<double>* mobility = nullptr);
   void syncBodies() const;   // bodies_ from kin_, spin_ and orientation_, where they are behind
   void syncPositions();      // bodies_'s positions alone from kin_
   void sortNodesByBody();
@@ -192,7 +194,6 @@ class Simulation {
   std::vector<std::uint8_t> posed_;         // per plane: setPlanePose gave the next step's pose
   NeighborList list_;
   detail::WallContactList wall_contacts_;  // the grain-wall contacts of the last step, per block
-  std::vector<double> mobility_;           // per body: damping mobility of this step [1/kg]
   std::vector<std::uint16_t> near_;        // per body: the walls it may touch this step (body pass only)
   // Per-step packed copies for the contact loop, one padding record at the end (index N).
   std::vector<detail::KinematicRecord> kin_;

@@ -51,7 +51,6 @@ struct SweepContext {
   WallScreen walls;
   TangentialDamping scheme = TangentialDamping::ImplicitNetwork;
   std::uint16_t* near = nullptr;   // out, per body: screenWalls
-  double* mobility = nullptr;      // out, per body: the damping mobility [1/kg]
   KinematicRecord* kin = nullptr;  // in and out, per body
   SpinRecord* spin = nullptr;      // in and out, per body
   OrientationArrays* orientation = nullptr;  // in and out, per body
@@ -60,11 +59,12 @@ struct SweepContext {
 IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
 IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
 
-// The records of the contact loop for body i (its position, radius, velocity, mobility; spin).
+// The records of the contact loop for body i (its position, radius, velocity, mobility; spin
+// and inverse inertia).
 inline void packRecords(const BodyStore& b, std::size_t i, double mobility, KinematicRecord& kin, SpinRecord& spin) {
   const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
   kin = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility};
-  spin = {w.x, w.y, w.z, 0.0};
+  spin = {w.x, w.y, w.z, b.inv_inertia[i]};
 }
 
 // The same test for one body.

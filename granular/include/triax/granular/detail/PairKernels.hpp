@@ -16,8 +16,11 @@ namespace triax::detail {
 struct alignas(64) KinematicRecord {
   double x, y, z, radius, vx, vy, vz, mobility;
 };
+// The spin, and in the spare slot the inverse moment of inertia, which the sweep reads here
+// rather than from a stream of its own (the sweep waits on memory).
 struct alignas(32) SpinRecord {
-  double wx, wy, wz, unused;
+  double wx, wy, wz;
+  double inv_inertia;  // [1/(kg m^2)], BodyStore::inv_inertia
 };
 
 struct PairRange {
