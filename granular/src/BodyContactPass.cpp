@@ -4,7 +4,9 @@
 // by pairs of slabs (2u, 2u+1). Threads work in teams of two on a run of pairs (one team for two
 // threads; a third thread is a team of its own): one thread claims pairs from the bottom up, the
 // other from the top down, until they meet, so a thread slowed down (by another tenant of the
-// host, say) leaves more of the step to the other. For each pair it claims, a thread sweeps the
+// host, say) leaves more of the step to the other. Where they meet, each helps sweep the other's
+// last pair, and the odd slab between their last pairs goes to whichever is free first. For
+// each pair it claims, a thread sweeps the
 // blocks holding the pair's bodies (or waits for the thread that claimed such a block) and runs
 // the pair's contacts while the records are in its core's cache. Sums keep one order: a body's
 // wrench gets its wall contacts (in the sweep of its block), then the contacts of even slabs,
@@ -137,13 +139,17 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
       }
       if (k % 2 == 0) even_done[k].store(1, std::memory_order_release);
     };
-    // Odd slab k's contacts, once the even slab above it is done (the one below is).
+    // Odd slab k's contacts, once the even slabs on either side are done.
     const auto oddContactsOf = [&](std::size_t k) {
       if (k >= slabs) return;
+      waitFor(even_done[k - 1], 1);
       if (k + 1 < slabs) waitFor(even_done[k + 1], 1);
       contactsOf(k);
     };
-    const auto claim = [&](std::size_t u) { return pair_claimed[u].exchange(1, std::memory_order_acq_rel) == 0; };
+    // Pair u's flag: bit 0, the pair is claimed; bit 1, so is the odd slab 2u + 1, where the two
+    // threads of a team meet (whichever is free first runs it).
+    const auto claim = [&](std::size_t u) { return (pair_claimed[u].fetch_or(1, std::memory_order_acq_rel) & 1) == 0; };
+    const auto claimOdd = [&](std::size_t u) { return (pair_claimed[u].fetch_or(2, std::memory_order_acq_rel) & 2) == 0; };
 
     if (!from_top) {
       std::size_t u = team_begin;
@@ -152,12 +158,21 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
         contactsOf(2 * u);
         if (u > team_begin) contactsOf(2 * u - 1);  // the odd slab below, after both its even neighbours
       }
-      if (u > team_begin) oddContactsOf(2 * u - 1);  // the last pair's odd slab, after the even slab above
+      // Met the other thread at pair u: help sweep it (from below), then the odd slab under it.
+      if (u < team_end) sweepBodies(bodyStart(2 * u), bodyStart(2 * u + 2), false);
+      if (u > team_begin && claimOdd(u - 1)) oddContactsOf(2 * u - 1);
     } else {
-      for (std::size_t u = team_end; u-- > team_begin && claim(u);) {
-        sweepBodies(bodyStart(2 * u), bodyStart(2 * u + 2), true);
-        contactsOf(2 * u);
-        oddContactsOf(2 * u + 1);  // the even slab above it is this thread's or the next team's
+      std::size_t u = team_end;
+      for (; u > team_begin && claim(u - 1); --u) {
+        sweepBodies(bodyStart(2 * u - 2), bodyStart(2 * u), true);
+        contactsOf(2 * u - 2);
+        oddContactsOf(2 * u - 1);  // the even slab above it is this thread's or the next team's
+      }
+      // Met the other thread at pair u - 1, its last: help sweep it (from above), and take its
+      // odd slab if the other thread has not yet.
+      if (u > team_begin) {
+        sweepBodies(bodyStart(2 * u - 2), bodyStart(2 * u), true);
+        if (claimOdd(u - 1)) oddContactsOf(2 * u - 1);
       }
     }
     // Blocks beyond the slabs, if any.
