@@ -20,6 +20,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <cstdint>
 #include <numeric>
@@ -79,17 +80,18 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                                            near_.data(),
                                            kin_.data(),
                                            spin_.data(),
-                                           &orientation_};
+                                           &orientation_,
+                                           uncheckedSpeed2(integrate)};
   const detail::PairContext pair_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                          b.wrench.data(), static_cast<std::uint32_t>(n)};
   const auto pair_kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
   const double half_skin = 0.5 * list_.contactSkin(), limit2 = half_skin * half_skin;
   const auto bodyStart = [&](std::size_t s) -> std::size_t { return s < slabs ? list_.slabBegin(s) : n; };
 
-  double moved2 = 0.0;
+  double moved2 = 0.0, speed2 = 0.0;
   std::int64_t bad = -1;
   int left = 0;
-#pragma omp parallel num_threads(threads_) reduction(max : moved2, bad, left)
+#pragma omp parallel num_threads(threads_) reduction(max : moved2, speed2, bad, left)
   {
     const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
@@ -113,6 +115,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
       const detail::IntegrationSweep done = sweepBlock(blk, sweep_context, dt_history);
       block_moved2_[blk] = done.moved2;
       moved2 = std::max(moved2, done.moved2);
+      speed2 = std::max(speed2, done.speed2);
       if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
       sweeping[t] += secondsSince(s0);
       block_state[blk].store(2, std::memory_order_release);
@@ -198,11 +201,25 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   times_.bodies += pass * swept_share;
   times_.pairs += pass * (1.0 - swept_share);
 
+  if (integrate) displacement_bound_ += model_.dt * std::sqrt(speed2);
   if (integrate && moved2 > limit2) {
     const auto t1 = Clock::now();
     remakeContactList(left != 0, dt_history);
     times_.neighbor += secondsSince(t1);
   }
+}
+
+// The speed below which a body has certainly stayed within half the contact skin of where it was
+// when the contact list was made, this step included: no body has moved more than
+// displacement_bound_ since then, and this step moves it by its new speed times dt. The sweep
+// need not check those bodies (the decisions are the same: they are below the limit either way).
+// A thousandth of the room is kept back for rounding. Negative (check all) while a plane carries
+// membrane nodes: those are put in place, not moved by their velocity.
+double Simulation::uncheckedSpeed2(bool integrate) const {
+  const double room = (1.0 - 1e-3) * 0.5 * list_.contactSkin() - displacement_bound_;
+  if (!integrate || !carried_nodes_.empty() || !(room > 0.0)) return -1.0;
+  const double speed = room / model_.dt;
+  return speed * speed;
 }
 
 // One block of the body pass: each body integrated, then its wall contacts while the block is in
@@ -232,7 +249,8 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
   std::vector<std::uint32_t> order;  // new body k was old body order[k]; empty: the same order
-  if (!list_.refresh(bodies_, threads_)) order = rebuildNeighbors();
+  if (list_.refresh(bodies_, threads_)) displacement_bound_ = 0.0;
+  else order = rebuildNeighbors();
   if (!slabs_left) return;
   // A pair's row was that of its lower old index.
   const auto oldIndex = [&](std::uint32_t i) { return order.empty() ? i : order[i]; };

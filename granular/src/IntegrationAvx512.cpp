@@ -61,7 +61,8 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
   const __m512d gx = _mm512_set1_pd(gravity.x), gy = _mm512_set1_pd(gravity.y), gz = _mm512_set1_pd(gravity.z);
   const bool weightless = gravity == Vec3{};  // advanceMotion: no mass term, no mass stream
   const __m512d three_halves = _mm512_set1_pd(1.5), half = _mm512_set1_pd(0.5), huge = _mm512_set1_pd(1e300);
-  __m512d moved2 = _mm512_setzero_pd();
+  __m512d moved2 = _mm512_setzero_pd(), speed2 = _mm512_setzero_pd();
+  const __m512d unchecked_speed2 = _mm512_set1_pd(ctx.unchecked_speed2);
   std::size_t i = begin;
   for (; i + 8 <= end; i += 8) {
     const Quad f = loadFields4(&b.wrench[0].force.x, 8, 0, i);  // fx, fy, fz, tx
@@ -129,12 +130,19 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     _mm512_storeu_pd(&orient.w[i], r.a), _mm512_storeu_pd(&orient.x[i], r.b);
     _mm512_storeu_pd(&orient.y[i], r.c), _mm512_storeu_pd(&orient.z[i], r.d);
 
-    const V3 o = loadVec3(&listed_at[i]);
-    const __m512d dx = _mm512_sub_pd(x.x, o.x), dy = _mm512_sub_pd(x.y, o.y), dz = _mm512_sub_pd(x.z, o.z);
-    const __m512d d2 = dot3(dx, dy, dz, dx, dy, dz);
-    const __mmask8 finite = _mm512_cmp_pd_mask(d2, huge, _CMP_LT_OQ);
-    if (finite != 0xff && out.first_bad == SIZE_MAX) out.first_bad = i + static_cast<std::size_t>(__builtin_ctz(~finite & 0xffu));
-    moved2 = _mm512_mask_max_pd(moved2, finite, moved2, d2);
+    // The displacement since the list was made, unless all eight are slow enough (then listed_at
+    // is not read: the sweep waits on memory). A non-finite speed compares false: checked.
+    const __m512d v2 = dot3(v.x, v.y, v.z, v.x, v.y, v.z);
+    speed2 = _mm512_max_pd(speed2, v2);
+    if (_mm512_cmp_pd_mask(v2, unchecked_speed2, _CMP_LE_OQ) != 0xff) {
+      const V3 o = loadVec3(&listed_at[i]);
+      const __m512d dx = _mm512_sub_pd(x.x, o.x), dy = _mm512_sub_pd(x.y, o.y), dz = _mm512_sub_pd(x.z, o.z);
+      const __m512d d2 = dot3(dx, dy, dz, dx, dy, dz);
+      const __mmask8 finite = _mm512_cmp_pd_mask(d2, huge, _CMP_LT_OQ);
+      if (finite != 0xff && out.first_bad == SIZE_MAX)
+        out.first_bad = i + static_cast<std::size_t>(__builtin_ctz(~finite & 0xffu));
+      moved2 = _mm512_mask_max_pd(moved2, finite, moved2, d2);
+    }
 
     // Which walls each body may touch (screenWalls for eight bodies).
     __m512i bits = _mm512_setzero_si512();
@@ -168,9 +176,11 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
     store4(&ctx.spin[i].wx, {w.x, w.y, w.z, inv_i});
   }
   out.moved2 = _mm512_reduce_max_pd(moved2);
+  out.speed2 = _mm512_reduce_max_pd(speed2);
   if (i < end) {
     const IntegrationSweep rest = integratePortable(b, i, end, ctx);
     out.moved2 = std::max(out.moved2, rest.moved2);
+    out.speed2 = std::max(out.speed2, rest.speed2);
     if (out.first_bad == SIZE_MAX) out.first_bad = rest.first_bad;
   }
   return out;

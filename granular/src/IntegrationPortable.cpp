@@ -15,10 +15,14 @@ IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t 
     if (c.move) {
       advanceMotion(b, i, c.dt, c.gravity, x, v, w);
       if (b.rotates[i]) c.orientation->set(i, advanceOrientation(c.orientation->get(i), w, c.dt));
-      // A non-finite velocity makes the position non-finite in the same step: one test for both.
-      const double d2 = norm2(x - c.listed_at[i]);
-      if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
-      out.moved2 = std::max(out.moved2, d2);
+      const double v2 = norm2(v);
+      out.speed2 = std::max(out.speed2, v2);
+      if (!(v2 <= c.unchecked_speed2)) {  // a non-finite speed is checked
+        // A non-finite velocity makes the position non-finite in the same step: one test for both.
+        const double d2 = norm2(x - c.listed_at[i]);
+        if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
+        out.moved2 = std::max(out.moved2, d2);
+      }
     }
     b.wrench[i] = {};
     c.near[i] = screenWalls(c.walls, x, k.radius);

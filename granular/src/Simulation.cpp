@@ -281,6 +281,7 @@ void Simulation::placeCarriedNodes(std::size_t begin, std::size_t end) {
 std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
   syncBodies();
   std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
+  displacement_bound_ = 0.0;
   wall_contacts_.reorder(order);
   std::vector<double> mobility(order.size());  // this step's, in the new order
   for (std::size_t k = 0; k < order.size(); ++k) mobility[k] = kin_[order[k]].mobility;

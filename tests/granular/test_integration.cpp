@@ -174,3 +174,57 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
                                      near.data(), kin.data(), spin.data(), &orient};
   CHECK(detail::integrateAvx512(bad, 0, 16, context).first_bad == 11);
 }
+
+TEST_CASE("The sweeps leave out the displacement of bodies slower than the caller's bound, and nothing else",
+          "[integration]") {
+  std::mt19937_64 rng(10);
+  const std::size_t n = 1000;
+  const BodyStore start = randomBodies(n, rng);
+  std::vector<Vec3> built = start.position;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (auto& p : built) p += Vec3{3e-6 * u(rng), 3e-6 * u(rng), 3e-6 * u(rng)};
+  // One sweep: its outcome, the records and flags it wrote.
+  struct Swept {
+    detail::IntegrationSweep out;
+    std::vector<detail::KinematicRecord> kin;
+    std::vector<detail::SpinRecord> spin;
+    std::vector<std::uint16_t> near;
+  };
+  const auto sweep = [&](bool vector, double unchecked_speed2) {
+    BodyStore b = start;
+    Swept s{{}, std::vector<detail::KinematicRecord>(n), std::vector<detail::SpinRecord>(n), std::vector<std::uint16_t>(n)};
+    detail::OrientationArrays orient;
+    orient.resize(n);
+    for (std::size_t k = 0; k < n; ++k) detail::packRecords(b, k, 0.0, s.kin[k], s.spin[k]), orient.set(k, b.orientation[k]);
+    detail::SweepContext c{true,          1e-6,          {},         built.data(), {}, TangentialDamping::ImplicitNetwork,
+                           s.near.data(), s.kin.data(), s.spin.data(), &orient};
+    c.unchecked_speed2 = unchecked_speed2;
+    s.out = (vector ? detail::integrateAvx512 : detail::integratePortable)(b, 0, n, c);
+    return s;
+  };
+  const double threshold = 0.1 * 0.1;  // about half the bodies are faster (speeds up to 0.17 m/s)
+  for (const bool vector : {false, true}) {
+    if (vector && !detail::avx512Available()) continue;
+    INFO((vector ? "AVX-512" : "portable") << " sweep");
+    const Swept all = sweep(vector, -1.0), some = sweep(vector, threshold);
+    CHECK(std::memcmp(all.kin.data(), some.kin.data(), n * sizeof(detail::KinematicRecord)) == 0);
+    CHECK(std::memcmp(all.spin.data(), some.spin.data(), n * sizeof(detail::SpinRecord)) == 0);
+    CHECK(all.near == some.near);
+    CHECK(all.out.speed2 == some.out.speed2);
+    // moved2 covers at least every body faster than the threshold, and no more than all of them.
+    double fast_moved2 = 0.0, speed2 = 0.0;
+    std::size_t fast = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const detail::KinematicRecord& r = all.kin[k];
+      const double v2 = norm2(Vec3{r.vx, r.vy, r.vz});
+      speed2 = std::max(speed2, v2);
+      if (v2 > threshold) fast_moved2 = std::max(fast_moved2, norm2(Vec3{r.x, r.y, r.z} - built[k])), ++fast;
+    }
+    CHECK(fast > n / 10);
+    CHECK(fast < n - n / 10);
+    CHECK(all.out.speed2 == speed2);
+    CHECK(some.out.moved2 >= fast_moved2);
+    CHECK(some.out.moved2 <= all.out.moved2);
+    CHECK(fast_moved2 > 0.0);
+  }
+}

@@ -27,6 +27,7 @@
 // bitwise identical for any thread count (which thread takes a slab or a block changes nothing).
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -169,6 +170,7 @@ class Simulation {
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_left, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
+  double uncheckedSpeed2(bool integrate) const;
   void addMembraneForces(const std::function<void()>* between);
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
@@ -202,6 +204,8 @@ class Simulation {
   PairKernel kernel_ = PairKernel::Portable;
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
+  // No body has moved more than this since the contact list was made [m] (infinite: unknown).
+  double displacement_bound_ = std::numeric_limits<double>::infinity();
   std::vector<std::uint8_t> slab_left_;  // per slab: its contacts wait for the remade list
   std::vector<WallLoad> plane_loads_;
   std::vector<WallLoad> plane_contact_loads_;

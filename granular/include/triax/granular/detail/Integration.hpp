@@ -20,7 +20,9 @@
 namespace triax::detail {
 
 struct IntegrationSweep {
-  double moved2 = 0.0;               // largest squared displacement from listed_at [m^2]
+  double moved2 = 0.0;               // largest squared displacement from listed_at [m^2], of
+                                     // the bodies checked (SweepContext::unchecked_speed2)
+  double speed2 = 0.0;               // largest squared speed after the step [m^2/s^2]
   std::size_t first_bad = SIZE_MAX;  // first body whose position became non-finite
 };
 
@@ -54,6 +56,11 @@ struct SweepContext {
   KinematicRecord* kin = nullptr;  // in and out, per body
   SpinRecord* spin = nullptr;      // in and out, per body
   OrientationArrays* orientation = nullptr;  // in and out, per body
+  // Bodies whose squared speed after the step is at most this have not moved far enough from
+  // listed_at to matter (the caller's bound): their displacement is left out of moved2 and
+  // listed_at is not read for them (the vector sweep decides per eight bodies). Negative: every
+  // body is checked.
+  double unchecked_speed2 = -1.0;  // [m^2/s^2]
 };
 
 IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
