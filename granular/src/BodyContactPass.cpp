@@ -238,7 +238,9 @@ detail::IntegrationSweep Simulation::sweepBlock(std::size_t block, const detail:
 }
 
 // After a pass where some body moved contact_skin/2: refreshes the list (or rebuilds it), then
-// runs the contacts of the slabs the pass left, on the new list, one thread, in entry order.
+// runs the contacts of the slabs the pass left, on the new list, one thread, in entry order
+// (after a refresh straight on the list's slab ranges; after a rebuild, which re-sorts the
+// bodies, on the pairs gathered by their old rows).
 void Simulation::remakeContactList(bool slabs_left, double dt_history) {
   // Per body, in the old order: its row was left (its slab's contacts did not run).
   std::vector<std::uint8_t> row_left;
@@ -252,8 +254,18 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
   if (list_.refresh(bodies_, threads_)) displacement_bound_ = 0.0;
   else order = rebuildNeighbors();
   if (!slabs_left) return;
-  // A pair's row was that of its lower old index.
-  const auto oldIndex = [&](std::uint32_t i) { return order.empty() ? i : order[i]; };
+  const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+                                    bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
+  const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
+  if (order.empty()) {  // refreshed: the same bodies and slabs, a left slab's pairs are its entries
+    for (std::size_t k = 0; k < slab_left_.size(); ++k)
+      if (slab_left_[k])
+        kernel(context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(), list_.history_y.data(),
+                         list_.history_z.data(), list_.slabEntryBegin(k), list_.slabEntryEnd(k)});
+    return;
+  }
+  // Rebuilt: a pair's row was that of its lower old index.
+  const auto oldIndex = [&](std::uint32_t i) { return order[i]; };
   std::vector<std::uint32_t> owners, partners;
   std::vector<std::size_t> entries;
   for (std::size_t e = 0; e < list_.entryCount(); ++e) {
@@ -270,9 +282,6 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
     sy[m] = list_.history_y[entries[m]];
     sz[m] = list_.history_z[entries[m]];
   }
-  const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
-                                    bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
-  const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
   kernel(context, {owners.data(), partners.data(), sx.data(), sy.data(), sz.data(), 0, entries.size()});
   for (std::size_t m = 0; m < entries.size(); ++m) list_.setHistory(entries[m], {sx[m], sy[m], sz[m]});
 }
