@@ -325,7 +325,9 @@ void Simulation::syncBodies() const {
 
 void Simulation::syncPositions() {
   if (!bodies_behind_) return;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) bodies_.position[i] = {kin_[i].x, kin_[i].y, kin_[i].z};
+  const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) bodies_.position[i] = {kin_[i].x, kin_[i].y, kin_[i].z};
 }
 
 const BodyStore& Simulation::bodies() const {
