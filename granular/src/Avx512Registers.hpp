@@ -27,6 +27,10 @@ inline void transpose8x8(__m512d r[8]) {
   r[7] = _mm512_shuffle_f64x2(u3, u7, 0xdd);
 }
 
+struct V3 {
+  __m512d x, y, z;  // one 3-vector per lane
+};
+
 struct Quad {
   __m512d a, b, c, d;  // the four fields, one vector each, lane l from record idx[l]
 };

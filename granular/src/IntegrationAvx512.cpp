@@ -18,12 +18,9 @@ namespace {
 
 using avx512::load4;
 using avx512::Quad;
+using avx512::V3;
 using avx512::store4;
 using avx512::transpose8x8;
-
-struct V3 {
-  __m512d x, y, z;
-};
 
 // Eight consecutive Vec3 (24 doubles) into three vectors.
 inline V3 loadVec3(const Vec3* p) {

@@ -20,10 +20,7 @@ namespace {
 
 using avx512::load4;
 using avx512::Quad;
-
-struct V3 {
-  __m512d x, y, z;
-};
+using avx512::V3;
 
 V3 operator-(const V3& a, const V3& b) {
   return {_mm512_sub_pd(a.x, b.x), _mm512_sub_pd(a.y, b.y), _mm512_sub_pd(a.z, b.z)};
