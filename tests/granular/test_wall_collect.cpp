@@ -139,6 +139,7 @@ TEST_CASE("The walls' loads balance the forces and torques they put on the bodie
   std::mt19937_64 rng(12);
   const Scene s = makeScene(700, rng);
   for (const detail::WallCollector* collector : {&detail::portableWallCollector(), &detail::avx512WallCollector()}) {
+    if (collector != &detail::portableWallCollector() && !detail::avx512Available()) continue;
     const Outcome out = collectAll(*collector, s, 0, s.kin.size());
     const Vec3 origin{1e-3, 2e-3, -3e-3};
     Vec3 force, torque;
