@@ -9,6 +9,8 @@
 
 #include "Commands.hpp"
 #include "triax/granular/Error.hpp"
+#include "triax/granular/AtomicFile.hpp"
+#include "triax/scenarios/BandReport.hpp"
 #include "triax/scenarios/GrainAnalysis.hpp"
 
 namespace triax::cli {
@@ -48,24 +50,74 @@ Runner addAnalyzeCommand(CLI::App& app) {
   };
 }
 
+Runner addBandsCommand(CLI::App& app) {
+  struct Options {
+    std::string reference, current, out;
+    bool force = false;
+  };
+  auto o = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand(
+      "bands", "Classify and measure the shear band between two states: planar (dip, azimuth, thickness), conical or diffuse");
+  cmd->add_option("--reference", o->reference, "Reference state: RUNDIR@9%, a snapshot .h5 or a particle CSV")->required();
+  cmd->add_option("--current", o->current, "Current state, the same kinds")->required();
+  cmd->add_option("--out", o->out, "JSON file to write (docs/formats.md, \"Band geometry\")");
+  cmd->add_flag("--force", o->force, "Overwrite an existing output file");
+  return [o]() {
+    if (!o->out.empty() && !o->force && std::filesystem::exists(o->out))
+      throw InputError("'" + o->out + "' exists; pass --force to overwrite it");
+    const GrainAnalysis a = analyzeStates(o->reference, o->current);
+    const analysis::BandGeometry g = fitBands(a);
+    if (!o->out.empty()) {
+      AtomicFile json(o->out, o->force);
+      json.stream() << formatBandJson(g, a);
+      json.commit();
+    }
+    std::fprintf(stdout, "%s\n", formatBandLine(g).c_str());
+    return 0;
+  };
+}
+
 Runner addCorrelateCommand(CLI::App& app) {
   struct Options {
     std::vector<std::string> inputs;
-    std::string out;
-    int bins_per_decade = 10;
-    std::size_t min_count = 20;
+    std::string out, fit = "unweighted", void_ratio = "current", population = "interior", z = "engine";
+    analysis::CorrelationOptions correlation;
     bool force = false;
   };
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand("correlate", "Correlate void ratio, Z and R with S (the paper's Fig. 3), pooling analyses");
   cmd->add_option("ANALYSIS", o->inputs, "CSV files of triax analyze (several are pooled)")->required();
   cmd->add_option("--out", o->out, "Folder for correlation.csv and fit.txt")->required();
-  cmd->add_option("--bins-per-decade", o->bins_per_decade, "Logarithmic bins of S per decade (default 10)");
-  cmd->add_option("--min-count", o->min_count, "Bins with fewer grains are left out (default 20)");
+  cmd->add_option("--bins-per-decade", o->correlation.bins_per_decade, "Logarithmic bins of S per decade (default 10)");
+  cmd->add_option("--min-count", o->correlation.min_count, "Bins with fewer grains are left out (default 20)");
+  cmd->add_option("--fit", o->fit, "unweighted (every bin alike, default) or weighted (by the bins' grain counts)");
+  cmd->add_option("--void-ratio", o->void_ratio, "State of the void ratio: current (default) or reference");
+  cmd->add_option("--population", o->population,
+                  "interior (one population for all quantities, default) or per-quantity (S, Z, R off the hull; nu "
+                  "where its cell is inside)");
+  cmd->add_option("--z", o->z, "Coordination: engine (contacts with grains, default), engine-all (with membrane and platens) or recount");
+  cmd->add_option("--bootstrap", o->correlation.resamples, "Resamples for 95 % intervals of alpha (default 0: none)");
   cmd->add_flag("--force", o->force, "Overwrite existing files");
   return [o]() {
+    auto choose = [](const std::string& value, const char* option, std::initializer_list<const char*> allowed) {
+      int k = 0;
+      for (const char* a : allowed) {
+        if (value == a) return k;
+        ++k;
+      }
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      throw InputError(std::string(option) + " must be one of " + list + ", got '" + value + "'");
+    };
+    o->correlation.weighted = choose(o->fit, "--fit", {"unweighted", "weighted"}) == 1;
+    if (o->correlation.resamples < 0) throw InputError("--bootstrap must be zero or positive");
+    CorrelationMethod method;
+    method.void_ratio_current = choose(o->void_ratio, "--void-ratio", {"current", "reference"}) == 0;
+    method.one_population = choose(o->population, "--population", {"interior", "per-quantity"}) == 0;
+    method.coordination =
+        static_cast<CorrelationMethod::Coordination>(choose(o->z, "--z", {"engine", "engine-all", "recount"}));
     std::filesystem::create_directories(o->out);
-    const analysis::Correlation c = analysis::correlate(readAnalysisCsv(o->inputs), o->bins_per_decade, o->min_count);
+    const analysis::Correlation c = analysis::correlate(readAnalysisCsv(o->inputs, method), o->correlation);
     writeCorrelation(o->out, c, o->force);
     std::fprintf(stdout, "%s", formatFit(c).c_str());
     return 0;

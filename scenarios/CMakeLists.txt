@@ -11,10 +11,18 @@ add_library(triax_scenarios
   src/TestRun.cpp
   src/GrainStates.cpp
   src/GrainAnalysis.cpp
+  src/BandReport.cpp
+  src/RunSummary.cpp
+  src/StudyPlan.cpp
+  src/StudyResults.cpp
+  src/Study.cpp
 )
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
 target_include_directories(triax_scenarios PUBLIC include)
-target_link_libraries(triax_scenarios PUBLIC triax_granular triax_coupling triax_analysis PRIVATE hdf5::hdf5 triax_warnings)
+target_compile_definitions(triax_scenarios PRIVATE TRIAX_STUDY_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot/triax_study_plot.py")
+target_link_libraries(triax_scenarios PUBLIC triax_granular triax_coupling triax_analysis PRIVATE hdf5::hdf5 nlohmann_json::nlohmann_json Threads::Threads triax_warnings)
 
 # The presets of triax run, compiled in from scenarios/configs.
 file(READ configs/small.toml TRIAX_SMALL_PRESET)
@@ -30,6 +38,7 @@ add_executable(triax
   BenchCommand.cpp
   ContactLoopBench.cpp
   PrepareCommand.cpp
+  StudyCommand.cpp
   Progress.cpp
 )
 target_compile_definitions(triax PRIVATE TRIAX_VERSION="${PROJECT_VERSION}")

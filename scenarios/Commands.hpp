@@ -20,6 +20,8 @@ Runner addRunCommand(CLI::App& app);
 Runner addResumeCommand(CLI::App& app);
 Runner addAnalyzeCommand(CLI::App& app);
 Runner addCorrelateCommand(CLI::App& app);
+Runner addBandsCommand(CLI::App& app);
+Runner addStudyCommand(CLI::App& app);
 Runner addPlotCommand(CLI::App& app);
 
 }  // namespace triax::cli

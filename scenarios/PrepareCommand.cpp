@@ -49,7 +49,7 @@ Runner addPrepareCommand(CLI::App& app) {
       char extra[200];
       std::snprintf(extra, sizeof extra, "height %.3f mm  %.2f contacts/grain  kinetic energy %.2e J/grain  platen %.2e m/s%s",
                     1e3 * p.height, p.coordination, p.kinetic_energy_per_grain, p.platen_speed,
-                    p.quenching ? "  stabilised, quenching" : p.stabilising ? "  stabilised" : "");
+                    p.relaxing ? "  stabilised, relaxing" : p.stabilising ? "  stabilised" : "");
       progress.update(p.step, extra);
     });
     progress.finish(report.steps);

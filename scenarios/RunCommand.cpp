@@ -40,10 +40,12 @@ TriaxialConfig presetConfig(const std::string& name) {
   throw InputError("--preset must be paper or small, got '" + name + "'");
 }
 
-RunSettings settings(const std::string& dir, int threads, PairKernel kernel, bool quiet, Progress& progress,
-                     std::int64_t& first_step) {
+RunSettings settings(const std::string& dir, int threads, PairKernel kernel, double checkpoint_minutes, bool quiet,
+                     Progress& progress, std::int64_t& first_step) {
+  if (!(checkpoint_minutes > 0.0)) throw InputError("--checkpoint-minutes must be positive");
   RunSettings s;
   s.dir = dir;
+  s.checkpoint_seconds = 60.0 * checkpoint_minutes;
   s.threads = threads > 0 ? threads : omp_get_num_procs();
   s.kernel = kernel;
   s.version = TRIAX_VERSION;
@@ -87,7 +89,7 @@ void catchStops() {
 Runner addRunCommand(CLI::App& app) {
   struct Options {
     std::string test, tilt, sample, config, preset, to_strain, out, kernel = "auto";
-    double velocity = 0.0;
+    double velocity = 0.0, checkpoint_minutes = 10.0;
     std::int64_t grains = 0, seed = 0;
     int threads = 0;
     bool force = false, quiet = false;
@@ -109,6 +111,8 @@ Runner addRunCommand(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
   cmd->add_option("--kernel", o->kernel, "Vector loops: auto, portable or avx512");
   cmd->add_option("--out", o->out, "Run folder to write (docs/formats.md)")->required();
+  cmd->add_option("--checkpoint-minutes", o->checkpoint_minutes,
+                  "A checkpoint at least this often in wall-clock time (default 10; also every [test] checkpoint_every steps)");
   cmd->add_flag("--force", o->force, "Overwrite an existing run folder");
   cmd->add_flag("--quiet", o->quiet, "No progress line and no report");
 
@@ -144,6 +148,7 @@ Runner addRunCommand(CLI::App& app) {
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
 
     SampleFolder sample;
+    TriaxialConfig run;  // the run's config: the sample's, with its test, contact law and time step
     if (!o->sample.empty()) {
       if (grains->count() > 0 || seed->count() > 0) throw InputError("--grains and --seed prepare a sample: not with --sample");
       sample = readSampleFolder(o->sample);
@@ -153,7 +158,7 @@ Runner addRunCommand(CLI::App& app) {
                                                    : sample.sample.config;
       if (!o->preset.empty()) wanted.test = config.test;
       applyOptions(wanted.test);
-      sample.sample.config = runConfig(sample.sample.config, wanted);
+      run = runConfig(sample.sample.config, wanted);
     } else {
       if (grains->count() > 0) config = withGrainCount(config, o->grains);
       if (seed->count() > 0) {
@@ -170,16 +175,16 @@ Runner addRunCommand(CLI::App& app) {
       });
       preparing.finish(sample.report.steps);
       if (!o->quiet) std::fprintf(stderr, "%s", formatReport(sample.sample, sample.report).c_str());
+      run = sample.sample.config;
     }
     Progress progress(0, o->quiet);
     std::int64_t first_step = -1;
     catchStops();
-    const RunSettings s = settings(o->out, threads, kernel, o->quiet, progress, first_step);
+    const RunSettings s = settings(o->out, threads, kernel, o->checkpoint_minutes, o->quiet, progress, first_step);
     if (!o->quiet)
-      std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s\n",
-                   sample.sample.config.test.velocity, sample.sample.config.test.tilt ? "on" : "off",
-                   sample.sample.config.test.to_strain, o->out.c_str());
-    return finish(startRun(sample, sample.sample.config.test, s, o->force), o->out, o->quiet);
+      std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s\n", run.test.velocity,
+                   run.test.tilt ? "on" : "off", run.test.to_strain, o->out.c_str());
+    return finish(startRun(sample, run, s, o->force), o->out, o->quiet);
   };
 }
 
@@ -187,6 +192,7 @@ Runner addResumeCommand(CLI::App& app) {
   struct Options {
     std::string dir, to_strain, kernel = "auto";
     int threads = 0;
+    double checkpoint_minutes = 10.0;
     bool quiet = false;
   };
   auto o = std::make_shared<Options>();
@@ -195,6 +201,7 @@ Runner addResumeCommand(CLI::App& app) {
   cmd->add_option("--to-strain", o->to_strain, "A new end: axial strain 0.1 or 10% (default: the run's)");
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
   cmd->add_option("--kernel", o->kernel, "Vector loops: auto, portable or avx512");
+  cmd->add_option("--checkpoint-minutes", o->checkpoint_minutes, "A checkpoint at least this often in wall-clock time (default 10)");
   cmd->add_flag("--quiet", o->quiet, "No progress line and no report");
   return [o]() {
     std::optional<double> to_strain;
@@ -202,7 +209,8 @@ Runner addResumeCommand(CLI::App& app) {
     Progress progress(0, o->quiet);
     std::int64_t first_step = -1;
     catchStops();
-    const RunSettings s = settings(o->dir, o->threads, parsePairKernel(o->kernel), o->quiet, progress, first_step);
+    const RunSettings s =
+        settings(o->dir, o->threads, parsePairKernel(o->kernel), o->checkpoint_minutes, o->quiet, progress, first_step);
     return finish(resumeRun(s, to_strain), o->dir, o->quiet);
   };
 }

@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   add(triax::cli::addResumeCommand);
   add(triax::cli::addAnalyzeCommand);
   add(triax::cli::addCorrelateCommand);
+  add(triax::cli::addBandsCommand);
+  add(triax::cli::addStudyCommand);
   add(triax::cli::addPlotCommand);
   try {
     app.parse(argc, argv);

@@ -58,11 +58,14 @@ add_test(NAME cli_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_run.sh $
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
 add_test(NAME cli_analysis COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_analysis.sh $<TARGET_FILE:triax>
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
-set_tests_properties(cli_sim cli_prepare cli_run cli_analysis PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+add_test(NAME cli_study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.sh $<TARGET_FILE:triax>
+         ${CMAKE_CURRENT_SOURCE_DIR}/data ${PROJECT_SOURCE_DIR}/scripts)
+set_tests_properties(cli_sim cli_prepare cli_run cli_analysis cli_study PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 
 # The shear-band analysis against exact answers.
 triax_test_executable(triax_tests_analysis
   analysis/test_local_measures.cpp
   analysis/test_correlation.cpp
+  analysis/test_band_geometry.cpp
 )
 target_link_libraries(triax_tests_analysis PRIVATE triax_analysis)

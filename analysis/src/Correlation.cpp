@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "triax/granular/Error.hpp"
 
@@ -11,9 +12,10 @@ namespace {
 
 double value(const GrainSample& g, int q) { return q == 0 ? g.void_ratio : q == 1 ? g.Z : g.R; }
 
-}  // namespace
-
-Correlation correlate(std::span<const GrainSample> all, int bins_per_decade, std::size_t min_count) {
+// The binned means and the fits, without intervals.
+Correlation fitCollapse(std::span<const GrainSample> all, const CorrelationOptions& o) {
+  const int bins_per_decade = o.bins_per_decade;
+  const std::size_t min_count = o.min_count;
   if (bins_per_decade < 1) throw InputError("correlation: at least one bin per decade");
   std::vector<GrainSample> grains;
   for (const GrainSample& g : all)
@@ -61,12 +63,12 @@ Correlation correlate(std::span<const GrainSample> all, int bins_per_decade, std
     c.bins.push_back(bin);
   }
   if (c.bins.size() < 2) throw InputError("correlation: fewer than two bins hold enough grains");
-  // Per quantity: xi = beta eta + xi0 by weighted least squares; alpha = 1 / beta.
+  // Per quantity: xi = beta eta + xi0 by least squares; alpha = 1 / beta.
   for (int q = 0; q < 3; ++q) {
     double w = 0, se = 0, sx = 0, see = 0, sex = 0;
     for (const CorrelationBin& b : c.bins) {
       if (!std::isfinite(b.xi[q])) continue;
-      const double k = static_cast<double>(b.count);
+      const double k = o.weighted ? static_cast<double>(b.count) : 1.0;
       w += k, se += k * b.eta, sx += k * b.xi[q], see += k * b.eta * b.eta, sex += k * b.eta * b.xi[q];
     }
     CollapseFit& f = c.fit[q];
@@ -82,10 +84,45 @@ Correlation correlate(std::span<const GrainSample> all, int bins_per_decade, std
     for (const CorrelationBin& b : c.bins)
       if (std::isfinite(b.xi[q])) {
         const double r = f.alpha * (b.xi[q] - f.xi0) - b.eta;
-        r2 += static_cast<double>(b.count) * r * r;
+        r2 += (o.weighted ? static_cast<double>(b.count) : 1.0) * r * r;
       }
     f.residual = std::sqrt(r2 / w);
   }
+  return c;
+}
+
+double quantile(std::vector<double> v, double p) {
+  std::erase_if(v, [](double x) { return !std::isfinite(x); });
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double at = p * static_cast<double>(v.size() - 1);
+  const std::size_t k = static_cast<std::size_t>(at);
+  return k + 1 < v.size() ? v[k] + (at - static_cast<double>(k)) * (v[k + 1] - v[k]) : v[k];
+}
+
+}  // namespace
+
+Correlation correlate(std::span<const GrainSample> grains, const CorrelationOptions& o) {
+  Correlation c = fitCollapse(grains, o);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (CollapseInterval& i : c.interval) i = {nan, nan, nan, nan};
+  if (o.resamples <= 0) return c;
+  std::mt19937_64 random(o.seed);
+  std::uniform_int_distribution<std::size_t> pick(0, grains.size() - 1);
+  std::vector<GrainSample> resample(grains.size());
+  std::vector<double> alpha[3], residual[3];
+  for (int r = 0; r < o.resamples; ++r) {
+    for (GrainSample& g : resample) g = grains[pick(random)];
+    try {
+      const Correlation b = fitCollapse(resample, o);
+      for (int q = 0; q < 3; ++q) alpha[q].push_back(b.fit[q].alpha), residual[q].push_back(b.fit[q].residual);
+    } catch (const InputError&) {
+      // a resample with too few bins: left out
+    }
+  }
+  for (int q = 0; q < 3; ++q)
+    c.interval[q] = {quantile(alpha[q], 0.025), quantile(alpha[q], 0.975), quantile(residual[q], 0.025),
+                     quantile(residual[q], 0.975)};
   return c;
 }
 

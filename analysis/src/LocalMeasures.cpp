@@ -52,28 +52,31 @@ double shearIntensity(const double g[3][3]) {
   return std::max({std::abs(k[0] - mean), std::abs(k[1] - mean), std::abs(k[2] - mean)});
 }
 
-LocalMeasures computeLocalMeasures(const GrainState& ref, std::span<const Vec3> current) {
-  const std::size_t n = ref.position.size();
-  if (ref.radius.size() != n || current.size() != n)
-    throw InputError("analysis: the two states must hold the same grains (" + std::to_string(n) + " positions, " +
-                     std::to_string(ref.radius.size()) + " radii, " + std::to_string(current.size()) +
-                     " current positions)");
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(ref.radius[i] > 0.0)) throw InputError("analysis: grain " + std::to_string(i) + " has a radius that is not positive");
-    if (!isFinite(ref.position[i]) || !isFinite(current[i]))
-      throw InputError("analysis: grain " + std::to_string(i) + " has a non-finite position");
+namespace {
+
+void checkState(const GrainState& s) {
+  for (std::size_t i = 0; i < s.position.size(); ++i) {
+    if (!(s.radius[i] > 0.0)) throw InputError("analysis: grain " + std::to_string(i) + " has a radius that is not positive");
+    if (!isFinite(s.position[i])) throw InputError("analysis: grain " + std::to_string(i) + " has a non-finite position");
   }
+}
+
+Regular triangulate(const GrainState& s) {
   std::vector<std::pair<WeightedPoint, std::uint32_t>> points;
-  points.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3& x = ref.position[i];
-    points.emplace_back(WeightedPoint(Kernel::Point_3(x.x, x.y, x.z), ref.radius[i] * ref.radius[i]),
+  points.reserve(s.position.size());
+  for (std::size_t i = 0; i < s.position.size(); ++i) {
+    const Vec3& x = s.position[i];
+    points.emplace_back(WeightedPoint(Kernel::Point_3(x.x, x.y, x.z), s.radius[i] * s.radius[i]),
                         static_cast<std::uint32_t>(i));
   }
-  const Regular rt(points.begin(), points.end());
+  return Regular(points.begin(), points.end());
+}
 
-  LocalMeasures out;
-  out.shear_intensity.assign(n, 0.0);
+// Hull flags, and the power cells of the grains whose cell lies inside the hull (cells get their
+// index in info()).
+PowerCells powerCellsOf(const Regular& rt, const GrainState& s) {
+  const std::size_t n = s.position.size();
+  PowerCells out;
   out.void_ratio.assign(n, std::numeric_limits<double>::quiet_NaN());
   out.cell_volume.assign(n, 0.0);
   out.boundary.assign(n, 1);  // hidden grains stay boundary
@@ -87,28 +90,88 @@ LocalMeasures computeLocalMeasures(const GrainState& ref, std::span<const Vec3> 
   std::vector<Vec3> centre;
   std::vector<std::uint8_t> centre_inside;
   {
-    const Regular& t = rt;
     std::uint32_t index = 0;
-    for (auto c = t.finite_cells_begin(); c != t.finite_cells_end(); ++c) {
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
       c->info() = index++;
-      const Kernel::Point_3 q = t.dual(c);
+      ++out.finite_cells;
+      const Kernel::Point_3 q = rt.dual(c);
       centre.push_back(toVec3(q));
-      centre_inside.push_back(!t.is_infinite(t.locate(Kernel::Weighted_point_3(q), c)));
+      centre_inside.push_back(!rt.is_infinite(rt.locate(Kernel::Weighted_point_3(q), c)));
     }
   }
-  // nu is defined where the power cell (the hull of its incident cells' power centres) lies
-  // inside the grains' hull: next to the hull it reaches out to the far centres of flat cells.
-  std::vector<std::uint8_t> enclosed(n, 0);
-  for (std::size_t i = 0; i < n; ++i) enclosed[i] = !out.boundary[i];
+  // A cell is measured where it (the hull of its incident cells' power centres) lies inside the
+  // grains' hull: next to the hull it reaches out to the far centres of flat cells.
+  out.cell_inside.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) out.cell_inside[i] = !out.boundary[i];
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
     if (!centre_inside[c->info()])
-      for (int k = 0; k < 4; ++k) enclosed[c->vertex(k)->info()] = 0;
+      for (int k = 0; k < 4; ++k) out.cell_inside[c->vertex(k)->info()] = 0;
+  const std::vector<std::uint8_t>& enclosed = out.cell_inside;
+  // Power cells. The dual face of edge (v, w) is the polygon of the power centres of the cells
+  // around the edge, in the radical plane of v and w, which the edge's line meets at m. Two cells
+  // T, T' that share a facet give the face the triangle (m, c_T, c_T'), signed by the sense of
+  // T -> T' about v -> w (so that a face m lies outside of still sums right); the cell volume is
+  // the sum of the pyramids from the grain's centre to its faces (valid also where the centre
+  // lies outside its cell). Every facet is visited once, from the cell with the lower index.
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
+    for (int f = 0; f < 4; ++f) {
+      const auto other = c->neighbor(f);
+      if (rt.is_infinite(other) || other->info() < c->info()) continue;
+      const std::uint32_t b = c->vertex(f)->info();  // the vertex of c off the shared facet
+      std::uint32_t facet[3];
+      for (int k = 0, m = 0; k < 4; ++k)
+        if (k != f) facet[m++] = c->vertex(k)->info();
+      const Vec3 ct = centre[c->info()], co = centre[other->info()];
+      for (int e = 0; e < 3; ++e) {
+        const std::uint32_t v = facet[e], w = facet[(e + 1) % 3], a = facet[(e + 2) % 3];
+        if (!enclosed[v] && !enclosed[w]) continue;
+        const Vec3 pv = s.position[v], axis = s.position[w] - pv;
+        const double t = 0.5 + (s.radius[v] * s.radius[v] - s.radius[w] * s.radius[w]) / (2.0 * norm2(axis));
+        const Vec3 m = pv + t * axis;
+        const double sense = dot(axis, cross(s.position[b] - pv, s.position[a] - pv)) >= 0.0 ? 0.5 : -0.5;
+        const Vec3 area = sense * cross(ct - m, co - m);  // along v -> w when c, other turn positively
+        if (enclosed[v]) out.cell_volume[v] += dot(area, m - pv) / 3.0;
+        if (enclosed[w]) out.cell_volume[w] -= dot(area, m - s.position[w]) / 3.0;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!enclosed[i]) {
+      out.cell_volume[i] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    const double grain = 4.0 / 3.0 * std::numbers::pi * s.radius[i] * s.radius[i] * s.radius[i];
+    out.void_ratio[i] = (out.cell_volume[i] - grain) / grain;
+  }
+  return out;
+}
 
+}  // namespace
+
+PowerCells computePowerCells(const GrainState& state) {
+  if (state.radius.size() != state.position.size())
+    throw InputError("analysis: a state needs one radius per position");
+  checkState(state);
+  return powerCellsOf(triangulate(state), state);
+}
+
+LocalMeasures computeLocalMeasures(const GrainState& ref, std::span<const Vec3> current) {
+  const std::size_t n = ref.position.size();
+  if (ref.radius.size() != n || current.size() != n)
+    throw InputError("analysis: the two states must hold the same grains (" + std::to_string(n) + " positions, " +
+                     std::to_string(ref.radius.size()) + " radii, " + std::to_string(current.size()) +
+                     " current positions)");
+  checkState(ref);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!isFinite(current[i])) throw InputError("analysis: grain " + std::to_string(i) + " has a non-finite position");
+  const Regular rt = triangulate(ref);
+  LocalMeasures out;
+  static_cast<PowerCells&>(out) = powerCellsOf(rt, ref);
+  out.shear_intensity.assign(n, 0.0);
   // S: per grain, the sum over its incident tetrahedra of V_T grad(u)_T = U adj(D) / 6 (no
   // division, so flat tetrahedra do no harm), over the sum of their volumes det(D) / 6.
   std::vector<double> gradient(9 * n, 0.0), volume(n, 0.0);
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-    ++out.finite_cells;
     std::uint32_t id[4];
     for (int k = 0; k < 4; ++k) id[k] = c->vertex(k)->info();
     const Vec3 p0 = ref.position[id[0]];
@@ -142,42 +205,6 @@ LocalMeasures computeLocalMeasures(const GrainState& ref, std::span<const Vec3> 
     out.shear_intensity[i] = shearIntensity(g);
   }
 
-  // Power cells. The dual face of edge (v, w) is the polygon of the power centres of the cells
-  // around the edge, in the radical plane of v and w, which the edge's line meets at m. Two cells
-  // T, T' that share a facet give the face the triangle (m, c_T, c_T'), signed by the sense of
-  // T -> T' about v -> w (so that a face m lies outside of still sums right); the cell volume is
-  // the sum of the pyramids from the grain's centre to its faces (valid also where the centre
-  // lies outside its cell). Every facet is visited once, from the cell with the lower index.
-  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-    for (int f = 0; f < 4; ++f) {
-      const auto other = c->neighbor(f);
-      if (rt.is_infinite(other) || other->info() < c->info()) continue;
-      const std::uint32_t b = c->vertex(f)->info();  // the vertex of c off the shared facet
-      std::uint32_t facet[3];
-      for (int k = 0, m = 0; k < 4; ++k)
-        if (k != f) facet[m++] = c->vertex(k)->info();
-      const Vec3 ct = centre[c->info()], co = centre[other->info()];
-      for (int e = 0; e < 3; ++e) {
-        const std::uint32_t v = facet[e], w = facet[(e + 1) % 3], a = facet[(e + 2) % 3];
-        if (!enclosed[v] && !enclosed[w]) continue;
-        const Vec3 pv = ref.position[v], axis = ref.position[w] - pv;
-        const double t = 0.5 + (ref.radius[v] * ref.radius[v] - ref.radius[w] * ref.radius[w]) / (2.0 * norm2(axis));
-        const Vec3 m = pv + t * axis;
-        const double sense = dot(axis, cross(ref.position[b] - pv, ref.position[a] - pv)) >= 0.0 ? 0.5 : -0.5;
-        const Vec3 area = sense * cross(ct - m, co - m);  // along v -> w when c, other turn positively
-        if (enclosed[v]) out.cell_volume[v] += dot(area, m - pv) / 3.0;
-        if (enclosed[w]) out.cell_volume[w] -= dot(area, m - ref.position[w]) / 3.0;
-      }
-    }
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!enclosed[i]) {
-      out.cell_volume[i] = std::numeric_limits<double>::quiet_NaN();
-      continue;
-    }
-    const double grain = 4.0 / 3.0 * std::numbers::pi * ref.radius[i] * ref.radius[i] * ref.radius[i];
-    out.void_ratio[i] = (out.cell_volume[i] - grain) / grain;
-  }
   return out;
 }
 

@@ -131,6 +131,13 @@ void Simulation::setPlanePose(std::size_t k, const PlanePose& pose) {
   posed_[k] = 1;
 }
 
+void Simulation::setTimeStep(double dt) {
+  if (!(dt > 0.0 && std::isfinite(dt))) throw InputError("the time step must be positive and finite");
+  time_origin_ = time_;
+  step_origin_ = step_;
+  model_.dt = dt;
+}
+
 void Simulation::advance(std::int64_t steps, const std::function<void()>& between) {
   for (std::int64_t s = 0; s < steps; ++s) {
     for (std::size_t k = 0; k < planes_.size(); ++k) {
@@ -139,7 +146,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     }
     moveCarriedNodes();
     bodyContactPass(true, model_.dt);
-    time_ = static_cast<double>(step_ + 1) * model_.dt;
+    time_ = time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * model_.dt;
     ++step_;
     addMembraneForces(s + 1 < steps && between ? &between : nullptr);
   }
@@ -423,6 +430,39 @@ void Simulation::scaleVelocities(double factor) {
     b.angular_velocity[i] = factor * b.angular_velocity[i];
   }
   packRecords();
+}
+
+Simulation::MotionNorms Simulation::calcMassWeightedNorms() const {
+  MotionNorms n;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    if (bodies_.fixed[i]) continue;
+    const detail::KinematicRecord& k = kin_[i];
+    const detail::SpinRecord& s = spin_[i];
+    const Wrench& w = bodies_.wrench[i];
+    n.velocity2 += bodies_.mass[i] * norm2(Vec3{k.vx, k.vy, k.vz});
+    n.force2 += bodies_.inv_mass[i] * norm2(w.force) + s.inv_inertia * norm2(w.torque);
+    if (s.inv_inertia > 0.0) n.velocity2 += norm2(Vec3{s.wx, s.wy, s.wz}) / s.inv_inertia;
+  }
+  return n;
+}
+
+void Simulation::steerVelocities(double keep, double toward) {
+  const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (bodies_.fixed[i]) continue;
+    detail::KinematicRecord& k = kin_[i];
+    detail::SpinRecord& s = spin_[i];
+    const Wrench& w = bodies_.wrench[i];
+    const double a = toward * bodies_.inv_mass[i], b = toward * s.inv_inertia;
+    k.vx = keep * k.vx + a * w.force.x;
+    k.vy = keep * k.vy + a * w.force.y;
+    k.vz = keep * k.vz + a * w.force.z;
+    s.wx = keep * s.wx + b * w.torque.x;
+    s.wy = keep * s.wy + b * w.torque.y;
+    s.wz = keep * s.wz + b * w.torque.z;
+  }
+  bodies_behind_ = true;
 }
 
 double Simulation::calcKineticEnergy() const {

@@ -69,7 +69,7 @@ def discs(ax, centres, radii, values, norm, cmap):
     return collection
 
 
-def cross_sections(run, snapshot, quantity, out):
+def cross_sections(run, snapshot, quantity, out, path=None):
     name = os.path.basename(os.path.normpath(run))
     with h5py.File(snapshot, "r") as h5:
         x = h5["grains/position"][:]
@@ -111,11 +111,11 @@ def cross_sections(run, snapshot, quantity, out):
     bar = fig.colorbar(collection, ax=fig.axes, shrink=0.6)
     bar.set_label(quantity + ("  (local shear intensity)" if quantity == "S" else ""))
     fig.suptitle(f"{name} at {100 * strain:.2f} % axial strain (grey: boundary grains)")
-    fig.savefig(os.path.join(out, f"cross_sections_{name}.png"), dpi=100)
+    fig.savefig(path or os.path.join(out, f"cross_sections_{name}.png"), dpi=100)
     plt.close(fig)
 
 
-def correlation(out):
+def correlation(out, path=None, title="Correlation with the local shear intensity"):
     with open(os.path.join(out, "correlation.csv")) as f:
         rows = list(csv.DictReader(f))
     fits = {}
@@ -133,9 +133,9 @@ def correlation(out):
     ax.plot(eta, eta, "k-", lw=0.8, label="F = ln(S / S$_{av}$)")
     ax.set_xlabel(r"ln(S / S$_{av}$)")
     ax.set_ylabel(r"F(ln(X / X$_{av}$))")
-    ax.set_title("Correlation with the local shear intensity")
+    ax.set_title(title)
     ax.legend()
-    fig.savefig(os.path.join(out, "correlation.png"), dpi=120)
+    fig.savefig(path or os.path.join(out, "correlation.png"), dpi=120)
     plt.close(fig)
 
 

@@ -32,6 +32,14 @@ GrainSnapshot readSnapshotFile(const std::string& path) {
     s.position.push_back({x[3 * k], x[3 * k + 1], x[3 * k + 2]});
     s.angular_velocity.push_back({w[3 * k], w[3 * k + 1], w[3 * k + 2]});
   }
+  auto counts = [&](const char* name, std::vector<int>& out) {
+    if (!h5.has(name)) return;
+    const std::vector<std::int64_t> v = h5.integers(name, 1);
+    if (v.size() != s.id.size()) throw InputError(path + ": '" + name + "' does not have one row per grain");
+    out.assign(v.begin(), v.end());
+  };
+  counts("grains/grain_contacts", s.grain_contacts);
+  counts("grains/contacts", s.all_contacts);
   return s;
 }
 

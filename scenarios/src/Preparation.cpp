@@ -28,6 +28,43 @@ BodyStore grainsById(const BodyStore& bodies) {
   return sorted;
 }
 
+// FIRE, the fast inertial relaxation engine (Bitzek, Koskinen, Gahler, Moseler, Gumbsch, PRL 97,
+// 170201, 2006), mass-weighted (coordinates sqrt(m) x, so a heavy platen and light grains share one
+// descent). Every step, with P the power of the forces on grains and platen: P > 0: v <- (1 - a) v +
+// a (|w| / |g|) F / m, with |w|^2 = sum m v^2 and |g|^2 = sum F^2 / m, and after kDelay such steps
+// in a row a <- a kShrink and dt <- min(dt kGrow, dt_max); P <= 0: every velocity 0, a back to
+// kStart, dt <- dt kCut (not below the model's).
+struct Fire {
+  static constexpr double kStart = 0.1, kShrink = 0.99, kGrow = 1.1, kCut = 0.5;
+  static constexpr int kDelay = 5;
+  double alpha = kStart;
+  int downhill = 0;  // steps in a row with P > 0
+
+  void step(Simulation& sim, double power, double platen_force, double& v_platen, double platen_mass, double dt_min,
+            double dt_max) {
+    if (!(power > 0.0)) {
+      v_platen = 0.0;
+      sim.scaleVelocities(0.0);
+      alpha = kStart;
+      downhill = 0;
+      sim.setTimeStep(std::max(dt_min, kCut * sim.model().dt));
+      return;
+    }
+    const Simulation::MotionNorms norms = sim.calcMassWeightedNorms();
+    const double w2 = norms.velocity2 + platen_mass * v_platen * v_platen;
+    const double g2 = norms.force2 + platen_force * platen_force / platen_mass;
+    if (g2 > 0.0) {
+      const double toward = alpha * std::sqrt(w2 / g2);
+      sim.steerVelocities(1.0 - alpha, toward);
+      v_platen = (1.0 - alpha) * v_platen + toward * platen_force / platen_mass;
+    }
+    if (++downhill > kDelay) {
+      alpha *= kShrink;
+      sim.setTimeStep(std::min(dt_max, kGrow * sim.model().dt));
+    }
+  }
+};
+
 double grainVolume(const BodyStore& grains) {
   double v = 0.0;
   for (const double r : grains.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
@@ -70,11 +107,14 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
 
   const double force_s = config.stabilisingForce();
   const double n = static_cast<double>(config.grains.count);
+  using Relaxation = PreparationParams::Relaxation;
   double v_top = -p.v0;
   bool stabilising = false;
-  bool relaxing = false;      // jammed: quench windows alternate with free ones
-  bool quench_window = false;
-  double push_sum = 0.0;      // the grains' push on the platen, summed since the last check [N]
+  // Compacting until jammed; then relaxing (FIRE or quench) and free windows of the paper's
+  // dynamics, which alone can end the preparation.
+  enum class Phase { Compacting, Relaxing, Free } phase = Phase::Compacting;
+  Fire fire;
+  double push_sum = 0.0;  // the grains' push on the platen, summed since the last check [N]
   report = {};
   report.initial_height = h;
   report.stabilising_force = force_s;
@@ -86,37 +126,56 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
     const double push = sim.planeLoads()[kTop].force.z;
     const double platen_force = push - (stabilising ? force_s : 0.0);
     push_sum += push;
-    v_top += model.dt * platen_force / p.platen_mass;
-    if (quench_window && sim.calcContactPower() + platen_force * v_top < 0.0) {
-      v_top = 0.0;
-      sim.scaleVelocities(0.0);
+    v_top += sim.model().dt * platen_force / p.platen_mass;
+    if (phase == Phase::Relaxing) {
+      const double power = sim.calcContactPower() + platen_force * v_top;
+      if (p.relaxation == Relaxation::Fire) {
+        fire.step(sim, power, platen_force, v_top, p.platen_mass, model.dt, p.fire_dt_max);
+      } else if (power < 0.0) {  // quench
+        v_top = 0.0;
+        sim.scaleVelocities(0.0);
+      }
     }
     sim.setPlaneMotion(kTop, sim.planes()[kTop].point, {0.0, 0.0, v_top});
 
     if (step % p.check_every != 0) continue;
-    const bool ended_free = !quench_window;  // the window that ends here ran the paper's dynamics
+    const bool ended_free = phase != Phase::Relaxing;  // the window that ends here ran the paper's dynamics
     if (!stabilising && push_sum / static_cast<double>(p.check_every) >= force_s) {
       stabilising = true;
       report.stabilised_at_step = step;
     }
     push_sum = 0.0;
     const double coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
-    if (relaxing) {
-      quench_window = !quench_window;
-    } else if (stabilising && p.quench && coordination >= p.quench_from_coordination) {
-      relaxing = quench_window = true;
-      report.quench_from_step = step;
-    }
     const double ke = sim.calcKineticEnergy() / n;
-    const double height = sim.planes()[kTop].point.z;
-    if (progress) progress({step, height, ke, std::abs(v_top), coordination, stabilising, relaxing});
-    if (stabilising && ended_free && ke < p.kinetic_energy_per_grain && std::abs(v_top) < p.platen_speed) {
+    const bool at_rest = ke < p.kinetic_energy_per_grain && std::abs(v_top) < p.platen_speed;
+    if (stabilising && ended_free && at_rest) {
       report.steps = step;
       report.kinetic_energy_per_grain = ke;
       report.platen_speed = std::abs(v_top);
       report.platen_force = push;
+      if (progress) progress({step, sim.planes()[kTop].point.z, ke, std::abs(v_top), coordination, true, true});
       break;
     }
+    if (phase == Phase::Compacting) {
+      if (stabilising && p.relaxation != Relaxation::None && coordination >= p.relax_from_coordination) {
+        phase = Phase::Relaxing;
+        report.relax_from_step = step;
+      }
+    } else if (p.relaxation == Relaxation::Fire) {  // FIRE until at rest; a free window confirms it
+      if (phase == Phase::Relaxing && at_rest) {
+        phase = Phase::Free;
+        sim.setTimeStep(model.dt);  // the paper's dynamics
+        ++report.free_windows;
+      } else if (phase == Phase::Free) {
+        phase = Phase::Relaxing;
+        fire = {};
+      }
+    } else {  // quench: windows alternate
+      phase = phase == Phase::Relaxing ? Phase::Free : Phase::Relaxing;
+      report.free_windows += phase == Phase::Free;
+    }
+    if (progress)
+      progress({step, sim.planes()[kTop].point.z, ke, std::abs(v_top), coordination, stabilising, phase != Phase::Compacting});
     if (step >= p.max_steps) {
       char why[200];
       std::snprintf(why, sizeof why, " steps (kinetic energy %.3g J per grain, platen speed %.3g m/s)", ke,

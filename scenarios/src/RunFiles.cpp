@@ -51,15 +51,16 @@ std::vector<To> cast(const std::vector<From>& v) {
 
 std::string seriesHeader() {
   return "step,time_s,axial_strain,sigma_Pa,sigma_over_sigma0,platen_load_N,volume_m3,volumetric_strain,tilt_x_rad,"
-         "tilt_y_rad,kinetic_energy_J,coordination,grains_outside,steps_per_s\n";
+         "tilt_y_rad,kinetic_energy_J,coordination,grains_outside,sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,"
+         "steps_per_s\n";
 }
 
 std::string seriesLine(const TestMeasures& m, double steps_per_second) {
   char line[512];
-  std::snprintf(line, sizeof line, "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%zu,%.4g\n",
+  std::snprintf(line, sizeof line, "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%zu,%.9g,%.6g,%.6g,%.4g\n",
                 static_cast<long long>(m.step), m.time, m.axial_strain, m.stress, m.stress_ratio, m.platen_load, m.volume,
                 m.volumetric_strain, m.tilt_x, m.tilt_y, m.kinetic_energy, m.coordination, m.grains_outside,
-                steps_per_second);
+                m.stress_area, m.friction_angle_deg, m.dilatancy_angle_deg, steps_per_second);
   return line;
 }
 
@@ -73,7 +74,10 @@ SnapshotEntry writeSnapshot(const std::string& run_dir, const std::string& file,
     if (b.id[i] < test.grainCount()) at[static_cast<std::size_t>(b.id[i])] = i;
 
   std::vector<std::int64_t> ids(n);
-  std::vector<std::int32_t> contacts(n);
+  std::vector<std::int32_t> contacts(n), grain_contacts(n, 0);
+  // The engine's contacts among grains (membrane nodes have the ids above the grains').
+  for (const auto& [low, high] : sim.calcTouchingPairs())
+    if (high < test.grainCount()) ++grain_contacts[static_cast<std::size_t>(low)], ++grain_contacts[static_cast<std::size_t>(high)];
   std::vector<double> position, velocity, spin, radius(n), orientation;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = at[k];
@@ -106,6 +110,7 @@ SnapshotEntry writeSnapshot(const std::string& run_dir, const std::string& file,
   h5.write("grains/angular_velocity", spin, 3);
   h5.write("grains/orientation", orientation, 4);
   h5.write("grains/contacts", contacts);
+  h5.write("grains/grain_contacts", grain_contacts);
   h5.write("membrane/id", node_ids);
   h5.write("membrane/position", nodes, 3);
   h5.write("membrane/triangles", triangles, 3);
@@ -150,7 +155,7 @@ void writeXdmf(const std::string& path, const std::vector<SnapshotEntry>& snapsh
       int precision;
     } fields[] = {{"id", "Scalar", 1, "Int", 8},           {"radius", "Scalar", 1, "Float", 8},
                   {"velocity", "Vector", 3, "Float", 8},   {"angular_velocity", "Vector", 3, "Float", 8},
-                  {"contacts", "Scalar", 1, "Int", 4}};
+                  {"contacts", "Scalar", 1, "Int", 4},     {"grain_contacts", "Scalar", 1, "Int", 4}};
     for (const auto& f : fields) {
       o << "        <Attribute Name=\"" << f.name << "\" AttributeType=\"" << f.type << "\" Center=\"Node\">\n";
       item(s.file, std::string("/grains/") + f.name, s.grains, f.columns, f.number, f.precision);
@@ -285,10 +290,13 @@ void writeCheckpoint(const std::string& path, const TestState& s, const RunBookk
   h5.attribute("/", "initial_volume_m3", s.initial_volume);
   h5.attribute("/", "first_step", s.first_step);
   h5.attribute("/", "series_bytes", static_cast<std::int64_t>(run.series_bytes));
+  h5.attribute("/", "axial_strain", run.axial_strain);
   h5.attribute("/", "snapshot_files", snapshot_files);
   h5.attribute("/", "config", config_text);
   h5.commit();
 }
+
+double readCheckpointStrain(const std::string& path) { return Hdf5Reader(path).numberAttribute("/", "axial_strain"); }
 
 void readCheckpoint(const std::string& path, const Model& model, TestState& s, RunBookkeeping& run) {
   const Hdf5Reader h5(path);
@@ -387,6 +395,7 @@ void readCheckpoint(const std::string& path, const Model& model, TestState& s, R
 
   run = {};
   run.series_bytes = static_cast<std::uint64_t>(h5.integerAttribute("/", "series_bytes"));
+  run.axial_strain = h5.numberAttribute("/", "axial_strain");
   const std::vector<double> numbers = h5.doubles("run/snapshot_time_strain", 2);
   const std::vector<std::int64_t> sizes = h5.integers("run/snapshot_sizes", 3);
   std::istringstream files(h5.textAttribute("/", "snapshot_files"));

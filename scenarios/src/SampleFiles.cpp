@@ -35,7 +35,8 @@ std::string sampleToml(const PreparedSample& s, const PreparationReport& r) {
   o << "# A prepared triax sample (docs/formats.md). Lengths in m, forces in N, energies in J.\n"
     << "[sample]\nformat = \"" << kFormat << "\"\ngrains = " << s.grains.size() << "\nbottom_z = " << g17(s.bottom_z)
     << "\ntop_z = " << g17(s.top_z) << "\n\n[report]\nsteps = " << r.steps
-    << "\nstabilised_at_step = " << r.stabilised_at_step << "\nseconds = " << g17(r.seconds)
+    << "\nstabilised_at_step = " << r.stabilised_at_step << "\nrelax_from_step = " << r.relax_from_step
+    << "\nfree_windows = " << r.free_windows << "\nseconds = " << g17(r.seconds)
     << "\ninitial_height = " << g17(r.initial_height) << "\nheight = " << g17(r.height)
     << "\nsolid_fraction = " << g17(r.solid_fraction) << "\nmean_coordination = " << g17(r.mean_coordination)
     << "\nrattler_fraction = " << g17(r.rattler_fraction)
@@ -55,13 +56,15 @@ std::string formatReport(const PreparedSample& s, const PreparationReport& r) {
                 "  height        %.4f mm (H = %.4g mm: %+.2f %%)\n"
                 "  solid fraction %.4f\n"
                 "  coordination  %.3f contacts per grain (grain-grain), %.2f %% of grains without contact\n"
-                "  steps         %lld (stabilising force %.4g N on from step %lld), %.1f s, %.0f steps/s\n"
+                "  steps         %lld (stabilising force %.4g N on from step %lld, relaxation from step %lld, %lld "
+                "free windows), %.1f s, %.0f steps/s\n"
                 "  at the end    kinetic energy %.3g J per grain, platen speed %.3g m/s, grains push the platen "
                 "with %.4g N\n",
                 s.grains.size(), 2e3 * s.radius(), 1e3 * r.initial_height, static_cast<unsigned long long>(s.config.preparation.seed),
                 1e3 * r.height, 1e3 * H, 100.0 * (r.height - H) / H, r.solid_fraction, r.mean_coordination,
                 100.0 * r.rattler_fraction, static_cast<long long>(r.steps), r.stabilising_force,
-                static_cast<long long>(r.stabilised_at_step), r.seconds,
+                static_cast<long long>(r.stabilised_at_step), static_cast<long long>(r.relax_from_step),
+                static_cast<long long>(r.free_windows), r.seconds,
                 r.seconds > 0 ? static_cast<double>(r.steps) / r.seconds : 0.0, r.kinetic_energy_per_grain,
                 r.platen_speed, r.platen_force);
   return buf;
@@ -109,6 +112,8 @@ SampleFolder readSampleFolder(const std::string& dir) {
   PreparationReport& p = f.report;
   p.steps = r.integer("steps", 0);
   p.stabilised_at_step = r.integer("stabilised_at_step", -1);
+  p.relax_from_step = r.integer("relax_from_step", -1);
+  p.free_windows = r.integer("free_windows", 0);
   p.seconds = r.number("seconds", 0.0);
   p.initial_height = r.number("initial_height", 0.0);
   p.height = r.number("height", 0.0);

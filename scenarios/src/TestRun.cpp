@@ -2,12 +2,16 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "triax/granular/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/RunFiles.hpp"
+#include "triax/scenarios/RunSummary.hpp"
 
 namespace triax {
 namespace {
@@ -27,17 +31,50 @@ void writeText(const std::string& path, const std::string& text) {
   f.commit();
 }
 
+// A number as series.csv prints it (%.9g), read back.
+double printed(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return std::strtod(text, nullptr);
+}
+
+// The dilatancy angle of each series line, from the strains of that line and of the last line
+// at least kWidth of axial strain before it (from t0 while the run is younger than that), as
+// series.csv prints them: a resumed run reads them back and gives the same angles.
+class DilatancyWindow {
+ public:
+  static constexpr double kWidth = 0.005;
+
+  // psi [degrees] of a line (NaN for the first).
+  double add(double axial, double volumetric) {
+    lines_.emplace_back(printed(axial), printed(volumetric));
+    const double now = lines_.back().first;
+    while (lines_.size() > 2 && lines_[1].first <= now - kWidth) lines_.pop_front();
+    if (lines_.size() < 2) return std::numeric_limits<double>::quiet_NaN();
+    return dilatancyAngleDeg(lines_.back().second - lines_.front().second, now - lines_.front().first);
+  }
+
+ private:
+  std::deque<std::pair<double, double>> lines_;  // (axial strain, volumetric strain)
+};
+
 // The run loop shared by a new and a resumed run.
 class Runner {
  public:
   Runner(TriaxialTest& test, const TriaxialConfig& config, RunBookkeeping& run, const RunSettings& settings)
       : test_(test), config_(config), run_(run), settings_(settings), config_text_(writeTriaxialConfigText(config)) {
+    // The lines written so far (a resumed run's) feed the dilatancy window.
+    const Series written = readSeries(settings.dir + "/series.csv");
+    if (written.size() > 0)
+      for (std::size_t k = 0; k < written.size(); ++k)
+        dilatancy_.add(written["axial_strain"][k], written["volumetric_strain"][k]);
     series_.open(settings.dir + "/series.csv", std::ios::app);
     if (!series_) throw InputError(settings.dir + "/series.csv: cannot write");
   }
 
   void writeSeriesLine(double steps_per_second) {
-    const TestMeasures m = test_.measure();
+    TestMeasures m = test_.measure();
+    m.dilatancy_angle_deg = dilatancy_.add(m.axial_strain, m.volumetric_strain);
     const std::string line = seriesLine(m, steps_per_second);
     series_ << line << std::flush;  // one whole line at a time
     run_.series_bytes += line.size();
@@ -56,14 +93,17 @@ class Runner {
     writeXdmf(settings_.dir + "/snapshots.xdmf", run_.snapshots);
   }
 
-  void checkpoint() { writeCheckpoint(settings_.dir + "/checkpoint.h5", test_.save(), run_, config_text_); }
+  void checkpoint() {
+    run_.axial_strain = test_.axialStrain();
+    writeCheckpoint(settings_.dir + "/checkpoint.h5", test_.save(), run_, config_text_);
+    last_checkpoint_ = Clock::now();
+  }
 
   RunOutcome run(double to_strain) {
     const TestParams& p = config_.test;
     end_step_ = test_.stepAtStrain(to_strain);
     auto step = [&] { return test_.granular().stepCount(); };
     auto nextSnapshotStep = [&] { return test_.stepAtStrain(static_cast<double>(run_.snapshots.size()) * p.snapshot_every); };
-    if (run_.snapshots.empty()) snapshot();  // strain 0
     auto last_line = Clock::now();
     std::int64_t last_line_step = step();
     while (step() < end_step_) {
@@ -81,7 +121,8 @@ class Runner {
         last_line_step = now;
       }
       if (now >= nextSnapshotStep()) snapshot();
-      if (now % p.checkpoint_every == 0) checkpoint();
+      const double since = std::chrono::duration<double>(Clock::now() - last_checkpoint_).count();
+      if (now % p.checkpoint_every == 0 || since >= settings_.checkpoint_seconds) checkpoint();
       if (settings_.stop_requested && settings_.stop_requested()) {
         checkpoint();
         return RunOutcome::Stopped;
@@ -117,6 +158,8 @@ class Runner {
   std::string config_text_;
   std::ofstream series_;
   std::int64_t end_step_ = 0;
+  DilatancyWindow dilatancy_;
+  Clock::time_point last_checkpoint_ = Clock::now();
 };
 
 void checkReachable(const TriaxialTest& test, double to_strain, double grain_diameter) {
@@ -132,40 +175,52 @@ void checkReachable(const TriaxialTest& test, double to_strain, double grain_dia
 }  // namespace
 
 TriaxialConfig runConfig(const TriaxialConfig& sample_config, const TriaxialConfig& config) {
-  TriaxialConfig other = config;
-  other.test = sample_config.test;
-  if (writeTriaxialConfigText(other) != writeTriaxialConfigText(sample_config))
+  // What a run may choose: its test, the contact law and the time step it runs the grains with.
+  auto runsWith = [](TriaxialConfig to, const TriaxialConfig& from) {
+    to.test = from.test;
+    to.model.contact = from.model.contact;
+    to.model.tangential_damping = from.model.tangential_damping;
+    to.model.dt = from.model.dt;
+    return to;
+  };
+  if (writeTriaxialConfigText(runsWith(config, sample_config)) != writeTriaxialConfigText(sample_config))
     throw InputError(
-        "the config differs from the sample's outside [test]; a run takes everything but [test] from its sample "
-        "(leave the other tables out, or prepare a sample with them)");
-  TriaxialConfig out = sample_config;
-  out.test = config.test;
-  return out;
+        "the config differs from the sample's outside [test], [contact] and [time]; a run takes everything else from "
+        "its sample (leave the other tables out, or prepare a sample with them)");
+  return runsWith(sample_config, config);
 }
 
-RunOutcome startRun(const SampleFolder& folder, const TestParams& test_params, const RunSettings& settings,
+RunOutcome startRun(const SampleFolder& folder, const TriaxialConfig& run_config, const RunSettings& settings,
                     bool overwrite) {
+  const TriaxialConfig config = runConfig(folder.sample.config, run_config);
   if (fs::exists(settings.dir)) {
     if (!overwrite) throw InputError("'" + settings.dir + "' exists; pass --force to overwrite it");
     fs::remove_all(settings.dir);
   }
-  SampleFolder sample = folder;
-  sample.sample.config.test = test_params;
-  TriaxialTest test(sample.sample, settings.threads, settings.kernel);
-  checkReachable(test, test_params.to_strain, sample.sample.config.grains.diameter_mean);
+  PreparedSample sample = folder.sample;
+  sample.config = config;
+  TriaxialTest test(sample, settings.threads, settings.kernel);
+  checkReachable(test, config.test.to_strain, config.grains.diameter_mean);
   fs::create_directories(settings.dir + "/snapshots");
-  writeSampleFolder(settings.dir + "/sample", sample.sample, sample.report, false);
-  writeText(settings.dir + "/run.toml",
-            "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(sample.sample.config));
+  writeSampleFolder(settings.dir + "/sample", folder.sample, folder.report, false);
+  writeText(settings.dir + "/run.toml", "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(config));
   {
     std::ofstream series(settings.dir + "/series.csv");
     series << seriesHeader();
   }
   RunBookkeeping run;
   run.series_bytes = seriesHeader().size();
-  Runner runner(test, sample.sample.config, run, settings);
+  Runner runner(test, config, run, settings);
   runner.writeSeriesLine(0.0);
-  return runner.run(test_params.to_strain);
+  runner.snapshot();    // strain 0
+  runner.checkpoint();  // a run killed from here on resumes, the settling not lost
+  return runner.run(config.test.to_strain);
+}
+
+RunOutcome startRun(const SampleFolder& folder, const TestParams& test, const RunSettings& settings, bool overwrite) {
+  TriaxialConfig config = folder.sample.config;
+  config.test = test;
+  return startRun(folder, config, settings, overwrite);
 }
 
 RunOutcome resumeRun(const RunSettings& settings, std::optional<double> to_strain) {

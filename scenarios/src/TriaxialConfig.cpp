@@ -47,6 +47,10 @@ void readMembrane(const toml::table& root, const std::string& source, MembranePa
   }
 }
 
+const char* relaxationName(PreparationParams::Relaxation r) {
+  return r == PreparationParams::Relaxation::Fire ? "fire" : r == PreparationParams::Relaxation::Quench ? "quench" : "none";
+}
+
 void readPreparation(const toml::table& root, const std::string& source, PreparationParams& p) {
   TableReader r(root, "preparation", source);
   const std::int64_t seed = r.integer("seed", static_cast<std::int64_t>(p.seed));
@@ -60,8 +64,13 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
     p.stabilising_force = r.number("stabilising_force", 0.0);
     if (!(*p.stabilising_force >= 0.0)) throw r.fail("stabilising_force", "must be zero or positive");
   }
-  p.quench = r.boolean("quench", p.quench);
-  p.quench_from_coordination = r.number("quench_from_coordination", p.quench_from_coordination);
+  const std::string relaxation = r.text("relaxation", relaxationName(p.relaxation));
+  if (relaxation == "fire") p.relaxation = PreparationParams::Relaxation::Fire;
+  else if (relaxation == "quench") p.relaxation = PreparationParams::Relaxation::Quench;
+  else if (relaxation == "none") p.relaxation = PreparationParams::Relaxation::None;
+  else throw r.fail("relaxation", "must be \"fire\", \"quench\" or \"none\", got \"" + relaxation + "\"");
+  p.relax_from_coordination = r.number("relax_from_coordination", p.relax_from_coordination);
+  p.fire_dt_max = r.positive("fire_dt_max", p.fire_dt_max);
   p.kinetic_energy_per_grain = r.positive("kinetic_energy_per_grain", p.kinetic_energy_per_grain);
   p.platen_speed = r.positive("platen_speed", p.platen_speed);
   p.check_every = r.integer("check_every", p.check_every);
@@ -70,7 +79,7 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
   if (!(p.height_factor > 1.0)) throw r.fail("height_factor", "must be greater than 1");
   if (!(p.max_overlap >= 0.0 && p.max_overlap < 0.5)) throw r.fail("max_overlap", "must lie in [0, 0.5)");
   if (p.check_every < 1) throw r.fail("check_every", "must be at least 1");
-  if (!(p.quench_from_coordination >= 0.0)) throw r.fail("quench_from_coordination", "must be zero or positive");
+  if (!(p.relax_from_coordination >= 0.0)) throw r.fail("relax_from_coordination", "must be zero or positive");
   if (p.max_steps < 1) throw r.fail("max_steps", "must be at least 1");
 }
 
@@ -130,6 +139,8 @@ void TriaxialConfig::validate() const {
   membrane.validate();
   const double r_max = 0.5 * grains.diameter_mean + 5.0 * 0.5 * grains.diameter_sd;
   if (!(radius() > 2.0 * r_max)) throw InputError("sample.diameter must exceed four grain diameters");
+  if (!(preparation.fire_dt_max >= model.dt))
+    throw InputError("preparation.fire_dt_max must be at least the time step (time.dt)");
   if (!(preparation.height_factor * sample.height > 4.0 * r_max))
     throw InputError("the preparation cylinder (height_factor * sample.height) must be taller than two grains");
 }
@@ -144,6 +155,22 @@ TriaxialConfig readTriaxialConfigOver(const TriaxialConfig& base, const std::str
   toml::table merged = parseTomlText(writeTriaxialConfigText(base), "base config");
   for (auto&& [key, value] : parseTomlFile(path)) merged.insert_or_assign(key, value);
   return parse(merged, path);
+}
+
+TriaxialConfig applyTriaxialConfigKeys(const TriaxialConfig& base, const std::string& tables, const std::string& source_name) {
+  toml::table merged = parseTomlText(writeTriaxialConfigText(base), "base config");
+  // A stabilising force the base did not set follows the pressure the keys may give.
+  if (!base.preparation.stabilising_force) merged["preparation"].as_table()->erase("stabilising_force");
+  for (auto&& [name, value] : parseTomlText(tables, source_name)) {
+    const toml::table* given = value.as_table();
+    toml::table* into = merged[name].as_table();
+    if (!given || !into) {
+      merged.insert_or_assign(name, value);  // not a table, or a new one: the parser names the problem
+      continue;
+    }
+    for (auto&& [key, v] : *given) into->insert_or_assign(key, v);
+  }
+  return parse(merged, source_name);
 }
 
 std::string writeTriaxialConfigText(const TriaxialConfig& c) {
@@ -168,8 +195,9 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
   o << "\n\n[preparation]\nseed = " << p.seed << "\nheight_factor = " << number(p.height_factor)
     << "\nmax_overlap = " << number(p.max_overlap) << "\nv0 = " << number(p.v0)
     << "\nplaten_mass = " << number(p.platen_mass) << "\nstabilising_force = " << number(c.stabilisingForce())
-    << "\nquench = " << (p.quench ? "true" : "false")
-    << "\nquench_from_coordination = " << number(p.quench_from_coordination) << "\nkinetic_energy_per_grain = " << number(p.kinetic_energy_per_grain)
+    << "\nrelaxation = \"" << relaxationName(p.relaxation) << "\""
+    << "\nrelax_from_coordination = " << number(p.relax_from_coordination)
+    << "\nfire_dt_max = " << number(p.fire_dt_max) << "\nkinetic_energy_per_grain = " << number(p.kinetic_energy_per_grain)
     << "\nplaten_speed = " << number(p.platen_speed) << "\ncheck_every = " << p.check_every
     << "\nmax_steps = " << p.max_steps << "\n";
   const TestParams& t = c.test;

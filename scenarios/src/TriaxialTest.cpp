@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "triax/granular/Error.hpp"
+#include "triax/scenarios/RunSummary.hpp"
 
 namespace triax {
 namespace {
@@ -71,7 +72,8 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel
       grain_count_(static_cast<std::int64_t>(sample.grains.size())),
       bottom_z_(sample.bottom_z),
       initial_height_(sample.top_z - sample.bottom_z),
-      cross_section_(std::numbers::pi * sample.radius() * sample.radius()) {
+      cross_section_(std::numbers::pi * sample.radius() * sample.radius()),
+      confining_pressure_(sample.config.membrane.pressure) {
   first_step_ = coupler_.granular().stepCount();
   initial_stress_ = axialStress();
   initial_volume_ = enclosedVolume();
@@ -85,6 +87,7 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved,
       bottom_z_(sample.bottom_z),
       initial_height_(sample.top_z - sample.bottom_z),
       cross_section_(std::numbers::pi * sample.radius() * sample.radius()),
+      confining_pressure_(sample.config.membrane.pressure),
       first_step_(saved.first_step),
       initial_stress_(saved.initial_stress),
       initial_volume_(saved.initial_volume) {}
@@ -127,6 +130,8 @@ TestMeasures TriaxialTest::measure() const {
   m.stress_ratio = m.stress / initial_stress_;
   m.volume = enclosedVolume();
   m.volumetric_strain = (initial_volume_ - m.volume) / initial_volume_;
+  m.stress_area = m.stress * cross_section_ * height() / m.volume;
+  m.friction_angle_deg = frictionAngleDeg(m.stress, confining_pressure_);
   m.tilt_x = platen().tilt.x();
   m.tilt_y = platen().tilt.y();
   std::vector<std::size_t> grains;

@@ -26,7 +26,7 @@ TEST_CASE("The data-collapse fit recovers alpha and xi0 of synthetic data", "[an
     for (int q = 0; q < 3; ++q) x[q] = scale[q] * std::pow(s / s_av, 1.0 / alpha[q]) * (1.0 + noise(random));
     grains.push_back({s, x[0], x[1], x[2]});
   }
-  const Correlation c = correlate(grains, 10, 20);
+  const Correlation c = correlate(grains, {.bins_per_decade = 10, .min_count = 20, .weighted = true});
   CHECK(c.grains == grains.size());
   CHECK(c.S_av == Approx(s_av).epsilon(1e-12));
   CHECK(c.bins.size() >= 29);

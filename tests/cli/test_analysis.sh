@@ -17,9 +17,14 @@ expect_ok "a short test C with snapshots every 0.1 %" run.log
 run analyze.log analyze --reference run@0.1% --current run@0.3% --out a.csv
 expect_ok "analyze between 0.1 % and 0.3 %" analyze.log
 check "the CSV has its header and one row per grain" \
-  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
+  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
 check "interior grains have S > 0, boundary grains S = 0" \
   bash -c "awk -F, 'NR > 1 && \$6 == 0 && \$2 <= 0 { bad = 1 } NR > 1 && \$6 == 1 && \$2 != 0 { bad = 1 } END { exit bad }' a.csv"
+check "interior grains are off the hull and have both void ratios" \
+  bash -c "awk -F, 'NR > 1 && \$7 == 1 && (\$6 != 0 || \$3 == \"nan\" || \$8 == \"nan\") { bad = 1 } END { exit bad }' a.csv"
+check "Z is the engine's count of grain contacts, equal to the recount of overlaps" \
+  bash -c "awk -F, 'NR > 1 && \$4 != \$10 { bad = 1 } END { exit bad }' a.csv"
+check "Z_all (grains, membrane, platens) is at least Z" bash -c "awk -F, 'NR > 1 && \$9 < \$4 { bad = 1 } END { exit bad }' a.csv"
 check "the snapshot holds the analysis and the XDMF shows it" \
   bash -c "'$python' -c \"import h5py, sys; f = h5py.File('run/snapshots/snapshot-0003.h5'); sys.exit(not all(len(f['analysis/' + k]) == 400 for k in ('S', 'void_ratio', 'Z', 'R', 'boundary')))\" && grep -qF 'snapshot-0003.h5:/analysis/S' run/snapshots.xdmf"
 run again.log analyze --reference run@0.1% --current run@0.3% --out a.csv
@@ -32,6 +37,23 @@ run correlate.log correlate a.csv --min-count 5 --out corr
 expect_ok "correlate" correlate.log
 check "fit.txt gives alpha and xi0 of each quantity" \
   bash -c "for q in void_ratio Z R; do grep -E \"^ +\$q .*alpha = .*xi0 = \" corr/fit.txt >/dev/null || exit 1; done"
+run weighted.log correlate a.csv --min-count 5 --fit weighted --void-ratio reference --population per-quantity --z recount --bootstrap 20 --out corr2
+expect_ok "correlate by the former method, with bootstrap intervals" weighted.log
+check "the intervals are in fit.txt" grep -q "alpha 95 % \\[" corr2/fit.txt
+check "the former method reads more grains (per quantity)" \
+  bash -c "test \$(awk 'NR == 2 {print \$1}' corr2/fit.txt) -gt \$(awk 'NR == 2 {print \$1}' corr/fit.txt)"
+run badfit.log correlate a.csv --fit sideways --out corr3
+expect_error "an unknown fit is refused" badfit.log corr3/fit.txt "--fit must be one of unweighted, weighted"
+
+# --- bands -----------------------------------------------------------------------------------
+run bands.log bands --reference run@0.1% --current run@0.3% --out bands.json
+expect_ok "bands" bands.log
+check "bands prints one line naming the geometry" bash -c "test \$(grep -c . bands.log) -eq 1 && grep -qE '^(planar band|conical band|diffuse)' bands.log"
+check "the JSON has the type and both fits" \
+  bash -c "'$python' -c \"import json, sys; j = json.load(open('bands.json')); sys.exit(not (j['type'] in ('planar', 'conical', 'diffuse') and 'dip_deg' in j['plane'] and 'apex_deg' in j['cone'] and len(j['cone']['axis_xy_m']) == 2))\""
+run bands2.log bands --reference run@0.1% --current run@0.3% --out bands.json
+expect_error "an existing JSON is kept" bands2.log nothing "--force"
+
 run plot.log plot run --out figures
 expect_ok "plot" plot.log
 png_size() { "$python" -c "import struct, sys; d = open(sys.argv[1], 'rb').read(24); assert d[:8] == b'\x89PNG\r\n\x1a\n'; print(*struct.unpack('>II', d[16:24]))" "$1"; }

@@ -59,9 +59,14 @@ run strain.log run --test A --sample "$sample" --to-strain 150% --out m5
 expect_error "strain above 100 %" strain.log m5 "--to-strain"
 run far.log run --test A --sample "$sample" --to-strain 90% --out m6
 expect_error "strain the sample cannot reach" far.log m6 "cannot be reached"
-printf '[contact]\nmu = 0.1\n' >other.toml
+printf '[membrane]\npressure = 400\n' >other.toml
 run other.log run --config other.toml --sample "$sample" --out m7
-expect_error "config that contradicts the sample" other.log m7 "differs from the sample"
+expect_error "config that contradicts the sample" other.log m7 "differs from the sample" "outside [test], [contact] and [time]"
+printf '[contact]\nmu = 0.1\ntangential_damping = "explicit"\n[time]\ndt = 5e-7\n[test]\nsettle_steps = 200\n' >law.toml
+run law.log run --config law.toml --sample "$sample" --to-strain 0.05% --out m8
+expect_ok "a run may take another contact law and time step than its sample" law.log
+check "run.toml has the run's law and step, the sample's the sample's" \
+  bash -c "grep -qx 'mu = 0.10000000000000001' m8/run.toml && grep -qx 'dt = 4.9999999999999998e-07' m8/run.toml && grep -qx 'mu = 0.5' m8/sample/config.toml && grep -qx 'dt = 9.9999999999999995e-07' m8/sample/config.toml"
 run noresume.log resume no-such-run
 expect_error "resume of a folder that is no run" noresume.log nothing "not a run folder"
 

@@ -49,7 +49,7 @@ TEST_CASE("Preparation of a small sample", "[preparation]") {
                   << r.mean_coordination);
     REQUIRE(s.grains.size() == 400);
     CHECK(r.stabilised_at_step > 0);
-    CHECK(r.quench_from_step >= r.stabilised_at_step);
+    CHECK(r.relax_from_step >= r.stabilised_at_step);
     CHECK(r.kinetic_energy_per_grain < c.preparation.kinetic_energy_per_grain);
     CHECK(r.platen_speed < c.preparation.platen_speed);
     // At rest the grains hold the platen up against F_s.

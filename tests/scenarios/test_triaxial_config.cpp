@@ -46,7 +46,7 @@ damping = 1e-5
 [preparation]
 seed = 99
 v0 = 0.7
-quench = false
+relaxation = "none"
 [contact]
 mu = 0.3
 [test]
@@ -61,7 +61,7 @@ series_every = 7
   CHECK(back.sample.diameter == c.sample.diameter);
   CHECK(back.grains.count == 1234);
   CHECK(back.preparation.seed == 99);
-  CHECK(!back.preparation.quench);
+  CHECK(back.preparation.relaxation == PreparationParams::Relaxation::None);
   CHECK(back.membrane.rest_length == 1e-4);
   CHECK(back.membrane.pressure == 812.5);
   CHECK(back.membrane.damping == 1e-5);

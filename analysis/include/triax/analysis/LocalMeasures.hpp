@@ -8,7 +8,8 @@
 //     the neighbourhood's boundary, over its volume); eps = its symmetric part;
 //     S = max_k |eps_k - tr(eps) / 3| over the eigenvalues eps_k;
 //   - local void ratio nu = (V_cell - V_grain) / V_grain from the grain's power cell (the
-//     regular Voronoi cell, dual of the same triangulation) in the reference state.
+//     regular Voronoi cell, dual of the regular triangulation of a state: computeLocalMeasures
+//     gives the reference state's, computePowerCells any state's).
 // Grains with an infinite incident cell (on the hull) have an unbounded power cell and no
 // bounded neighbourhood: they get no S and no nu and are marked as boundary grains, as are grains
 // the weights hide (not vertices of the triangulation). The power cell of a grain near the hull
@@ -28,13 +29,22 @@ struct GrainState {
   std::vector<double> radius;  // [m]
 };
 
-struct LocalMeasures {
-  std::vector<double> shear_intensity;  // S per grain (0 for boundary grains)
-  std::vector<double> void_ratio;       // nu per grain (NaN where not defined, see above)
-  std::vector<double> cell_volume;      // power cell volume [m^3] (NaN where nu is not defined)
-  std::vector<std::uint8_t> boundary;   // 1: on the hull or hidden; S and nu not defined
+// The power cells of one state (the regular triangulation's dual).
+struct PowerCells {
+  std::vector<double> void_ratio;       // nu per grain (NaN where the cell is not measured)
+  std::vector<double> cell_volume;      // power cell volume [m^3] (NaN likewise)
+  std::vector<std::uint8_t> boundary;   // 1: on the hull or hidden (no bounded cell)
+  std::vector<std::uint8_t> cell_inside;  // 1: the power cell lies inside the grains' hull (nu measured)
   std::size_t finite_cells = 0;         // tetrahedra of the triangulation
 };
+
+// S between two states, with the reference state's power cells.
+struct LocalMeasures : PowerCells {
+  std::vector<double> shear_intensity;  // S per grain (0 for boundary grains)
+};
+
+// Throws InputError when the radii do not match the positions or a radius is not positive.
+PowerCells computePowerCells(const GrainState& state);
 
 // Throws InputError when the states do not match or a radius is not positive.
 LocalMeasures computeLocalMeasures(const GrainState& reference, std::span<const Vec3> current_position);

@@ -95,6 +95,9 @@ class Simulation {
   void advance(std::int64_t steps = 1, const std::function<void()>& between = {});
 
   const Model& model() const { return model_; }
+  // Changes the time step from the next step on (a minimiser's adaptive step); time() goes on
+  // from where it is.
+  void setTimeStep(double dt);
   // The bodies as they stand now. During advance() their positions, velocities and spins live in
   // the contact loop's packed records; this call copies them into the store (a cheap no-op when
   // nothing has moved since), so call it again after advance() rather than keep the reference;
@@ -112,6 +115,17 @@ class Simulation {
   // Multiplies the velocity and spin of every body that is not fixed by `factor` (a background
   // drag applied between steps, as the sample preparation uses to come to rest).
   void scaleVelocities(double factor);
+
+  // Mass-weighted squared norms over the bodies that are not fixed, for a minimiser (FIRE):
+  // velocity2 = sum m v^2 + I w^2 [J, twice the kinetic energy], force2 = sum F^2 / m + T^2 / I
+  // [W/s], with the forces of the last force pass.
+  struct MotionNorms {
+    double velocity2 = 0.0, force2 = 0.0;
+  };
+  MotionNorms calcMassWeightedNorms() const;
+  // Every body that is not fixed: v <- keep v + toward F / m, w <- keep w + toward T / I (FIRE's
+  // turn of the velocities towards the forces; toward in s).
+  void steerVelocities(double keep, double toward);
 
   // Current wall positions and velocities.
   const std::vector<PlaneWall>& planes() const { return planes_; }
@@ -191,6 +205,9 @@ class Simulation {
   int threads_ = 1;
   double time_ = 0.0;
   std::int64_t step_ = 0;
+  // time_ = time_origin_ + (step_ - step_origin_) dt: counted from the step count, never summed.
+  double time_origin_ = 0.0;
+  std::int64_t step_origin_ = 0;
   std::vector<PlaneWall> planes_;
   std::vector<Quaternion> plane_rotation_;  // per plane: rotation from the model's plane
   std::vector<std::uint8_t> posed_;         // per plane: setPlanePose gave the next step's pose

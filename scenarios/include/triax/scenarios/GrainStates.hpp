@@ -16,6 +16,10 @@ struct GrainSnapshot {
   std::vector<std::int64_t> id;
   std::vector<Vec3> position, angular_velocity;
   std::vector<double> radius;
+  // The engine's contacts of each grain (snapshots of runs): with other grains, and with anything
+  // (grains, membrane nodes, platens). Empty where the state does not say (particle CSV files:
+  // both; snapshots of older runs: the first).
+  std::vector<int> grain_contacts, all_contacts;
 };
 
 // Throws InputError naming the problem (no such run, no snapshot near that strain, bad file).

@@ -9,14 +9,16 @@
 //      the stabilising force F_s pushes it down from the first check (every check_every steps)
 //      at which the grains' mean push on it over the last check_every steps reaches F_s (the
 //      sample's inner pressure can carry it);
-//   4. once jammed (a check with F_s on at which the grains have quench_from_coordination
-//      contacts each on average), windows of check_every steps alternate: in a quench window,
-//      every step at which the bodies' power (sum of F.v, platen included) is negative sets all
-//      velocities to zero (they were going uphill); a free window runs the paper's dynamics
-//      from there. Beyond the paper, whose contact damping leaves a dense frictionless sample
-//      ringing and creeping for a million steps (docs/model.md); quench = false: none;
-//   5. the run ends at the end of the first free window with F_s on, the mean kinetic energy
-//      per grain below kinetic_energy_per_grain and the platen slower than platen_speed.
+//   4. once jammed (a check with F_s on at which the grains have relax_from_coordination
+//      contacts each on average), the sample is brought to rest (relaxation, beyond the paper,
+//      whose contact damping leaves a dense frictionless sample ringing and creeping for a million
+//      steps; docs/model.md): FIRE minimisation of grains and platen, its time step growing up to
+//      fire_dt_max while the motion goes downhill, until at rest; then a free window of
+//      check_every steps of the paper's dynamics at the model's time step, and FIRE again if it
+//      does not stay at rest. "quench": quench windows (every body stopped at each step its power
+//      is negative) alternating with free windows; "none": the paper's dynamics alone;
+//   5. the run ends at the end of a free window with F_s on, the mean kinetic energy per grain
+//      below kinetic_energy_per_grain and the platen slower than platen_speed.
 // Then the membrane replaces the cylinder and friction is switched on (withMembrane).
 #include <cstdint>
 #include <functional>
@@ -41,7 +43,8 @@ struct PreparedSample {
 struct PreparationReport {
   std::int64_t steps = 0;
   std::int64_t stabilised_at_step = -1;  // the step at which F_s was switched on
-  std::int64_t quench_from_step = -1;    // the step from which quench windows ran
+  std::int64_t relax_from_step = -1;     // the step from which the relaxation ran
+  std::int64_t free_windows = 0;         // windows of the paper's dynamics after the quench began
   double seconds = 0.0;                  // wall time of the dynamics
   double initial_height = 0.0;           // h [m]
   double height = 0.0;                   // prepared height (top_z - bottom_z) [m]
@@ -60,7 +63,7 @@ struct PreparationProgress {
   double kinetic_energy_per_grain;  // [J]
   double platen_speed;              // [m/s]
   double coordination;              // grain-grain contacts per grain
-  bool stabilising, quenching;
+  bool stabilising, relaxing;
 };
 
 // Throws InputError if the grains do not fit or the sample does not settle in max_steps.

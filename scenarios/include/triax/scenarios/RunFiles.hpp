@@ -34,11 +34,14 @@ std::vector<SnapshotEntry> listSnapshots(const std::string& run_dir);
 struct RunBookkeeping {
   std::vector<SnapshotEntry> snapshots;
   std::uint64_t series_bytes = 0;  // length of series.csv at the checkpoint
+  double axial_strain = 0.0;       // of the checkpoint, for a reader that wants to know where it is
 };
 
 void writeCheckpoint(const std::string& path, const TestState& state, const RunBookkeeping& run,
                      const std::string& config_text);
 // `model` gives what the file does not hold (plane names). Throws InputError naming the problem.
 void readCheckpoint(const std::string& path, const Model& model, TestState& state, RunBookkeeping& run);
+// The axial strain a checkpoint was written at (without reading its state).
+double readCheckpointStrain(const std::string& path);
 
 }  // namespace triax

@@ -30,8 +30,12 @@ struct PreparationParams {
   double v0 = 1.0;                // [m/s]: initial velocity -v0 z / h of grains and upper platen
   double platen_mass = 3.3e-3;    // [kg]: 4 I / R^2 of a disc with the paper's I = 1e-7 kg m^2
   std::optional<double> stabilising_force;  // [N]: default sigma_c * pi R^2 (membrane pressure)
-  bool quench = true;                       // once jammed, stop every body going uphill (false: the paper's dynamics only)
-  double quench_from_coordination = 4.0;    // jammed: F_s on and this many contacts per grain
+  // How a jammed sample is brought to rest (docs/model.md, "Sample preparation"): FIRE
+  // minimisation until at rest, then a window of the paper's dynamics that must stay at rest; or
+  // quench windows alternating with free ones; or the paper's dynamics alone.
+  enum class Relaxation { Fire, Quench, None } relaxation = Relaxation::Fire;
+  double fire_dt_max = 1e-5;                // [s]: FIRE's largest time step (statics do not depend on it)
+  double relax_from_coordination = 4.0;     // jammed: F_s on and this many contacts per grain
   double kinetic_energy_per_grain = 1e-12;  // [J]: end when the mean grain energy is below this...
   double platen_speed = 1e-4;               // [m/s]: ... and the platen is slower than this
   std::int64_t check_every = 1000;          // steps between the checks (and the window of the mean push)
@@ -69,6 +73,8 @@ TriaxialConfig readTriaxialConfigFile(const std::string& path);
 // The tables the file gives replace those of `base`; the others stay base's.
 TriaxialConfig readTriaxialConfigOver(const TriaxialConfig& base, const std::string& path);
 TriaxialConfig readTriaxialConfigText(const std::string& text, const std::string& source_name);
+// The keys that `tables` (TOML text) gives replace those of `base`, key by key; the rest stay base's.
+TriaxialConfig applyTriaxialConfigKeys(const TriaxialConfig& base, const std::string& tables, const std::string& source_name);
 // Every key, written out, so that reading it back gives this config exactly.
 std::string writeTriaxialConfigText(const TriaxialConfig& config);
 

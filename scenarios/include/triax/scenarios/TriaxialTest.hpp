@@ -30,6 +30,9 @@ struct TestMeasures {
   double stress = 0.0;                // the grains' axial force on the upper platen / initial cross-section [Pa]
   double platen_load = 0.0;           // all the axial load on the upper platen, the membrane's pull included [N]
   double stress_ratio = 0.0;          // stress / sigma0
+  double stress_area = 0.0;           // the same force over the current mean cross-section V / H [Pa]
+  double friction_angle_deg = 0.0;    // mobilised: asin((s1 - s3) / (s1 + s3)), s1 = stress, s3 = sigma_c
+  double dilatancy_angle_deg = 0.0;   // from the strain rates over the last dilatancy window (TestRun.cpp)
   double volume = 0.0;                // enclosed by the membrane's node centres and the platens [m^3]
   double volumetric_strain = 0.0;     // (V0 - V) / V0
   double tilt_x = 0.0, tilt_y = 0.0;  // the platen's Universal angles [rad]
@@ -61,6 +64,7 @@ class TriaxialTest {
   double height() const;                                      // platen centre above the bottom plane [m]
   double axialStrain() const;
   double crossSection() const { return cross_section_; }  // pi R^2 of the prepared sample [m^2]
+  double confiningPressure() const { return confining_pressure_; }  // sigma_c [Pa]
   double axialStress() const;                              // the grains' [Pa]
   double initialStress() const { return initial_stress_; }
   double initialVolume() const { return initial_volume_; }
@@ -78,7 +82,7 @@ class TriaxialTest {
   MembraneSystem layout_;  // the model, membrane and rings (its bodies are the initial ones)
   coupling::PlatenCoupler coupler_;
   std::int64_t grain_count_ = 0;
-  double bottom_z_ = 0.0, initial_height_ = 0.0, cross_section_ = 0.0;
+  double bottom_z_ = 0.0, initial_height_ = 0.0, cross_section_ = 0.0, confining_pressure_ = 0.0;
   std::int64_t first_step_ = 0;
   double initial_stress_ = 0.0, initial_volume_ = 0.0;
 };
