@@ -41,7 +41,12 @@ add_executable(triax
   StudyCommand.cpp
   Progress.cpp
 )
-target_compile_definitions(triax PRIVATE TRIAX_VERSION="${PROJECT_VERSION}")
+add_custom_target(triax_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/TriaxVersion.hpp -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/TriaxVersion.hpp
+  COMMENT "triax version")
+add_dependencies(triax triax_version)
 target_include_directories(triax PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(triax PRIVATE TRIAX_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot/triax_plot.py")
 target_link_libraries(triax PRIVATE triax_scenarios triax_coupling triax_analysis CLI11::CLI11 triax_warnings)

@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "Commands.hpp"
+#include "TriaxVersion.hpp"
 #include "Presets.hpp"
 #include "Progress.hpp"
 #include "triax/granular/Error.hpp"

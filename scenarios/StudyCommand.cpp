@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "Commands.hpp"
+#include "TriaxVersion.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/Study.hpp"
 

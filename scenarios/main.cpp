@@ -4,6 +4,7 @@
 #include <map>
 
 #include "Commands.hpp"
+#include "TriaxVersion.hpp"
 #include "triax/granular/Error.hpp"
 
 namespace triax::cli {

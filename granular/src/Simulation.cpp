@@ -138,6 +138,11 @@ void Simulation::setTimeStep(double dt) {
   model_.dt = dt;
 }
 
+void Simulation::setFriction(double mu) {
+  if (!(mu >= 0.0 && std::isfinite(mu))) throw InputError("the friction coefficient must be zero or positive");
+  model_.contact.mu = mu;
+}
+
 void Simulation::advance(std::int64_t steps, const std::function<void()>& between) {
   for (std::int64_t s = 0; s < steps; ++s) {
     for (std::size_t k = 0; k < planes_.size(); ++k) {

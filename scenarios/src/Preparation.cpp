@@ -99,11 +99,18 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
   }
 
   Model model = config.model;
-  model.contact.mu = 0.0;  // friction off during the preparation
+  model.contact.mu = p.compaction_friction;  // the paper's: 0, friction off during the preparation
   model.gravity = {};
   model.planes = {{"bottom", {0, 0, 0}, {0, 0, 1}, {}}, {"top", {0, 0, h}, {0, 0, -1}, {0, 0, -p.v0}}};
   model.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, R};
+  double grain_volume = 0.0;
+  for (const double r : radii) grain_volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
   Simulation sim(model, std::move(grains), threads);
+  // The height to compact to (given, or from the solid fraction); 0: none.
+  const double target = p.target_height           ? *p.target_height
+                         : p.target_solid_fraction ? grain_volume / (std::numbers::pi * R * R * *p.target_solid_fraction)
+                                                   : 0.0;
+  double friction = p.compaction_friction;
 
   const double force_s = config.stabilisingForce();
   const double n = static_cast<double>(config.grains.count);
@@ -148,12 +155,31 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
     const double coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
     const double ke = sim.calcKineticEnergy() / n;
     const bool at_rest = ke < p.kinetic_energy_per_grain && std::abs(v_top) < p.platen_speed;
+    const double height = sim.planes()[kTop].point.z;
+    if (stabilising && ended_free && at_rest && target > 0.0 && height > target) {
+      // At rest above the target: less friction, and on (the sample compacts further).
+      if (friction < 1e-3)
+        throw InputError("the sample came to rest " + std::to_string(1e3 * height) + " mm high with almost no friction: the "
+                         "target of " + std::to_string(1e3 * target) + " mm is denser than the frictionless protocol gives");
+      friction *= p.friction_factor;
+      sim.setFriction(friction);
+      ++report.friction_steps;
+      if (p.relaxation != Relaxation::None) phase = Phase::Relaxing;
+      fire = {};
+      if (progress) progress({step, height, ke, std::abs(v_top), coordination, stabilising, true});
+      continue;
+    }
     if (stabilising && ended_free && at_rest) {
+      if (target > 0.0 && report.friction_steps == 0 && height < target - 0.5 * config.grains.diameter_mean)
+        throw InputError("the sample came to rest " + std::to_string(1e3 * height) + " mm high, below the target of " +
+                         std::to_string(1e3 * target) + " mm, with the first compaction friction: raise "
+                         "preparation.compaction_friction");
       report.steps = step;
+      report.final_friction = friction;
       report.kinetic_energy_per_grain = ke;
       report.platen_speed = std::abs(v_top);
       report.platen_force = push;
-      if (progress) progress({step, sim.planes()[kTop].point.z, ke, std::abs(v_top), coordination, true, true});
+      if (progress) progress({step, height, ke, std::abs(v_top), coordination, true, true});
       break;
     }
     if (phase == Phase::Compacting) {
@@ -174,8 +200,7 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
       phase = phase == Phase::Relaxing ? Phase::Free : Phase::Relaxing;
       report.free_windows += phase == Phase::Free;
     }
-    if (progress)
-      progress({step, sim.planes()[kTop].point.z, ke, std::abs(v_top), coordination, stabilising, phase != Phase::Compacting});
+    if (progress) progress({step, height, ke, std::abs(v_top), coordination, stabilising, phase != Phase::Compacting});
     if (step >= p.max_steps) {
       char why[200];
       std::snprintf(why, sizeof why, " steps (kinetic energy %.3g J per grain, platen speed %.3g m/s)", ke,

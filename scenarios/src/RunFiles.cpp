@@ -371,7 +371,7 @@ void readCheckpoint(const std::string& path, const Model& model, TestState& s, R
   r.wall_touch = cast<std::uint16_t>(h5.integers("simulation/wall_touch", 1));
   NeighborListState& l = r.list;
   if (!h5.has("neighbors/candidate_offsets"))
-    throw InputError(path + " was written by a triax older than its two-level neighbour lists (2026-12-16); "
+    throw InputError(path + " was written by a triax whose neighbour lists had one level; "
                             "it cannot be resumed: run the test again");
   l.offsets = cast<std::uint32_t>(h5.integers("neighbors/offsets", 1));
   l.partners = cast<std::uint32_t>(h5.integers("neighbors/partners", 1));

@@ -36,7 +36,8 @@ std::string sampleToml(const PreparedSample& s, const PreparationReport& r) {
     << "[sample]\nformat = \"" << kFormat << "\"\ngrains = " << s.grains.size() << "\nbottom_z = " << g17(s.bottom_z)
     << "\ntop_z = " << g17(s.top_z) << "\n\n[report]\nsteps = " << r.steps
     << "\nstabilised_at_step = " << r.stabilised_at_step << "\nrelax_from_step = " << r.relax_from_step
-    << "\nfree_windows = " << r.free_windows << "\nseconds = " << g17(r.seconds)
+    << "\nfree_windows = " << r.free_windows << "\nfriction_steps = " << r.friction_steps
+    << "\nfinal_friction = " << g17(r.final_friction) << "\nseconds = " << g17(r.seconds)
     << "\ninitial_height = " << g17(r.initial_height) << "\nheight = " << g17(r.height)
     << "\nsolid_fraction = " << g17(r.solid_fraction) << "\nmean_coordination = " << g17(r.mean_coordination)
     << "\nrattler_fraction = " << g17(r.rattler_fraction)
@@ -114,6 +115,8 @@ SampleFolder readSampleFolder(const std::string& dir) {
   p.stabilised_at_step = r.integer("stabilised_at_step", -1);
   p.relax_from_step = r.integer("relax_from_step", -1);
   p.free_windows = r.integer("free_windows", 0);
+  p.friction_steps = r.integer("friction_steps", 0);
+  p.final_friction = r.number("final_friction", 0.0);
   p.seconds = r.number("seconds", 0.0);
   p.initial_height = r.number("initial_height", 0.0);
   p.height = r.number("height", 0.0);

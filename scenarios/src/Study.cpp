@@ -92,12 +92,18 @@ Task makeTask(Task::Kind kind, std::size_t index, double strain = 0.0, int level
 
 std::vector<Task> makeTasks(const StudyPlan& plan, const std::string& dir) {
   std::vector<Task> tasks;
-  std::vector<std::size_t> prepare(plan.samples.size());
-  for (std::size_t s = 0; s < plan.samples.size(); ++s) {
-    prepare[s] = tasks.size();
-    tasks.push_back(makeTask(Task::Kind::Prepare, s));
-    tasks.back().done = sampleReady(sampleDir(dir, plan.samples[s]));
-  }
+  // A sample is prepared just before its first run is due (a worker takes the first ready task),
+  // so that the first sample's runs do not wait for every sample.
+  const std::size_t none = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> prepare(plan.samples.size(), none);
+  auto prepared = [&](std::size_t s) {
+    if (prepare[s] == none) {
+      prepare[s] = tasks.size();
+      tasks.push_back(makeTask(Task::Kind::Prepare, s));
+      tasks.back().done = sampleReady(sampleDir(dir, plan.samples[s]));
+    }
+    return prepare[s];
+  };
   auto levelOf = [&](double stop) {
     return static_cast<int>(std::count_if(plan.stages.begin(), plan.stages.end(), [&](double s) { return s < stop - 1e-12; }));
   };
@@ -115,9 +121,10 @@ std::vector<Task> makeTasks(const StudyPlan& plan, const std::string& dir) {
       const StudyRun& r = plan.runs[ri];
       for (const double stop : runStops(plan, r)) {
         if (levelOf(stop) != level) continue;
+        const std::size_t preparation = prepared(r.sample);
         Task t = makeTask(Task::Kind::Advance, ri, stop, level);
         t.after = lower;
-        t.after.push_back(prepare[r.sample]);
+        t.after.push_back(preparation);
         if (previous[ri] < tasks.size()) t.after.push_back(previous[ri]);
         t.done = runReached(runDir(dir, r), stop);
         previous[ri] = tasks.size();

@@ -41,3 +41,39 @@ TEST_CASE("The data-collapse fit recovers alpha and xi0 of synthetic data", "[an
   for (auto& g : grains) g.R = 2.0 * (1.0 + noise(random));
   CHECK(std::abs(correlate(grains).fit[2].alpha) > 100.0);
 }
+
+TEST_CASE("The unweighted fit and its bootstrap intervals", "[analysis][correlation]") {
+  // The same synthetic grains, fewer and noisier: every bin alike recovers alpha too, and the 95 %
+  // intervals of the resampled fits hold the true alpha and shrink as the grains grow in number.
+  auto synthetic = [](std::size_t n, std::uint64_t seed) {
+    std::mt19937_64 random(seed);
+    std::uniform_real_distribution<double> exponent(-4.0, -1.0);
+    std::normal_distribution<double> noise(0.0, 0.05);
+    std::vector<GrainSample> grains;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double s = std::pow(10.0, exponent(random));
+      grains.push_back({s, 0.7 * std::pow(s, 1.0 / 27.0) * (1.0 + noise(random)),
+                        5.0 * std::pow(s, -1.0 / 9.0) * (1.0 + noise(random)), 3.0 * s * (1.0 + noise(random))});
+    }
+    return grains;
+  };
+  const double alpha[3] = {27.0, -9.0, 1.0};
+  double width[2][3];
+  for (const std::size_t n : {20000, 80000}) {
+    const Correlation c = correlate(synthetic(n, 5), {.resamples = 200, .seed = 3});
+    for (int q = 0; q < 3; ++q) {
+      INFO(kQuantityName[q] << " with " << n << " grains: alpha " << c.fit[q].alpha << " in [" << c.interval[q].alpha_low
+                            << ", " << c.interval[q].alpha_high << "]");
+      CHECK(c.fit[q].alpha == Approx(alpha[q]).epsilon(0.1));
+      CHECK(c.interval[q].alpha_low < alpha[q]);
+      CHECK(c.interval[q].alpha_high > alpha[q]);
+      CHECK(c.interval[q].residual_low <= c.fit[q].residual * 1.5);
+      width[n == 80000][q] = c.interval[q].alpha_high - c.interval[q].alpha_low;
+    }
+  }
+  for (int q = 0; q < 3; ++q) CHECK(width[1][q] < 0.75 * width[0][q]);  // 1/sqrt(4) = 0.5 expected
+  // The same seed gives the same intervals.
+  const Correlation a = correlate(synthetic(5000, 1), {.resamples = 50, .seed = 9});
+  const Correlation b = correlate(synthetic(5000, 1), {.resamples = 50, .seed = 9});
+  CHECK(a.interval[0].alpha_low == b.interval[0].alpha_low);
+}

@@ -98,6 +98,9 @@ class Simulation {
   // Changes the time step from the next step on (a minimiser's adaptive step); time() goes on
   // from where it is.
   void setTimeStep(double dt);
+  // Changes the friction coefficient of every contact from the next step on (a preparation that
+  // controls its density); the tangential displacements are clipped to the new limit as usual.
+  void setFriction(double mu);
   // The bodies as they stand now. During advance() their positions, velocities and spins live in
   // the contact loop's packed records; this call copies them into the store (a cheap no-op when
   // nothing has moved since), so call it again after advance() rather than keep the reference;
