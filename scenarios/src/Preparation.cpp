@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -73,9 +74,9 @@ double grainVolume(const BodyStore& grains) {
 
 }  // namespace
 
-PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
-                             const std::function<void(const PreparationProgress&)>& progress) {
-  config.validate();
+// One preparation with the grains' friction `friction` while they are compacted.
+PreparedSample compact(const TriaxialConfig& config, double friction, int threads, PreparationReport& report,
+                       const std::function<void(const PreparationProgress&)>& progress) {
   const PreparationParams& p = config.preparation;
   const double R = config.radius();
   const double h = p.height_factor * config.sample.height;
@@ -99,18 +100,21 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
   }
 
   Model model = config.model;
-  model.contact.mu = p.compaction_friction;  // the paper's: 0, friction off during the preparation
+  model.contact.mu = friction;  // the paper's: 0, friction off during the preparation
   model.gravity = {};
   model.planes = {{"bottom", {0, 0, 0}, {0, 0, 1}, {}}, {"top", {0, 0, h}, {0, 0, -1}, {0, 0, -p.v0}}};
   model.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, R};
-  double grain_volume = 0.0;
-  for (const double r : radii) grain_volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
   Simulation sim(model, std::move(grains), threads);
-  // The height to compact to (given, or from the solid fraction); 0: none.
-  const double target = p.target_height           ? *p.target_height
-                         : p.target_solid_fraction ? grain_volume / (std::numbers::pi * R * R * *p.target_solid_fraction)
-                                                   : 0.0;
-  double friction = p.compaction_friction;
+  // FIRE's largest step: with friction also a twelfth of the period of the stiffest tangential
+  // contact (two of the lightest grains, spring k_t, mobility 7/m): at a fifth of it the tangential
+  // modes went unstable and FIRE kept restarting (docs/model.md).
+  double fire_dt_max = p.fire_dt_max;
+  if (friction > 0.0) {
+    const double r_min = *std::min_element(radii.begin(), radii.end());
+    const double m_min = config.grains.density * 4.0 / 3.0 * std::numbers::pi * r_min * r_min * r_min;
+    const double period = 2.0 * std::numbers::pi * std::sqrt(m_min / (7.0 * model.contact.kt));
+    fire_dt_max = std::max(model.dt, std::min(fire_dt_max, period / 12.0));
+  }
 
   const double force_s = config.stabilisingForce();
   const double n = static_cast<double>(config.grains.count);
@@ -137,7 +141,7 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
     if (phase == Phase::Relaxing) {
       const double power = sim.calcContactPower() + platen_force * v_top;
       if (p.relaxation == Relaxation::Fire) {
-        fire.step(sim, power, platen_force, v_top, p.platen_mass, model.dt, p.fire_dt_max);
+        fire.step(sim, power, platen_force, v_top, p.platen_mass, model.dt, fire_dt_max);
       } else if (power < 0.0) {  // quench
         v_top = 0.0;
         sim.scaleVelocities(0.0);
@@ -156,26 +160,9 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
     const double ke = sim.calcKineticEnergy() / n;
     const bool at_rest = ke < p.kinetic_energy_per_grain && std::abs(v_top) < p.platen_speed;
     const double height = sim.planes()[kTop].point.z;
-    if (stabilising && ended_free && at_rest && target > 0.0 && height > target) {
-      // At rest above the target: less friction, and on (the sample compacts further).
-      if (friction < 1e-3)
-        throw InputError("the sample came to rest " + std::to_string(1e3 * height) + " mm high with almost no friction: the "
-                         "target of " + std::to_string(1e3 * target) + " mm is denser than the frictionless protocol gives");
-      friction *= p.friction_factor;
-      sim.setFriction(friction);
-      ++report.friction_steps;
-      if (p.relaxation != Relaxation::None) phase = Phase::Relaxing;
-      fire = {};
-      if (progress) progress({step, height, ke, std::abs(v_top), coordination, stabilising, true});
-      continue;
-    }
     if (stabilising && ended_free && at_rest) {
-      if (target > 0.0 && report.friction_steps == 0 && height < target - 0.5 * config.grains.diameter_mean)
-        throw InputError("the sample came to rest " + std::to_string(1e3 * height) + " mm high, below the target of " +
-                         std::to_string(1e3 * target) + " mm, with the first compaction friction: raise "
-                         "preparation.compaction_friction");
       report.steps = step;
-      report.final_friction = friction;
+      report.compaction_friction = friction;
       report.kinetic_energy_per_grain = ke;
       report.platen_speed = std::abs(v_top);
       report.platen_force = push;
@@ -222,6 +209,57 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
   for (std::size_t i = 0; i < sim.bodies().size(); ++i) rattlers += sim.bodies().contactCount(i) == 0;
   report.rattler_fraction = static_cast<double>(rattlers) / n;
   return sample;
+}
+
+PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
+                             const std::function<void(const PreparationProgress&)>& progress) {
+  config.validate();
+  const PreparationParams& p = config.preparation;
+  if (!p.target_height && !p.target_solid_fraction) return compact(config, p.compaction_friction, threads, report, progress);
+  // Density control: the compaction friction that gives the target height, by a search over
+  // whole preparations of the same placement (the height grows with the friction): from
+  // compaction_friction, halved or doubled until the target is bracketed, then the bracket
+  // narrowed by regula falsi (Illinois).
+  struct Trial {
+    double friction, miss;  // height - target [m]
+  };
+  std::vector<Trial> trials;
+  std::optional<Trial> low, high;  // the bracket: too dense (miss < 0) and too loose (miss > 0)
+  int replaced = 0;                // the end the last trial replaced: -1 low, +1 high
+  double friction = p.compaction_friction, steps = 0.0, seconds = 0.0;
+  for (int trial = 1;; ++trial) {
+    PreparationReport r;
+    PreparedSample sample = compact(config, friction, threads, r, progress);
+    steps += static_cast<double>(r.steps);
+    seconds += r.seconds;
+    const double target = p.target_height ? *p.target_height
+                                          : grainVolume(sample.grains) / (std::numbers::pi * sample.radius() *
+                                                                          sample.radius() * *p.target_solid_fraction);
+    const Trial t{friction, r.height - target};
+    trials.push_back(t);
+    if (std::abs(t.miss) <= p.target_tolerance) {
+      report = r;
+      report.trials = trial;
+      report.steps = static_cast<std::int64_t>(steps);
+      report.seconds = seconds;
+      return sample;
+    }
+    if (trial >= p.max_trials) {
+      std::string list;
+      for (const Trial& x : trials)
+        list += " (friction " + std::to_string(x.friction) + ": " + std::to_string(1e3 * x.miss) + " mm)";
+      throw InputError("no compaction friction gave the target height within preparation.target_tolerance in " +
+                       std::to_string(p.max_trials) + " preparations:" + list);
+    }
+    // Illinois: an end kept twice in a row has its miss halved, so the bracket closes from both sides.
+    const int side = t.miss < 0.0 ? -1 : +1;
+    if (side == replaced && (side < 0 ? high : low)) (side < 0 ? high : low)->miss *= 0.5;
+    (side < 0 ? low : high) = t;
+    replaced = side;
+    if (!low) friction *= 0.5;        // too loose, no dense end yet: less friction
+    else if (!high) friction *= 2.0;  // too dense, no loose end yet: more friction
+    else friction = low->friction + (high->friction - low->friction) * (-low->miss) / (high->miss - low->miss);
+  }
 }
 
 MembraneSystem withMembrane(const PreparedSample& sample) {

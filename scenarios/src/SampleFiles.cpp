@@ -36,8 +36,8 @@ std::string sampleToml(const PreparedSample& s, const PreparationReport& r) {
     << "[sample]\nformat = \"" << kFormat << "\"\ngrains = " << s.grains.size() << "\nbottom_z = " << g17(s.bottom_z)
     << "\ntop_z = " << g17(s.top_z) << "\n\n[report]\nsteps = " << r.steps
     << "\nstabilised_at_step = " << r.stabilised_at_step << "\nrelax_from_step = " << r.relax_from_step
-    << "\nfree_windows = " << r.free_windows << "\nfriction_steps = " << r.friction_steps
-    << "\nfinal_friction = " << g17(r.final_friction) << "\nseconds = " << g17(r.seconds)
+    << "\nfree_windows = " << r.free_windows << "\ncompaction_friction = " << g17(r.compaction_friction)
+    << "\ntrials = " << r.trials << "\nseconds = " << g17(r.seconds)
     << "\ninitial_height = " << g17(r.initial_height) << "\nheight = " << g17(r.height)
     << "\nsolid_fraction = " << g17(r.solid_fraction) << "\nmean_coordination = " << g17(r.mean_coordination)
     << "\nrattler_fraction = " << g17(r.rattler_fraction)
@@ -59,6 +59,7 @@ std::string formatReport(const PreparedSample& s, const PreparationReport& r) {
                 "  coordination  %.3f contacts per grain (grain-grain), %.2f %% of grains without contact\n"
                 "  steps         %lld (stabilising force %.4g N on from step %lld, relaxation from step %lld, %lld "
                 "free windows), %.1f s, %.0f steps/s\n"
+                "  compaction    friction %.4g (%lld preparation%s)\n"
                 "  at the end    kinetic energy %.3g J per grain, platen speed %.3g m/s, grains push the platen "
                 "with %.4g N\n",
                 s.grains.size(), 2e3 * s.radius(), 1e3 * r.initial_height, static_cast<unsigned long long>(s.config.preparation.seed),
@@ -66,7 +67,8 @@ std::string formatReport(const PreparedSample& s, const PreparationReport& r) {
                 100.0 * r.rattler_fraction, static_cast<long long>(r.steps), r.stabilising_force,
                 static_cast<long long>(r.stabilised_at_step), static_cast<long long>(r.relax_from_step),
                 static_cast<long long>(r.free_windows), r.seconds,
-                r.seconds > 0 ? static_cast<double>(r.steps) / r.seconds : 0.0, r.kinetic_energy_per_grain,
+                r.seconds > 0 ? static_cast<double>(r.steps) / r.seconds : 0.0, r.compaction_friction,
+                static_cast<long long>(r.trials), r.trials == 1 ? "" : "s", r.kinetic_energy_per_grain,
                 r.platen_speed, r.platen_force);
   return buf;
 }
@@ -115,8 +117,8 @@ SampleFolder readSampleFolder(const std::string& dir) {
   p.stabilised_at_step = r.integer("stabilised_at_step", -1);
   p.relax_from_step = r.integer("relax_from_step", -1);
   p.free_windows = r.integer("free_windows", 0);
-  p.friction_steps = r.integer("friction_steps", 0);
-  p.final_friction = r.number("final_friction", 0.0);
+  p.compaction_friction = r.number("compaction_friction", 0.0);
+  p.trials = r.integer("trials", 1);
   p.seconds = r.number("seconds", 0.0);
   p.initial_height = r.number("initial_height", 0.0);
   p.height = r.number("height", 0.0);

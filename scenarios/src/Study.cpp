@@ -111,7 +111,7 @@ std::vector<Task> makeTasks(const StudyPlan& plan, const std::string& dir) {
   // goes on), each run's analyses after the advance that reaches them.
   int levels = 0;
   for (const StudyRun& r : plan.runs) levels = std::max(levels, levelOf(r.config.test.to_strain) + 1);
-  std::vector<std::size_t> previous(plan.runs.size(), tasks.size());  // a run's last advance (none yet)
+  std::vector<std::size_t> previous(plan.runs.size(), none);  // a run's last advance
   std::vector<double> reached(plan.runs.size(), 0.0);                // the strain it stops at
   for (int level = 0; level < levels; ++level) {
     std::vector<std::size_t> lower;  // the advances of the levels below
@@ -125,7 +125,7 @@ std::vector<Task> makeTasks(const StudyPlan& plan, const std::string& dir) {
         Task t = makeTask(Task::Kind::Advance, ri, stop, level);
         t.after = lower;
         t.after.push_back(preparation);
-        if (previous[ri] < tasks.size()) t.after.push_back(previous[ri]);
+        if (previous[ri] != none) t.after.push_back(previous[ri]);
         t.done = runReached(runDir(dir, r), stop);
         previous[ri] = tasks.size();
         tasks.push_back(t);

@@ -74,7 +74,8 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
   p.compaction_friction = r.number("compaction_friction", p.compaction_friction);
   if (r.has("target_height")) p.target_height = r.positive("target_height", 0.0);
   if (r.has("target_solid_fraction")) p.target_solid_fraction = r.positive("target_solid_fraction", 0.0);
-  p.friction_factor = r.number("friction_factor", p.friction_factor);
+  p.target_tolerance = r.positive("target_tolerance", p.target_tolerance);
+  p.max_trials = static_cast<int>(r.integer("max_trials", p.max_trials));
   p.kinetic_energy_per_grain = r.positive("kinetic_energy_per_grain", p.kinetic_energy_per_grain);
   p.platen_speed = r.positive("platen_speed", p.platen_speed);
   p.check_every = r.integer("check_every", p.check_every);
@@ -89,8 +90,8 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
   if (p.target_solid_fraction && !(*p.target_solid_fraction < 0.74))
     throw r.fail("target_solid_fraction", "must lie below 0.74 (the densest packing of spheres)");
   if ((p.target_height || p.target_solid_fraction) && !(p.compaction_friction > 0.0))
-    throw r.fail("compaction_friction", "must be positive when a target is given (the friction it lowers)");
-  if (!(p.friction_factor > 0.0 && p.friction_factor < 1.0)) throw r.fail("friction_factor", "must lie in (0, 1)");
+    throw r.fail("compaction_friction", "must be positive when a target is given (the search starts there)");
+  if (p.max_trials < 1) throw r.fail("max_trials", "must be at least 1");
   if (!(p.relax_from_coordination >= 0.0)) throw r.fail("relax_from_coordination", "must be zero or positive");
   if (p.max_steps < 1) throw r.fail("max_steps", "must be at least 1");
 }
@@ -213,7 +214,7 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << "\ncompaction_friction = " << number(p.compaction_friction)
     << (p.target_height ? "\ntarget_height = " + number(*p.target_height) : std::string())
     << (p.target_solid_fraction ? "\ntarget_solid_fraction = " + number(*p.target_solid_fraction) : std::string())
-    << "\nfriction_factor = " << number(p.friction_factor) << "\nkinetic_energy_per_grain = " << number(p.kinetic_energy_per_grain)
+    << "\ntarget_tolerance = " << number(p.target_tolerance) << "\nmax_trials = " << p.max_trials << "\nkinetic_energy_per_grain = " << number(p.kinetic_energy_per_grain)
     << "\nplaten_speed = " << number(p.platen_speed) << "\ncheck_every = " << p.check_every
     << "\nmax_steps = " << p.max_steps << "\n";
   const TestParams& t = c.test;

@@ -22,6 +22,9 @@ expect_ok "a study killed three times and continued equals the uninterrupted one
 cat kill.log
 
 ref=kill/ref
+order() { grep -E '^\[study\] (run|continuing run|starting run|preparing|prepared)' kill/ref.log | sed 's/:.*//' | tr '\n' ';'; }
+check "the sample first, then both runs to 1 %, then both on to 2 %" test "$(order)" = \
+  "[study] preparing sample tiny;[study] prepared sample tiny;[study] starting run tiny-tilt to axial strain 0.010000;[study] run tiny-tilt at axial strain 0.010000;[study] starting run tiny-locked to axial strain 0.010000;[study] run tiny-locked at axial strain 0.010000;[study] continuing run tiny-tilt to axial strain 0.020000;[study] run tiny-tilt at axial strain 0.020000;[study] continuing run tiny-locked to axial strain 0.020000;[study] run tiny-locked at axial strain 0.020000;"
 for f in study.toml summary.csv bands.csv samples/tiny/grains.csv runs/tiny-tilt/series.csv runs/tiny-locked/series.csv \
   analysis/tiny-tilt/strain-1.0.csv analysis/tiny-locked/strain-2.0.csv correlation/strain-2.0/variants.csv \
   figures/fig4-stress-strain.png figures/fig2-tiny-tilt-strain-2.0.png; do
@@ -35,6 +38,14 @@ check "series.csv has the friction and dilatancy angles" \
   bash -c "head -1 '$ref/runs/tiny-tilt/series.csv' | grep -q 'sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,steps_per_s'"
 check "the locked run's last checkpoint is at 2 %" \
   bash -c "grep -q 'reached       axial strain 0.020' '$ref/runs/tiny-locked/report.txt'"
+
+# --- two runs at once, one thread each: the same results ------------------------------------
+run parallel.log study "$study" --out parallel --parallel 2 --threads 2 --no-figures
+expect_ok "the tiny study with two runs at once" parallel.log
+check "two runs at once give the same summary, series and analyses" bash -c "
+  cmp -s '$ref/summary.csv' parallel/summary.csv &&
+  cmp -s <(cut -d, -f1-16 '$ref/runs/tiny-tilt/series.csv') <(cut -d, -f1-16 parallel/runs/tiny-tilt/series.csv) &&
+  cmp -s '$ref/analysis/tiny-locked/strain-2.0.csv' parallel/analysis/tiny-locked/strain-2.0.csv"
 
 # --- a finished study run again does nothing more --------------------------------------------
 before=$(stat -c %Y "$ref/runs/tiny-tilt/checkpoint.h5")

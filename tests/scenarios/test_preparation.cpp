@@ -148,3 +148,32 @@ TEST_CASE("Preparation of a small sample", "[preparation]") {
     CHECK_THROWS_WITH(readSampleFolder(path), Catch::Contains("grains.csv"));
   }
 }
+
+TEST_CASE("Density control: the compaction friction that gives a target solid fraction", "[preparation]") {
+  // Friction while compacting loosens the sample; the search finds the friction that gives the
+  // target within the tolerance, the solid fraction then as asked.
+  TriaxialConfig c = smallConfig();
+  c.preparation.relax_from_coordination = 3.0;
+  PreparationReport frictionless, loose;
+  const PreparedSample dense = prepareSample(c, 2, frictionless);
+  c.preparation.compaction_friction = 0.1;
+  c.preparation.target_solid_fraction = frictionless.solid_fraction - 0.02;
+  c.preparation.target_tolerance = 5e-5;
+  const PreparedSample s = prepareSample(c, 2, loose);
+  INFO("frictionless " << frictionless.solid_fraction << ", target " << *c.preparation.target_solid_fraction
+                       << ", reached " << loose.solid_fraction << " with friction " << loose.compaction_friction
+                       << " in " << loose.trials << " preparations");
+  const double target_height = frictionless.height * frictionless.solid_fraction / *c.preparation.target_solid_fraction;
+  CHECK(loose.height == Approx(target_height).margin(5e-5 + 1e-9));
+  CHECK(loose.solid_fraction == Approx(*c.preparation.target_solid_fraction).epsilon(0.01));
+  CHECK(loose.compaction_friction > 0.0);
+  CHECK(loose.trials >= 2);
+  CHECK(loose.kinetic_energy_per_grain < c.preparation.kinetic_energy_per_grain);
+  CHECK(s.grains.radius == dense.grains.radius);  // the same grains, placed alike
+
+  // A target the search cannot reach in its preparations is an error that lists them.
+  c.preparation.target_solid_fraction = 0.30;
+  c.preparation.max_trials = 1;
+  CHECK_THROWS_WITH(prepareSample(c, 2, loose), Catch::Contains("no compaction friction gave the target") &&
+                                                    Catch::Contains("friction 0.100000"));
+}

@@ -45,8 +45,8 @@ struct PreparationReport {
   std::int64_t stabilised_at_step = -1;  // the step at which F_s was switched on
   std::int64_t relax_from_step = -1;     // the step from which the relaxation ran
   std::int64_t free_windows = 0;         // windows of the paper's dynamics after the relaxation began
-  std::int64_t friction_steps = 0;       // times the compaction friction was lowered (a target)
-  double final_friction = 0.0;           // the compaction friction at the end
+  double compaction_friction = 0.0;      // the grains' friction while they were compacted
+  std::int64_t trials = 1;               // preparations the density control ran (steps and seconds are all of theirs)
   double seconds = 0.0;                  // wall time of the dynamics
   double initial_height = 0.0;           // h [m]
   double height = 0.0;                   // prepared height (top_z - bottom_z) [m]

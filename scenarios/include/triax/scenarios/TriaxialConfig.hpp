@@ -37,13 +37,13 @@ struct PreparationParams {
   double fire_dt_max = 1e-5;                // [s]: FIRE's largest time step (statics do not depend on it)
   double relax_from_coordination = 4.0;     // jammed: F_s on and this many contacts per grain
   // Density control (docs/model.md, "Sample preparation"): the grains' friction while they are
-  // compacted; with a target, each time the sample comes to rest above it, the friction is
-  // multiplied by friction_factor and the sample compacts further, until it is at or below the
-  // target (a looser sample than the frictionless protocol's).
+  // compacted; with a target, the friction that gives it (within target_tolerance), found by a
+  // search over whole preparations starting from compaction_friction.
   double compaction_friction = 0.0;
   std::optional<double> target_height;          // [m] of the prepared sample, or ...
   std::optional<double> target_solid_fraction;  // ... its solid fraction
-  double friction_factor = 0.7;
+  double target_tolerance = 2e-4;               // [m] of height
+  int max_trials = 8;                           // preparations the search may run
   double kinetic_energy_per_grain = 1e-12;  // [J]: end when the mean grain energy is below this...
   double platen_speed = 1e-4;               // [m/s]: ... and the platen is slower than this
   std::int64_t check_every = 1000;          // steps between the checks (and the window of the mean push)
