@@ -3,7 +3,8 @@
 // sigma/sigma0 and its strain, the values at 5, 10, 15, 20 and 25 % axial strain, the slope over
 // 15-25 %, the tilt at the end, the peak friction angle and the dilatancy angle at the peak.
 // Every value at a strain is the mean of the 21 series lines centred on the line nearest it (the
-// raw lines carry the grains' rattle); a strain the run has not reached gives NaN.
+// raw lines carry the grains' rattle; at the run's first and last lines the window is one-sided);
+// a strain the run has not reached gives NaN.
 #include <array>
 #include <string>
 #include <vector>
