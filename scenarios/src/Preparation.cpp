@@ -72,8 +72,6 @@ double grainVolume(const BodyStore& grains) {
   return v;
 }
 
-}  // namespace
-
 // One preparation with the grains' friction `friction` while they are compacted.
 PreparedSample compact(const TriaxialConfig& config, double friction, int threads, PreparationReport& report,
                        const std::function<void(const PreparationProgress&)>& progress) {
@@ -210,6 +208,8 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
   report.rattler_fraction = static_cast<double>(rattlers) / n;
   return sample;
 }
+
+}  // namespace
 
 PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
                              const std::function<void(const PreparationProgress&)>& progress) {

@@ -376,7 +376,7 @@ class StudyRunner {
   double rate_ = 0.0;
   std::mutex mutex_, log_mutex_;
   std::condition_variable changed_;
-  bool stop_ = false;
+  std::atomic<bool> stop_ = false;  // read by the runs' stop checks without the lock
   std::exception_ptr error_;
 };
 
