@@ -2,7 +2,8 @@
 """The figures of a triax study (called by `triax study`, after the summary and the correlations).
 
   figures/fig4-stress-strain.png       sigma/sigma0 against axial strain, every run; where a test was
-                                       run on several samples, their mean and its spread (one sd);
+                                       run on several samples prepared alike but for their seed,
+                                       their mean and its spread (one sd);
                                        right: sigma over the sample's current mean cross-section
   figures/fig3-<strain>.png            the pooled correlation at each analysis strain
   figures/fig2-<run>-<strain>.png      the cross sections of each run at each analysis strain
@@ -49,16 +50,22 @@ def study_runs(study):
         return [(r["run"], r["sample"], r["test"]) for r in csv.DictReader(f)]
 
 
+def preparation(study, sample):
+    """What a sample was prepared as, but for its seed: samples alike but for the seed repeat."""
+    with open(os.path.join(study, "samples", sample, "config.toml")) as f:
+        return "".join(line for line in f if not line.startswith("seed ="))
+
+
 def stress_strain(study, runs, out):
     fig, axes = plt.subplots(1, 2, figsize=(14, 6), sharey=True)
-    by_test = {}
+    by_test = {}  # runs of one test on samples alike but for their seed
     for name, sample, test in runs:
         strain, ratio, area = read_series(os.path.join(study, "runs", name))
-        by_test.setdefault(test, []).append((strain, ratio, area))
+        by_test.setdefault((test, preparation(study, sample)), []).append((strain, ratio, area, sample))
         for ax, y in zip(axes, (ratio, area)):
             if y is not None:
                 ax.plot(100 * strain, y, lw=0.8, alpha=0.6, label=name)
-    for test, curves in by_test.items():
+    for (test, _), curves in by_test.items():
         if len(curves) < 2:
             continue
         top = min(c[0].max() for c in curves)
@@ -68,7 +75,8 @@ def stress_strain(study, runs, out):
                 continue
             ys = np.array([np.interp(grid, c[0], c[k]) for c in curves])
             mean, sd = ys.mean(axis=0), ys.std(axis=0, ddof=1)
-            ax.plot(100 * grid, mean, lw=2.0, label=f"{test}: mean of {len(curves)} samples")
+            samples = ", ".join(c[3] for c in curves)
+            ax.plot(100 * grid, mean, lw=2.0, label=f"{test}: mean of {samples}")
             ax.fill_between(100 * grid, mean - sd, mean + sd, alpha=0.2)
     axes[0].set_title(r"$\sigma/\sigma_0$, force over the initial cross-section")
     axes[1].set_title("force over the current mean cross-section V/H, over its value at t0")
