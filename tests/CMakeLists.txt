@@ -53,6 +53,7 @@ add_test(NAME cli_prepare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_prep
 triax_test_executable(triax_tests_platen
   rigid/test_platen.cpp
   coupling/test_coupler.cpp
+  coupling/test_carried_ring.cpp
 )
 target_link_libraries(triax_tests_platen PRIVATE triax_coupling)
 add_test(NAME cli_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_run.sh $<TARGET_FILE:triax>

@@ -89,9 +89,9 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   const auto bodyStart = [&](std::size_t s) -> std::size_t { return s < slabs ? list_.slabBegin(s) : n; };
 
   double moved2 = 0.0, speed2 = 0.0;
-  std::int64_t bad = -1;
+  std::int64_t bad = -1, out_of_order = -1;
   int left = 0;
-#pragma omp parallel num_threads(threads_) reduction(max : moved2, speed2, bad, left)
+#pragma omp parallel num_threads(threads_) reduction(max : moved2, speed2, bad, left, out_of_order)
   {
     const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
@@ -127,11 +127,19 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
       for (std::size_t k = 0; k <= hi - lo; ++k) sweep(downwards ? hi - k : lo + k);
     };
     // Slab k's contacts, if the list holds every touching pair among the bodies they reach.
+    // They must run after every block they reach is swept, and an odd slab's after the even
+    // slabs on either side: checked every time, so a missing wait fails at once (a race
+    // otherwise shows only now and then, as a sum taken in another order).
     const auto contactsOf = [&](std::size_t k) {
       const std::size_t reach_end = bodyStart(std::min(k + 2, slabs));
       double reach_moved2 = 0.0;
-      for (std::size_t blk = bodyStart(k) / kBlock; blk < blocks && blk * kBlock < reach_end; ++blk)
+      bool in_order = k % 2 == 0 || (even_done[k - 1].load(std::memory_order_acquire) == 1 &&
+                                      (k + 1 == slabs || even_done[k + 1].load(std::memory_order_acquire) == 1));
+      for (std::size_t blk = bodyStart(k) / kBlock; blk < blocks && blk * kBlock < reach_end; ++blk) {
+        in_order = in_order && block_state[blk].load(std::memory_order_acquire) == 2;
         reach_moved2 = std::max(reach_moved2, block_moved2_[blk]);
+      }
+      if (!in_order) out_of_order = std::max(out_of_order, static_cast<std::int64_t>(k));
       if (reach_moved2 > limit2) {
         slab_left_[k] = 1;
         left = 1;
@@ -183,6 +191,10 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     busy[t] = secondsSince(t_start) - waited;
   }
   if (integrate) bodies_behind_ = true;
+  if (out_of_order >= 0)
+    throw std::logic_error("slab " + std::to_string(out_of_order) + "'s contacts ran before the bodies they reach were " +
+                           "integrated or before the slabs beside it were done, at step " + std::to_string(step_ + 1) +
+                           " (a missing wait between threads)");
   if (bad >= 0)
     throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
                              std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");

@@ -181,3 +181,25 @@ TEST_CASE("An empty system and a single body step without contacts", "[neighbor]
   single.advance(10);
   CHECK(single.bodies().position[0].z == Approx(1e-3 - 10 * 1e-6 * 0.1).epsilon(1e-12));
 }
+
+TEST_CASE("Grains approaching head-on from just beyond the skin are in the contact list when they touch", "[neighbor]") {
+  // Built with the pair just out of reach (gap skin + 0.1 um): the list must be remade before
+  // the grains close the rest of the gap, that is before each has moved half of
+  // skin - contact_skin. Checked against all pairs every step, through the touch and beyond.
+  Model model;
+  model.skin = 2e-5;
+  model.contact_skin = 5e-6;
+  const double r = 5e-4, gap = model.skin + 1e-7, speed = 0.4;  // [m], [m/s]: 0.4 um a step each
+  BodyStore b;
+  b.add(sphere(1, {-(r + gap / 2), 0, 0}, r, {speed, 0, 0}));
+  b.add(sphere(2, {r + gap / 2, 0, 0}, r, {-speed, 0, 0}));
+  Simulation sim(model, std::move(b));
+  int touching_steps = 0;
+  for (int step = 0; step < 40; ++step) {
+    sim.advance(1);
+    const auto all = bruteForcePairs(sim.bodies());
+    REQUIRE(sim.calcTouchingPairs() == all);
+    touching_steps += all.empty() ? 0 : 1;
+  }
+  CHECK(touching_steps > 5);
+}

@@ -42,3 +42,22 @@ TEST_CASE("1, 2, 3 and 4 threads give bitwise identical states after 1000 steps"
     CHECK(std::memcmp(&one.planeLoads()[1], &many.planeLoads()[1], sizeof(WallLoad)) == 0);
   }
 }
+
+TEST_CASE("On more threads than cores every contact waits for the bodies it reaches", "[threads]") {
+  // Threads that lose their core leave the others to run ahead: where a wait between threads is
+  // missing, some slab's contacts run before the blocks they read are integrated, and the pass
+  // throws (BodyContactPass.cpp checks the order of every slab, every step).
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
+  PackedSystem sys = lowerPacking(9.5e-3, 0.01);  // 8 slabs or more: four teams of two at work
+  Simulation one(sys.model, sys.bodies, 1, kernel);
+  one.advance(500);
+  for (int threads : {5, 8}) {
+    INFO(threads << " threads");
+    Simulation many(sys.model, sys.bodies, threads, kernel);
+    REQUIRE(many.neighborList().slabCount() >= 8);
+    REQUIRE_NOTHROW(many.advance(500));
+    CHECK(sameBits(one.bodies().position, many.bodies().position));
+    CHECK(sameBits(one.bodies().wrench, many.bodies().wrench));
+  }
+}

@@ -273,3 +273,47 @@ TEST_CASE("The membrane's enclosed volume: exact under affine maps, the cylinder
   const double det = 1.3 * 0.8 * 1.1 - 0.2 * 0.8 * 0.1;
   CHECK(enclosedVolume(c.membrane, y, c.rings, c.nodes_per_ring) == Approx(det * v).epsilon(1e-12));
 }
+
+TEST_CASE("sigma is the grains' push on the platen over the sample's cross-section, and at t0 the membrane's confinement",
+          "[run][stress]") {
+  // After the settling the grains are at rest between held platens, squeezed by the membrane with
+  // the confining pressure plus its hoop tension sqrt(3) k_s / R_nodes (docs/model.md, "The
+  // membrane"). A packing at rest under that carries an axial stress of the same order: 7 to 10 %
+  // above it on the 400-, 1000- and 27 000-grain samples; 15 % is allowed here.
+  PreparedSample sample = smallSample().sample;
+  sample.config.test.tilt = false;
+  const TriaxialTest test(sample, 1);
+  const double radius = 0.5 * sample.config.sample.diameter;  // [m]
+  const double push = test.granular().planeContactLoads()[1].force.z;  // [N]
+  REQUIRE(push > 0.0);
+  CHECK(test.axialStress() == Approx(push / (std::numbers::pi * radius * radius)).epsilon(1e-12));
+  const MembraneParams& m = sample.config.membrane;
+  const double confinement = m.pressure + std::sqrt(3.0) * m.spring_stiffness / (radius + 0.5 * m.node_diameter);  // [Pa]
+  INFO("sigma0 " << test.initialStress() << " Pa, the membrane's confinement " << confinement << " Pa");
+  CHECK(test.initialStress() == Approx(confinement).epsilon(0.15));
+  CHECK(test.measure().stress_ratio == 1.0);
+}
+
+TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumetric strain", "[run][stress]") {
+  // The membrane's free nodes moved 1 % towards the axis (the end rings stay on their platens):
+  // the enclosed volume falls by 1 - 0.99^2 over all but about half the two end bands of rings.
+  const PreparedSample& sample = smallSample().sample;
+  const TriaxialTest test(sample, 1);
+  TestState state = test.save();
+  double low = 1.0, high = -1.0;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i)
+    if (state.bodies.id[i] >= test.grainCount())
+      low = std::min(low, state.bodies.position[i].z), high = std::max(high, state.bodies.position[i].z);
+  const double s = 0.99;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    Vec3& x = state.bodies.position[i];
+    if (state.bodies.id[i] >= test.grainCount() && x.z > low + 1e-9 && x.z < high - 1e-9) x.x *= s, x.y *= s;
+  }
+  const TriaxialTest drawn_in(sample, state, 1);
+  const double expected = 1.0 - s * s;
+  const double rings = static_cast<double>(withMembrane(sample).rings);
+  const TestMeasures after = drawn_in.measure();
+  INFO("volumetric strain " << after.volumetric_strain << " of " << expected);
+  CHECK(after.volumetric_strain > expected * (1.0 - 1.0 / (rings - 1.0)) - 1e-4);
+  CHECK(after.volumetric_strain < expected);
+}
