@@ -136,6 +136,63 @@ TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   CHECK(histories.size() == plain.pairHistories().size());
   for (const auto& h : histories)
     CHECK(norm(h.displacement - plain.pairHistories().at({h.id_a, h.id_b})) <= 1e-9 * norm(h.displacement));
+  for (std::size_t w = 0; w < sys.model.planes.size(); ++w) {
+    const WallLoad &a = fast.planeContactLoads()[w], &b = plain.planeLoad(w);
+    INFO("plane " << w);
+    CHECK(a.contacts == b.contacts);
+    CHECK(norm(a.force - b.force) <= 1e-9 * norm(b.force));
+    CHECK(norm(a.torque - b.torque) <= 1e-9 * norm(b.torque));
+  }
+}
+
+TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane: the engine as the reference", "[neighbor]") {
+  // Everything the packing test above leaves out: gravity off the axis, every seventh grain fixed
+  // (moving on with its velocity), every fifth without rotation (keeping its spin), some spinning
+  // grains, the bottom plane tilted and its surface turning about its point (a moving belt), the
+  // top plane coming down.
+  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " contact loop");
+  PackedSystem sys = lowerPacking(2.5e-3, 0.05);
+  sys.model.gravity = {0.8, -0.5, -9.81};
+  PlaneWall& bottom = sys.model.planes[0];
+  REQUIRE(bottom.normal == Vec3{0, 0, 1});
+  bottom.normal = (1.0 / norm(Vec3{0.02, -0.01, 1})) * Vec3{0.02, -0.01, 1};
+  bottom.angular_velocity = {0, 0, 30};
+  BodyStore bodies;
+  for (std::size_t i = 0; i < sys.bodies.size(); ++i) {
+    SphereSpec s;
+    s.id = sys.bodies.id[i];
+    s.position = sys.bodies.position[i];
+    s.radius = sys.bodies.radius[i];
+    s.density = sys.bodies.density[i];
+    s.velocity = sys.bodies.velocity[i] + Vec3{0, 0, i % 3 == 0 ? -0.02 : 0.0};
+    s.angular_velocity = i % 4 == 0 ? Vec3{40, -20, 10} : Vec3{};
+    s.fixed = i % 7 == 0;
+    s.rotates = i % 5 != 0;
+    bodies.add(s);
+  }
+  Simulation fast(sys.model, bodies, 2, kernel);
+  ReferenceSimulation plain(sys.model, bodies);
+  fast.advance(200);
+  plain.advance(200);
+  CHECK(fast.calcTouchingPairs() == plain.touchingPairs());
+  const double worst = worstWrenchDifference(fast.bodies(), plain.bodies());
+  INFO("largest force difference " << worst << " of the largest force");
+  CHECK(worst <= 1e-9);
+  std::map<std::int64_t, std::size_t> at;
+  for (std::size_t i = 0; i < plain.bodies().size(); ++i) at[plain.bodies().id[i]] = i;
+  double position_error = 0.0;
+  for (std::size_t i = 0; i < fast.bodies().size(); ++i)
+    position_error = std::max(position_error, norm(fast.bodies().position[i] - plain.bodies().position[at.at(fast.bodies().id[i])]));
+  CHECK(position_error <= 1e-15);
+  for (std::size_t w = 0; w < sys.model.planes.size(); ++w) {
+    const WallLoad &a = fast.planeContactLoads()[w], &b = plain.planeLoad(w);
+    INFO("plane " << w);
+    REQUIRE(b.contacts > 0);
+    CHECK(a.contacts == b.contacts);
+    CHECK(norm(a.force - b.force) <= 1e-9 * norm(b.force));
+    CHECK(norm(a.torque - b.torque) <= 1e-9 * norm(b.torque));
+  }
 }
 
 TEST_CASE("The engine's forces equal the reference loop's at every step while a few grains plough through", "[neighbor]") {
