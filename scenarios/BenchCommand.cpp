@@ -80,7 +80,7 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
 
   const MembraneSystem m = withMembrane(sample);
   Model kinematic = m.model;
-  kinematic.planes[1].velocity = platen_velocity;
+  kinematic.planes[kTopPlaten].velocity = platen_velocity;
   Simulation with(kinematic, m.bodies, threads, kernel);
   with.setMembrane(m.membrane, m.carried_by);
   const double t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); });
@@ -96,10 +96,10 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
   Simulation posed(m.model, m.bodies, threads, kernel);
   posed.setMembrane(m.membrane, m.carried_by);
   rigid::PlatenSpec spec;
-  const Vec3 top = posed.planes()[1].point;
+  const Vec3 top = posed.planes()[kTopPlaten].point;
   spec.initial_position = {top.x, top.y, top.z};
   spec.axial_speed = -platen_velocity.z;
-  coupling::PlatenCoupler coupler(std::move(posed), 1, rigid::PlatenSystem(spec));
+  coupling::PlatenCoupler coupler(std::move(posed), kTopPlaten, rigid::PlatenSystem(spec));
   double coupling_before = 0.0;
   const double t_coupled = time(coupler.granular(), "Simbody platen   ", [&](std::int64_t n) {
     coupling_before = coupler.couplingSeconds();

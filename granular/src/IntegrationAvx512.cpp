@@ -57,7 +57,7 @@ IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t en
   const __m512d vdt = _mm512_set1_pd(dt), h = _mm512_set1_pd(0.5 * dt);
   const __m512d gx = _mm512_set1_pd(gravity.x), gy = _mm512_set1_pd(gravity.y), gz = _mm512_set1_pd(gravity.z);
   const bool weightless = gravity == Vec3{};  // advanceMotion: no mass term, no mass stream
-  const __m512d three_halves = _mm512_set1_pd(1.5), half = _mm512_set1_pd(0.5), huge = _mm512_set1_pd(1e300);
+  const __m512d three_halves = _mm512_set1_pd(1.5), half = _mm512_set1_pd(0.5), huge = _mm512_set1_pd(kBlownUpDisplacement2);
   __m512d moved2 = _mm512_setzero_pd(), speed2 = _mm512_setzero_pd();
   const __m512d unchecked_speed2 = _mm512_set1_pd(ctx.unchecked_speed2);
   std::size_t i = begin;

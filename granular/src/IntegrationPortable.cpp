@@ -20,7 +20,7 @@ IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t 
       if (!(v2 <= c.unchecked_speed2)) {  // a non-finite speed is checked
         // A non-finite velocity makes the position non-finite in the same step: one test for both.
         const double d2 = norm2(x - c.listed_at[i]);
-        if (!(d2 < 1e300) && out.first_bad == SIZE_MAX) out.first_bad = i;
+        if (!(d2 < kBlownUpDisplacement2) && out.first_bad == SIZE_MAX) out.first_bad = i;
         out.moved2 = std::max(out.moved2, d2);
       }
     }

@@ -1,6 +1,7 @@
 #include "triax/granular/Membrane.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -117,17 +118,6 @@ void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std:
   }
 }
 
-double Membrane::calcSpringEnergy(std::span<const Vec3> x) const {
-  double e = 0.0;
-  for (std::size_t i = 0; i < nodeCount(); ++i)
-    for (const std::uint32_t j : neighbours(i))
-      if (j > i) {
-        const double stretch = norm(x[j] - x[i]) - params_.rest_length;
-        e += 0.5 * params_.spring_stiffness * stretch * stretch;
-      }
-  return e;
-}
-
 CylindricalMembrane makeCylindricalMembrane(const MembraneParams& params, double sample_radius, double z_bottom,
                                             double z_top, double axis_x, double axis_y, std::int64_t first_id,
                                             std::int32_t group) {
@@ -190,7 +180,8 @@ std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies
     return Cyl{std::atan2(dy, dx), p.z, std::hypot(dx, dy)};
   };
   std::vector<Cyl> node(n);
-  double rho_sum = 0.0, rho_min = 1e300, z_min = 1e300, z_max = -1e300, edge = 0.0;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double rho_sum = 0.0, rho_min = kInf, z_min = kInf, z_max = -kInf, edge = 0.0;
   const auto nodes = static_cast<std::int64_t>(n);
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : edge)
   for (std::int64_t k = 0; k < nodes; ++k) {
@@ -245,7 +236,7 @@ std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies
     if (std::hypot(x.x - axis_x, x.y - axis_y) <= rho_min) continue;
     const Cyl p = cylindrical(x);
     const int ba = bin_around(p.angle), bh = bin_high(p.z);
-    double best = 1e300, rho_nearest = 0.0;
+    double best = std::numeric_limits<double>::infinity(), rho_nearest = 0.0;
     auto searchBin = [&](int a, int h) {
       const std::size_t bin = static_cast<std::size_t>(h * bins_around + a);
       for (std::uint32_t e = bin_begin[bin]; e < bin_begin[bin + 1]; ++e) {

@@ -38,7 +38,8 @@ void Model::validate() const {
     throw InputError(what);
   }
   if (!isFinite(gravity)) throw InputError("gravity.g must be finite");
-  if (planes.size() > 15) throw InputError("at most 15 planes, got " + std::to_string(planes.size()));
+  if (planes.size() > kMaxPlanes)
+    throw InputError("at most " + std::to_string(kMaxPlanes) + " planes, got " + std::to_string(planes.size()));
   for (const auto& p : planes) {
     requireUnit(p.normal, "plane '" + p.name + "' normal");
     if (!isFinite(p.point) || !isFinite(p.velocity)) throw InputError("plane '" + p.name + "' must be finite");

@@ -39,14 +39,9 @@ HistoryMap toIdFrame(const NeighborList& list, std::span<const std::int64_t> ids
   return map;
 }
 
-void fromIdFrame(NeighborList& list, std::span<const std::int64_t> ids, const HistoryMap& map) {
-  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
-    for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
-      const auto a = ids[i], b = ids[list.partners[e]];
-      const auto it = map.find(a < b ? PairKey{a, b} : PairKey{b, a});
-      list.setHistory(e, it == map.end() ? Vec3{} : (a < b ? it->second : -it->second));
-    }
-}
+// Far-flung bodies would make the grid huge: its cells are widened by kCellGrowth until it has
+// at most kCellsPerBody cells a body (plus kSpareCells, for tiny systems).
+constexpr double kCellsPerBody = 4.0, kSpareCells = 64.0, kCellGrowth = 1.5;
 
 struct Grid {
   Vec3 origin;
@@ -77,14 +72,13 @@ Grid makeGrid(const BodyStore& b, double skin) {
   if (b.size() == 0) return g;  // an empty system: one cell
   g.origin = lo;
   g.edge = 2.0 * r_max + skin;
-  // Far-flung bodies would make the grid huge: widen cells until it has at most ~4 per body.
-  const double budget = 4.0 * static_cast<double>(b.size()) + 64.0;
+  const double budget = kCellsPerBody * static_cast<double>(b.size()) + kSpareCells;
   for (;;) {
     g.nx = static_cast<std::int64_t>((hi.x - lo.x) / g.edge) + 1;
     g.ny = static_cast<std::int64_t>((hi.y - lo.y) / g.edge) + 1;
     g.nz = static_cast<std::int64_t>((hi.z - lo.z) / g.edge) + 1;
     if (static_cast<double>(g.nx) * static_cast<double>(g.ny) * static_cast<double>(g.nz) <= budget) break;
-    g.edge *= 1.5;
+    g.edge *= kCellGrowth;
   }
   return g;
 }
@@ -264,12 +258,6 @@ std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int6
     return p.id_a != q.id_a ? p.id_a < q.id_a : p.id_b < q.id_b;
   });
   return out;
-}
-
-void NeighborList::importHistories(std::span<const std::int64_t> ids, std::span<const PairHistory> h) {
-  HistoryMap map;
-  for (const auto& p : h) map[{p.id_a, p.id_b}] = p.displacement;
-  fromIdFrame(*this, ids, map);
 }
 
 NeighborListState NeighborList::saved() const {

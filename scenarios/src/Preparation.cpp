@@ -17,8 +17,6 @@
 namespace triax {
 namespace {
 
-constexpr std::size_t kBottom = 0, kTop = 1;
-
 // Grains in id order, whatever order the simulation keeps them in.
 BodyStore grainsById(const BodyStore& bodies) {
   std::vector<std::size_t> order(bodies.size());
@@ -132,7 +130,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
     sim.advance(1);
     // The upper platen: leap-frog like the grains, v(t + dt/2) = v(t - dt/2) + dt F(t) / M, with
     // F(t) the grains' push at the positions of this step; the plane moves by dt v in the next.
-    const double push = sim.planeLoads()[kTop].force.z;
+    const double push = sim.planeLoads()[kTopPlaten].force.z;
     const double platen_force = push - (stabilising ? force_s : 0.0);
     push_sum += push;
     v_top += sim.model().dt * platen_force / p.platen_mass;
@@ -145,7 +143,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
         sim.scaleVelocities(0.0);
       }
     }
-    sim.setPlaneMotion(kTop, sim.planes()[kTop].point, {0.0, 0.0, v_top});
+    sim.setPlaneMotion(kTopPlaten, sim.planes()[kTopPlaten].point, {0.0, 0.0, v_top});
 
     if (step % p.check_every != 0) continue;
     const bool ended_free = phase != Phase::Relaxing;  // the window that ends here ran the paper's dynamics
@@ -157,7 +155,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
     const double coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
     const double ke = sim.calcKineticEnergy() / n;
     const bool at_rest = ke < p.kinetic_energy_per_grain && std::abs(v_top) < p.platen_speed;
-    const double height = sim.planes()[kTop].point.z;
+    const double height = sim.planes()[kTopPlaten].point.z;
     if (stabilising && ended_free && at_rest) {
       report.steps = step;
       report.compaction_friction = friction;
@@ -198,8 +196,8 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
   PreparedSample sample;
   sample.config = config;
   sample.grains = grainsById(sim.bodies());
-  sample.bottom_z = sim.planes()[kBottom].point.z;
-  sample.top_z = sim.planes()[kTop].point.z;
+  sample.bottom_z = sim.planes()[kBottomPlaten].point.z;
+  sample.top_z = sim.planes()[kTopPlaten].point.z;
   report.height = sample.top_z - sample.bottom_z;
   report.solid_fraction = grainVolume(sample.grains) / (std::numbers::pi * R * R * report.height);
   report.mean_coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
@@ -279,7 +277,7 @@ MembraneSystem withMembrane(const PreparedSample& sample) {
     const int ring = static_cast<int>(k) / m.nodes_per_ring;
     if (ring == 0 || ring == m.rings - 1) {
       node.fixed = true;
-      s.carried_by[k] = ring == 0 ? 0 : 1;
+      s.carried_by[k] = static_cast<int>(ring == 0 ? kBottomPlaten : kTopPlaten);
     }
     s.bodies.add(node);
   }

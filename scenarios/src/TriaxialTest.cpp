@@ -11,7 +11,7 @@ namespace {
 
 rigid::PlatenSpec platenSpec(const MembraneSystem& system, const TestParams& params, double time) {
   rigid::PlatenSpec spec;
-  const Vec3 top = system.model.planes[1].point;
+  const Vec3 top = system.model.planes[kTopPlaten].point;
   spec.initial_position = {top.x, top.y, top.z};
   spec.axial_speed = params.velocity;
   spec.tilt = params.tilt;
@@ -57,12 +57,12 @@ coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, 
     sim.setMembrane(system.membrane, system.carried_by);
     sim.advance(params.settle_steps);  // the platens are still planes that do not move
     rigid::PlatenSystem platen(platenSpec(system, params, sim.time()));
-    return coupling::PlatenCoupler(std::move(sim), 1, std::move(platen));
+    return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
   }
   Simulation sim(system.model, saved->bodies, saved->restart, system.membrane, threads, kernel);
   rigid::PlatenSystem platen(platenSpec(system, params, static_cast<double>(saved->first_step) * system.model.dt));
   platen.restore(saved->platen);
-  return coupling::PlatenCoupler(std::move(sim), 1, std::move(platen));
+  return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
 }
 
 TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel)
@@ -99,10 +99,10 @@ TestState TriaxialTest::save() const {
   return {sim.bodies(), sim.restartState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
 }
 
-double TriaxialTest::height() const { return coupler_.granular().planes()[1].point.z - bottom_z_; }
+double TriaxialTest::height() const { return coupler_.granular().planes()[kTopPlaten].point.z - bottom_z_; }
 double TriaxialTest::axialStrain() const { return (initial_height_ - height()) / initial_height_; }
 double TriaxialTest::axialStress() const {
-  return coupler_.granular().planeContactLoads()[1].force.z / cross_section_;
+  return coupler_.granular().planeContactLoads()[kTopPlaten].force.z / cross_section_;
 }
 
 double TriaxialTest::enclosedVolume() const {
@@ -126,7 +126,7 @@ TestMeasures TriaxialTest::measure() const {
   m.time = platen().time - coupler_.platen().spec().start_time;
   m.axial_strain = axialStrain();
   m.stress = axialStress();
-  m.platen_load = sim.planeLoads()[1].force.z;
+  m.platen_load = sim.planeLoads()[kTopPlaten].force.z;
   m.stress_ratio = m.stress / initial_stress_;
   m.volume = enclosedVolume();
   m.volumetric_strain = (initial_volume_ - m.volume) / initial_volume_;

@@ -51,7 +51,6 @@ class Membrane {
   // triangles in a fixed order: deterministic for any thread count. Not for concurrent calls on
   // one Membrane (it keeps a scratch buffer).
   void calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads = 1) const;
-  double calcSpringEnergy(std::span<const Vec3> x) const;  // [J]
 
  private:
   MembraneParams params_;

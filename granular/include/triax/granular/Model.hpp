@@ -1,6 +1,7 @@
 #pragma once
 // What a granular run is: the contact law, the time step, gravity, the neighbour skins and
 // the walls. Fixed for the run (walls' current positions are state, in Simulation).
+#include <cstddef>
 #include <optional>
 #include <vector>
 
@@ -15,6 +16,10 @@ enum class TangentialDamping {
   ImplicitPair,     // linearly implicit per contact, M = the pair's own mobility
   ImplicitNetwork,  // linearly implicit, M scaled by each body's contact count (default)
 };
+
+// A body's wall flags are 16 bits: one per plane, and the last for the cylinder
+// (detail/Integration.hpp), so a model holds at most 15 planes.
+inline constexpr std::size_t kMaxPlanes = 15;
 
 struct Model {
   ContactParams contact;

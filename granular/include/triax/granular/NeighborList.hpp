@@ -91,8 +91,6 @@ class NeighborList {
 
   // The non-zero histories, in the id frame.
   std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids) const;
-  // Replaces histories by the given ones (pairs not listed are ignored: they are too far).
-  void importHistories(std::span<const std::int64_t> ids, std::span<const PairHistory> h);
 
   NeighborListState saved() const;
   // The list exactly as saved, for `bodies` bodies and the skins it was made with [m]; throws

@@ -76,11 +76,14 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
 // ring on the bottom platen's plane, last ring on the upper platen's), friction of the config,
 // no cylinder. Planes: 0 bottom (fixed), 1 top (still; whoever runs the test moves it). Node ids
 // follow the grains' (count, count + 1, ...), ring-major.
+// The platens' planes in every model of a sample, prepared or under test.
+inline constexpr std::size_t kBottomPlaten = 0, kTopPlaten = 1;
+
 struct MembraneSystem {
   Model model;
   BodyStore bodies;
   Membrane membrane;
-  std::vector<int> carried_by;  // per node: 0 bottom ring, 1 top ring, -1 free
+  std::vector<int> carried_by;  // per node: kBottomPlaten (bottom ring), kTopPlaten (top ring), -1 free
   int rings = 0, nodes_per_ring = 0;
   double node_radius = 0.0;     // [m]
 };

@@ -19,11 +19,15 @@
 
 namespace triax::detail {
 
+// A squared displacement since the list was made [m^2] at or above this, or NaN, marks a body
+// whose state has blown up: one comparison catches a non-finite position and velocity alike.
+inline constexpr double kBlownUpDisplacement2 = 1e300;
+
 struct IntegrationSweep {
   double moved2 = 0.0;               // largest squared displacement from listed_at [m^2], of
                                      // the bodies checked (SweepContext::unchecked_speed2)
   double speed2 = 0.0;               // largest squared speed after the step [m^2/s^2]
-  std::size_t first_bad = SIZE_MAX;  // first body whose position became non-finite
+  std::size_t first_bad = SIZE_MAX;  // first body whose position became non-finite (or absurd)
 };
 
 // The walls, for a cheap test of which ones a body may touch after its step.
@@ -42,8 +46,10 @@ struct OrientationArrays {
   void set(std::size_t i, const Quaternion& q) { w[i] = q.w, x[i] = q.x, y[i] = q.y, z[i] = q.z; }
 };
 
-// Bit w of near[i]: body i overlaps plane w after the step; bit 15: it overlaps the cylinder.
-constexpr std::uint16_t kCylinderBit = 1u << 15;
+// Bit w of near[i]: body i overlaps plane w after the step; the bit after the planes': it
+// overlaps the cylinder.
+constexpr std::uint16_t kCylinderBit = 1u << kMaxPlanes;
+static_assert(kMaxPlanes < 16, "the wall flags are 16 bits");
 
 struct SweepContext {
   bool move = true;           // false: no integration step (the first force pass)
