@@ -147,7 +147,7 @@ std::vector<Variant> variants() {
   v.push_back({"all (the default)", paper, false});
   m = paper;
   m.coordination = Z::EngineAll;
-  v.push_back({"all, Z with membrane and platens", m, false});
+  v.push_back({"all; Z with membrane and platens", m, false});
   return v;
 }
 
