@@ -54,7 +54,9 @@ struct LawOutput {
 inline LawOutput contactLaw(const LawConstants& k, const LawInput& in, __m512d& sx, __m512d& sy, __m512d& sz) {
   const __m512d one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd(), tiny = _mm512_set1_pd(1e-300);
   const __m512d safe_overlap = _mm512_max_pd(in.overlap, tiny);
-  const __m512d root_d = _mm512_sqrt_pd(safe_overlap);  // the hardware root: 1-2 % faster here than x rsqrt(x)
+  // The hardware root: its latency hides behind the other vectors in flight, where an estimate
+  // with Newton steps adds operations to the chain.
+  const __m512d root_d = _mm512_sqrt_pd(safe_overlap);
   const __m512d fn = _mm512_max_pd(zero, _mm512_mul_pd(root_d, _mm512_fmsub_pd(k.kn, in.overlap, _mm512_mul_pd(k.gn, in.vn))));
   const __m512d sn = dot3(sx, sy, sz, in.nx, in.ny, in.nz);
   sx = _mm512_fmadd_pd(k.dth, in.vtx, _mm512_fnmadd_pd(sn, in.nx, sx));

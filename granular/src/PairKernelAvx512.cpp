@@ -41,8 +41,8 @@ void pairForcesAvx512(const PairContext& c, const PairRange& r) {
   const double* spin = &c.spin[0].wx;
 
   // Three passes over blocks of four vectors: the geometry of all of them, then the law of all,
-  // then the wrenches. Shorter dependent chains let the core overlap vectors (two passes of eight
-  // were 8 % faster than one pass; three of four are 4 % faster than two of eight).
+  // then the wrenches. The loop is bound by the latency of its dependent chains, so independent
+  // vectors in flight are what shortens it (docs/performance.md, "What limits the speed").
   constexpr int kChunks = 4;
   struct Geometry {
     __m512d nx, ny, nz, overlap, lever_i, lever_j, vtx, vty, vtz, vn, mobility;
