@@ -84,7 +84,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                                            uncheckedSpeed2(integrate)};
   const detail::PairContext pair_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                          b.wrench.data(), static_cast<std::uint32_t>(n)};
-  const auto pair_kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
+  const auto pair_kernel = kernels_.pair_forces;
   const double half_skin = 0.5 * list_.contactSkin(), limit2 = half_skin * half_skin;
   const auto bodyStart = [&](std::size_t s) -> std::size_t { return s < slabs ? list_.slabBegin(s) : n; };
 
@@ -240,7 +240,7 @@ detail::IntegrationSweep Simulation::sweepBlock(std::size_t block, const detail:
                                                 double dt_history) {
   const std::size_t n = bodies_.size(), per_block = planes_.size() + 1;
   const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock);
-  const auto sweep = kernel_ == PairKernel::Avx512 ? detail::integrateAvx512 : detail::integratePortable;
+  const auto sweep = kernels_.integrate;
   const detail::IntegrationSweep done = sweep(bodies_, begin, end, context);
   WallLoad* loads = &block_loads_[block * per_block];
   addWallForces(block, dt_history, loads, loads[per_block - 1]);
@@ -268,7 +268,7 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
   if (!slabs_left) return;
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
-  const auto kernel = kernel_ == PairKernel::Avx512 ? detail::pairForcesAvx512 : detail::pairForcesPortable;
+  const auto kernel = kernels_.pair_forces;
   if (order.empty()) {  // refreshed: the same bodies and slabs, a left slab's pairs are its entries
     for (std::size_t k = 0; k < slab_left_.size(); ++k)
       if (slab_left_[k])

@@ -109,6 +109,7 @@ PairKernel Simulation::setPairKernel(PairKernel kernel) {
     throw InputError("the AVX-512 contact loop needs a CPU with AVX-512 F, DQ and VL");
   if (kernel == PairKernel::Auto) kernel = detail::avx512Available() ? PairKernel::Avx512 : PairKernel::Portable;
   kernel_ = kernel;
+  kernels_ = detail::kernelSet(kernel_ == PairKernel::Avx512);
   return kernel_;
 }
 
@@ -350,8 +351,7 @@ const BodyStore& Simulation::bodies() const {
 
 void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load) {
   const std::size_t begin = block * kBlock, end = std::min(bodies_.size(), begin + kBlock);
-  const detail::WallCollector& collector =
-      kernel_ == PairKernel::Avx512 ? detail::avx512WallCollector() : detail::portableWallCollector();
+  const detail::WallCollector& collector = *kernels_.wall_collector;
   // The bodies the sweep found on some wall (near_); the rest are passed over.
   std::array<std::uint32_t, kBlock + 8> body, near;
   const detail::WallCandidates candidates{
@@ -397,10 +397,8 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
 // into `contacts`, one per batch entry.
 void Simulation::applyWallContacts(detail::WallContactBatch& batch, detail::WallContact* contacts,
                                    const Vec3& reference, WallLoad& load, double dt_history) {
-  const bool vector = kernel_ == PairKernel::Avx512;
-  (vector ? detail::wallLawAvx512 : detail::wallLawPortable)(model_.contact, model_.dt, dt_history, batch);
-  const detail::WallCollector& collector = vector ? detail::avx512WallCollector() : detail::portableWallCollector();
-  collector.applyForces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
+  kernels_.wall_law(model_.contact, model_.dt, dt_history, batch);
+  kernels_.wall_collector->applyForces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
   for (std::size_t k = 0; k < batch.size; ++k) contacts[k].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
   batch.size = 0;
 }

@@ -36,6 +36,7 @@
 #include "triax/granular/Model.hpp"
 #include "triax/granular/NeighborList.hpp"
 #include "triax/granular/detail/Integration.hpp"
+#include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/WallContactList.hpp"
 
@@ -222,6 +223,7 @@ class Simulation {
   std::vector<detail::SpinRecord> spin_;
   detail::OrientationArrays orientation_;  // likewise the orientations
   PairKernel kernel_ = PairKernel::Portable;
+  detail::KernelSet kernels_ = detail::kernelSet(false);  // the loops of kernel_
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   // No body has moved more than this since the contact list was made [m] (infinite: unknown).
