@@ -119,6 +119,19 @@ double worstWrenchDifference(const BodyStore& f, const BodyStore& p) {
   return scale > 0 ? worst / scale : worst;
 }
 
+// The grains' loads on every plane, engine against reference: contact counts equal, force and
+// torque to 1e-9; every plane must carry some contact.
+void checkPlaneLoads(const Simulation& fast, const ReferenceSimulation& plain) {
+  for (std::size_t w = 0; w < fast.planes().size(); ++w) {
+    const WallLoad &a = fast.planeContactLoads()[w], &b = plain.planeLoad(w);
+    INFO("plane " << w);
+    REQUIRE(b.contacts > 0);
+    CHECK(a.contacts == b.contacts);
+    CHECK(norm(a.force - b.force) <= 1e-9 * norm(b.force));
+    CHECK(norm(a.torque - b.torque) <= 1e-9 * norm(b.torque));
+  }
+}
+
 }  // namespace
 
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
@@ -136,13 +149,7 @@ TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   CHECK(histories.size() == plain.pairHistories().size());
   for (const auto& h : histories)
     CHECK(norm(h.displacement - plain.pairHistories().at({h.id_a, h.id_b})) <= 1e-9 * norm(h.displacement));
-  for (std::size_t w = 0; w < sys.model.planes.size(); ++w) {
-    const WallLoad &a = fast.planeContactLoads()[w], &b = plain.planeLoad(w);
-    INFO("plane " << w);
-    CHECK(a.contacts == b.contacts);
-    CHECK(norm(a.force - b.force) <= 1e-9 * norm(b.force));
-    CHECK(norm(a.torque - b.torque) <= 1e-9 * norm(b.torque));
-  }
+  checkPlaneLoads(fast, plain);
 }
 
 TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane: the engine as the reference", "[neighbor]") {
@@ -185,14 +192,7 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   for (std::size_t i = 0; i < fast.bodies().size(); ++i)
     position_error = std::max(position_error, norm(fast.bodies().position[i] - plain.bodies().position[at.at(fast.bodies().id[i])]));
   CHECK(position_error <= 1e-15);
-  for (std::size_t w = 0; w < sys.model.planes.size(); ++w) {
-    const WallLoad &a = fast.planeContactLoads()[w], &b = plain.planeLoad(w);
-    INFO("plane " << w);
-    REQUIRE(b.contacts > 0);
-    CHECK(a.contacts == b.contacts);
-    CHECK(norm(a.force - b.force) <= 1e-9 * norm(b.force));
-    CHECK(norm(a.torque - b.torque) <= 1e-9 * norm(b.torque));
-  }
+  checkPlaneLoads(fast, plain);
 }
 
 TEST_CASE("The engine's forces equal the reference loop's at every step while a few grains plough through", "[neighbor]") {
