@@ -24,6 +24,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(granular)
+add_subdirectory(formats)
 add_subdirectory(rigid)
 add_subdirectory(coupling)
 add_subdirectory(analysis)

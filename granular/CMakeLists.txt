@@ -1,4 +1,5 @@
-# The DEM core: bodies, the contact law, walls, neighbour search, stepping, and its file formats.
+# The DEM core: bodies, the contact law, walls, neighbour search, stepping. Physics alone: the
+# files it is read from and written to are formats/.
 add_library(triax_granular
   src/BodyStore.cpp
   src/Model.cpp
@@ -16,15 +17,10 @@ add_library(triax_granular
   src/WallCollectPortable.cpp
   src/WallCollectAvx512.cpp
   src/WallContactList.cpp
-  src/Config.cpp
-  src/ConfigTable.cpp
-  src/ParticleCsv.cpp
-  src/PackingFile.cpp
-  src/AtomicFile.cpp
 )
 target_include_directories(triax_granular PUBLIC include)
 target_link_libraries(triax_granular
-  PUBLIC OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus  # ConfigTable.hpp is public
+  PUBLIC OpenMP::OpenMP_CXX
   PRIVATE triax_warnings)
 
 # Only the *Avx512 files are built for AVX-512; they run only where the CPU reports it (runtime

@@ -9,7 +9,7 @@
 
 #include "Commands.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/scenarios/BandReport.hpp"
 #include "triax/scenarios/GrainAnalysis.hpp"
 

@@ -13,7 +13,7 @@
 #include "ContactLoopBench.hpp"
 #include "triax/coupling/PlatenCoupler.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/granular/PackingFile.hpp"
+#include "triax/formats/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
 #include "triax/scenarios/Preparation.hpp"
 #include "triax/scenarios/SampleFiles.hpp"

@@ -22,7 +22,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 target_include_directories(triax_scenarios PUBLIC include)
 target_compile_definitions(triax_scenarios PRIVATE TRIAX_STUDY_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot/triax_study_plot.py")
-target_link_libraries(triax_scenarios PUBLIC triax_granular triax_coupling triax_analysis PRIVATE hdf5::hdf5 nlohmann_json::nlohmann_json Threads::Threads triax_warnings)
+target_link_libraries(triax_scenarios PUBLIC triax_granular triax_formats triax_coupling triax_analysis PRIVATE hdf5::hdf5 nlohmann_json::nlohmann_json Threads::Threads triax_warnings)
 
 # The presets of triax run, compiled in from scenarios/configs.
 file(READ configs/small.toml TRIAX_SMALL_PRESET)

@@ -2,7 +2,7 @@
 // triax bench --contact-loop (ContactLoopBench.cpp).
 #include <cstdint>
 
-#include "triax/granular/PackingFile.hpp"
+#include "triax/formats/PackingFile.hpp"
 
 namespace triax::cli {
 

@@ -7,9 +7,9 @@
 
 #include "Commands.hpp"
 #include "Progress.hpp"
-#include "triax/granular/Config.hpp"
+#include "triax/formats/Config.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/granular/ParticleCsv.hpp"
+#include "triax/formats/ParticleCsv.hpp"
 #include "triax/granular/Simulation.hpp"
 
 namespace triax::cli {

@@ -6,10 +6,10 @@ include(Catch)
 set(TRIAX_TEST_ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
 # Tests of the granular core, one file per subject: the physics against analytic and
-# independent results, and the file formats.
+# independent results (the fixtures read packing files, so formats/ comes along), and the file formats.
 function(triax_test_executable name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE triax_granular Catch2::Catch2WithMain triax_warnings)
+  target_link_libraries(${name} PRIVATE triax_granular triax_formats Catch2::Catch2WithMain triax_warnings)
   target_compile_definitions(${name} PRIVATE TRIAX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   catch_discover_tests(${name} PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 endfunction()
@@ -29,8 +29,8 @@ triax_test_executable(triax_tests_physics
   granular/test_restart.cpp
 )
 triax_test_executable(triax_tests_io
-  granular/test_config.cpp
-  granular/test_particle_csv.cpp
+  formats/test_config.cpp
+  formats/test_particle_csv.cpp
 )
 
 # The command line, end to end.

@@ -30,6 +30,25 @@ Vec3 positionOf(const detail::KinematicRecord& k) { return {k.x, k.y, k.z}; }
 
 using detail::kCylinderBit;
 
+// Whether a saved state fits a model with `planes` planes and a membrane of `nodes` nodes, with
+// a finite state of every body.
+bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes) {
+  const BodyStore& b = r.bodies;
+  const std::size_t n = b.size();
+  bool rows_per_body = true;  // every array of the store has one
+  forEachStateField(b, [&](const std::string&, const auto& array) { rows_per_body &= array.size() == n; });
+  const auto per_body = [n](const std::vector<Vec3>& h) { return h.size() == n; };
+  const auto finite = [](const Vec3& v) { return isFinite(v); };
+  return rows_per_body && r.planes.size() == planes && r.plane_rotations.size() == planes &&
+         r.plane_loads.size() == planes && r.plane_contact_loads.size() == planes &&
+         r.plane_histories.size() == planes && std::all_of(r.plane_histories.begin(), r.plane_histories.end(), per_body) &&
+         r.cylinder_history.size() == n && r.wall_touch.size() == n && r.carried_by.size() == nodes &&
+         r.carried_offsets.size() == nodes && std::all_of(b.position.begin(), b.position.end(), finite) &&
+         std::all_of(b.velocity.begin(), b.velocity.end(), finite) &&
+         std::all_of(b.angular_velocity.begin(), b.angular_velocity.end(), finite) &&
+         std::all_of(b.wrench.begin(), b.wrench.end(), [](const Wrench& w) { return isFinite(w.force) && isFinite(w.torque); });
+}
+
 }  // namespace
 
 Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel kernel)
@@ -41,22 +60,16 @@ Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel ke
   bodyContactPass(false, 0.0);
 }
 
-Simulation::Simulation(Model model, BodyStore bodies, SimulationRestart r, Membrane membrane, int threads,
-                       PairKernel kernel)
-    : model_(std::move(model)), bodies_(std::move(bodies)) {
+Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, PairKernel kernel)
+    : model_(std::move(model)) {
+  if (!restartFits(r, model_.planes.size(), membrane.nodeCount()))
+    throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count), "
+                     "or is not finite");
+  bodies_ = std::move(r.bodies);
   setThreads(threads);
   setPairKernel(kernel);
   allocate();
-  const std::size_t n = bodies_.size(), planes = planes_.size();
-  const auto per_body = [n](const std::vector<Vec3>& h) { return h.size() == n; };
-  const bool fits = r.planes.size() == planes && r.plane_rotations.size() == planes && r.plane_loads.size() == planes &&
-                    r.plane_contact_loads.size() == planes &&
-                    r.plane_histories.size() == planes && r.cylinder_history.size() == n && r.wall_touch.size() == n &&
-                    std::all_of(r.plane_histories.begin(), r.plane_histories.end(), per_body) &&
-                    r.carried_by.size() == membrane.nodeCount() && r.carried_offsets.size() == membrane.nodeCount() &&
-                    std::all_of(bodies_.wrench.begin(), bodies_.wrench.end(),
-                                [](const Wrench& w) { return isFinite(w.force) && isFinite(w.torque); });
-  if (!fits) throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count)");
+  const std::size_t n = bodies_.size();
   list_.restore(std::move(r.list), n, model_.skin, model_.contact_skin);
   time_ = r.time;
   step_ = r.step;
@@ -91,10 +104,10 @@ void Simulation::allocate() {
   plane_contact_loads_.assign(planes_.size(), WallLoad{});
 }
 
-SimulationRestart Simulation::restartState() const {
-  SimulationRestart r{time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_, cylinder_load_,
-                      std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(), carried_by_,
-                      carried_offset_};
+SimulationState Simulation::state() const {
+  SimulationState r{bodies(), time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
+                    cylinder_load_, std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(),
+                    carried_by_, carried_offset_};
   wall_contacts_.toPerBody(r.plane_histories, r.cylinder_history, r.wall_touch, kCylinderBit);
   return r;
 }
@@ -144,7 +157,7 @@ void Simulation::setFriction(double mu) {
   model_.contact.mu = mu;
 }
 
-void Simulation::advance(std::int64_t steps, const std::function<void()>& between) {
+void Simulation::advance(std::int64_t steps, const std::function<void()>& between, BodySync sync) {
   for (std::int64_t s = 0; s < steps; ++s) {
     for (std::size_t k = 0; k < planes_.size(); ++k) {
       if (!posed_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
@@ -156,6 +169,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     ++step_;
     addMembraneForces(s + 1 < steps && between ? &between : nullptr);
   }
+  if (sync == BodySync::Now) syncBodies();
 }
 
 void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
@@ -319,9 +333,7 @@ void Simulation::packRecords(const std::vector<double>* mobility) {
   bodies_behind_ = false;
 }
 
-// During a run the packed records hold the bodies' positions, velocities and spins, and
-// orientation_ their orientations; the body store's copies are brought up to date only when someone looks.
-void Simulation::syncBodies() const {
+void Simulation::syncBodies() {
   if (!bodies_behind_) return;
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
@@ -344,7 +356,8 @@ void Simulation::syncPositions() {
 }
 
 const BodyStore& Simulation::bodies() const {
-  syncBodies();
+  if (bodies_behind_)
+    throw std::logic_error("Simulation::bodies: the store is behind the packed records; call syncBodies() first");
   return bodies_;
 }
 
@@ -468,12 +481,14 @@ void Simulation::steerVelocities(double keep, double toward) {
   bodies_behind_ = true;
 }
 
+// The energies and momenta read the packed records, which are current whether or not the store is.
 double Simulation::calcKineticEnergy() const {
-  const BodyStore& b = bodies();
+  const BodyStore& b = bodies_;
   double e = 0.0;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
-    e += 0.5 * b.mass[i] * norm2(b.velocity[i]) + (b.rotates[i] ? 0.5 * inertia * norm2(b.angular_velocity[i]) : 0.0);
+    const Vec3 v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
+    e += 0.5 * b.mass[i] * norm2(v) + (b.rotates[i] ? 0.5 * inertia * norm2(w) : 0.0);
   }
   return e;
 }
@@ -514,18 +529,19 @@ double Simulation::calcContactPower() const {
 }
 
 Vec3 Simulation::calcLinearMomentum() const {
-  const BodyStore& b = bodies();
+  const BodyStore& b = bodies_;
   Vec3 p;
-  for (std::size_t i = 0; i < b.size(); ++i) p += b.mass[i] * b.velocity[i];
+  for (std::size_t i = 0; i < b.size(); ++i) p += b.mass[i] * Vec3{kin_[i].vx, kin_[i].vy, kin_[i].vz};
   return p;
 }
 
 Vec3 Simulation::calcAngularMomentum(const Vec3& origin) const {
-  const BodyStore& b = bodies();
+  const BodyStore& b = bodies_;
   Vec3 l;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
-    l += b.mass[i] * cross(b.position[i] - origin, b.velocity[i]) + inertia * b.angular_velocity[i];
+    const Vec3 x = positionOf(kin_[i]), v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
+    l += b.mass[i] * cross(x - origin, v) + inertia * w;
   }
   return l;
 }

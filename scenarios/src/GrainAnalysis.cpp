@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "triax/analysis/ContactCount.hpp"
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/Hdf5File.hpp"
 #include "triax/scenarios/RunFiles.hpp"

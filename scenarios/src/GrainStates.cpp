@@ -9,7 +9,7 @@
 #include <numeric>
 
 #include "triax/granular/Error.hpp"
-#include "triax/granular/ParticleCsv.hpp"
+#include "triax/formats/ParticleCsv.hpp"
 #include "triax/scenarios/Hdf5File.hpp"
 #include "triax/scenarios/RunFiles.hpp"
 #include "triax/scenarios/TriaxialConfig.hpp"

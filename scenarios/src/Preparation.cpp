@@ -127,7 +127,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
   report.stabilising_force = force_s;
   const auto start = std::chrono::steady_clock::now();
   for (std::int64_t step = 1;; ++step) {
-    sim.advance(1);
+    sim.advance(1, {}, BodySync::Deferred);  // FIRE reads norms and loads, not the store
     // The upper platen: leap-frog like the grains, v(t + dt/2) = v(t - dt/2) + dt F(t) / M, with
     // F(t) the grains' push at the positions of this step; the plane moves by dt v in the next.
     const double push = sim.planeLoads()[kTopPlaten].force.z;
@@ -195,6 +195,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
 
   PreparedSample sample;
   sample.config = config;
+  sim.syncBodies();
   sample.grains = grainsById(sim.bodies());
   sample.bottom_z = sim.planes()[kBottomPlaten].point.z;
   sample.top_z = sim.planes()[kTopPlaten].point.z;

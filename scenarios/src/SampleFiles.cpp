@@ -7,10 +7,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "triax/granular/AtomicFile.hpp"
-#include "triax/granular/ConfigTable.hpp"
+#include "triax/formats/AtomicFile.hpp"
+#include "triax/formats/ConfigTable.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/granular/ParticleCsv.hpp"
+#include "triax/formats/ParticleCsv.hpp"
 
 namespace triax {
 namespace {

@@ -14,7 +14,7 @@
 #include <mutex>
 #include <thread>
 
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/BandReport.hpp"
 #include "triax/scenarios/Preparation.hpp"

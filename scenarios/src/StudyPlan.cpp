@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "triax/granular/ConfigTable.hpp"
+#include "triax/formats/ConfigTable.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/SampleFiles.hpp"
 

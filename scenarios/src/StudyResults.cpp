@@ -10,7 +10,7 @@
 #include <mutex>
 #include <sstream>
 
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/BandReport.hpp"
 #include "triax/scenarios/GrainAnalysis.hpp"

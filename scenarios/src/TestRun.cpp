@@ -8,7 +8,7 @@
 #include <fstream>
 #include <limits>
 
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/RunFiles.hpp"
 #include "triax/scenarios/RunSummary.hpp"

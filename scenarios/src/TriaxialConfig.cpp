@@ -6,7 +6,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "triax/granular/ConfigTable.hpp"
+#include "triax/formats/ConfigTable.hpp"
 
 namespace triax {
 namespace {

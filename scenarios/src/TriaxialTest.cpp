@@ -59,7 +59,7 @@ coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, 
     rigid::PlatenSystem platen(platenSpec(system, params, sim.time()));
     return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
   }
-  Simulation sim(system.model, saved->bodies, saved->restart, system.membrane, threads, kernel);
+  Simulation sim(system.model, saved->granular, system.membrane, threads, kernel);
   rigid::PlatenSystem platen(platenSpec(system, params, static_cast<double>(saved->first_step) * system.model.dt));
   platen.restore(saved->platen);
   return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
@@ -96,7 +96,7 @@ void TriaxialTest::advance(std::int64_t steps) { coupler_.advance(steps); }
 
 TestState TriaxialTest::save() const {
   const Simulation& sim = coupler_.granular();
-  return {sim.bodies(), sim.restartState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
+  return {sim.state(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
 }
 
 double TriaxialTest::height() const { return coupler_.granular().planes()[kTopPlaten].point.z - bottom_z_; }

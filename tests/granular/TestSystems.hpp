@@ -8,7 +8,7 @@
 
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Membrane.hpp"
-#include "triax/granular/PackingFile.hpp"
+#include "triax/formats/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
 
 namespace triax::test {

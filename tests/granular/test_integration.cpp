@@ -74,7 +74,7 @@ TEST_CASE("A simulation's free bodies move and turn by the integrator's steps, a
   Simulation first(model, start, 1);
   first.advance(150);
   CHECK(first.bodies().id != start.id);  // re-sorted
-  Simulation resumed(model, first.bodies(), first.restartState(), Membrane{}, 1);
+  Simulation resumed(model, first.state(), Membrane{}, 1);
   resumed.advance(150);
 
   BodyStore expected = start;

@@ -2,6 +2,8 @@
 // (the checkpoints of triax run rest on this).
 #include <catch2/catch.hpp>
 
+#include <limits>
+
 #include "TestSystems.hpp"
 
 using namespace triax;
@@ -13,12 +15,11 @@ TEST_CASE("A restarted simulation continues bit for bit", "[restart]") {
     DYNAMIC_SECTION(threads << " threads") {
       Simulation straight(sys.model, sys.bodies, threads);
       straight.advance(300);
-      const BodyStore saved_bodies = straight.bodies();
-      const SimulationRestart saved = straight.restartState();
+      const SimulationState saved = straight.state();
       REQUIRE(saved.list.partners.size() > 0);
       straight.advance(700);
 
-      Simulation resumed(sys.model, saved_bodies, saved, Membrane{}, threads);
+      Simulation resumed(sys.model, saved, Membrane{}, threads);
       CHECK(resumed.time() == saved.time);
       CHECK(resumed.stepCount() == 300);
       resumed.advance(700);
@@ -38,10 +39,16 @@ TEST_CASE("A restarted simulation continues bit for bit", "[restart]") {
 TEST_CASE("A restart state that does not fit is refused", "[restart]") {
   PackedSystem sys = lowerPacking(3e-3, 0.05);
   Simulation sim(sys.model, sys.bodies, 1);
-  SimulationRestart r = sim.restartState();
+  SimulationState r = sim.state();
   r.cylinder_history.pop_back();
-  CHECK_THROWS_WITH(Simulation(sys.model, sys.bodies, r, Membrane{}, 1), Catch::Contains("does not fit"));
-  r = sim.restartState();
+  CHECK_THROWS_WITH(Simulation(sys.model, r, Membrane{}, 1), Catch::Contains("does not fit"));
+  r = sim.state();
+  r.bodies.inv_mass.pop_back();
+  CHECK_THROWS_WITH(Simulation(sys.model, r, Membrane{}, 1), Catch::Contains("does not fit"));
+  r = sim.state();
+  r.bodies.velocity[3].y = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(Simulation(sys.model, r, Membrane{}, 1), Catch::Contains("not finite"));
+  r = sim.state();
   r.list.partners.push_back(static_cast<std::uint32_t>(sys.bodies.size()));
-  CHECK_THROWS_WITH(Simulation(sys.model, sys.bodies, r, Membrane{}, 1), Catch::Contains("not consistent"));
+  CHECK_THROWS_WITH(Simulation(sys.model, r, Membrane{}, 1), Catch::Contains("not consistent"));
 }

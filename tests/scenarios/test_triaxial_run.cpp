@@ -144,7 +144,7 @@ TEST_CASE("A short test run end to end: series, snapshots, XDMF, checkpoint", "[
                             orientation = snap.doubles("grains/orientation", 4);
   const std::vector<std::int64_t> contacts = snap.integers("grains/contacts");
   auto row = [](const std::vector<double>& v, std::int64_t id) { return Vec3{v[3 * id], v[3 * id + 1], v[3 * id + 2]}; };
-  const BodyStore& b = state.bodies;
+  const BodyStore& b = state.granular.bodies;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const std::int64_t id = b.id[i];
     if (id >= 400) continue;
@@ -208,14 +208,8 @@ TEST_CASE("A stopped and resumed run ends bit for bit as the uninterrupted one",
   RunBookkeeping ra, rb;
   readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
   readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
-  CHECK(a.restart.step == b.restart.step);
-  CHECK(a.bodies.id == b.bodies.id);
-  CHECK(a.bodies.position == b.bodies.position);
-  CHECK(a.bodies.velocity == b.bodies.velocity);
-  CHECK(a.bodies.angular_velocity == b.bodies.angular_velocity);
-  CHECK(a.platen.q == b.platen.q);
-  CHECK(a.platen.u == b.platen.u);
-  CHECK(a.restart.list.history_x == b.restart.list.history_x);
+  CHECK(a.granular.step == b.granular.step);
+  CHECK(a == b);  // every field of the state
   // series.csv alike but for the speed column.
   auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
     for (auto& r : rows) r.pop_back();
@@ -301,13 +295,13 @@ TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumet
   const TriaxialTest test(sample, 1);
   TestState state = test.save();
   double low = 1.0, high = -1.0;
-  for (std::size_t i = 0; i < state.bodies.size(); ++i)
-    if (state.bodies.id[i] >= test.grainCount())
-      low = std::min(low, state.bodies.position[i].z), high = std::max(high, state.bodies.position[i].z);
+  for (std::size_t i = 0; i < state.granular.bodies.size(); ++i)
+    if (state.granular.bodies.id[i] >= test.grainCount())
+      low = std::min(low, state.granular.bodies.position[i].z), high = std::max(high, state.granular.bodies.position[i].z);
   const double s = 0.99;
-  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    Vec3& x = state.bodies.position[i];
-    if (state.bodies.id[i] >= test.grainCount() && x.z > low + 1e-9 && x.z < high - 1e-9) x.x *= s, x.y *= s;
+  for (std::size_t i = 0; i < state.granular.bodies.size(); ++i) {
+    Vec3& x = state.granular.bodies.position[i];
+    if (state.granular.bodies.id[i] >= test.grainCount() && x.z > low + 1e-9 && x.z < high - 1e-9) x.x *= s, x.y *= s;
   }
   const TriaxialTest drawn_in(sample, state, 1);
   const double expected = 1.0 - s * s;
@@ -316,4 +310,81 @@ TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumet
   INFO("volumetric strain " << after.volumetric_strain << " of " << expected);
   CHECK(after.volumetric_strain > expected * (1.0 - 1.0 / (rings - 1.0)) - 1e-4);
   CHECK(after.volumetric_strain < expected);
+}
+
+TEST_CASE("Every field of a test's state survives the checkpoint", "[run][checkpoint]") {
+  // The state of a tilting test after 150 steps of compression: grains, membrane, platen, lists.
+  test::TempDir tmp;
+  const PreparedSample& sample = smallSample().sample;
+  TriaxialTest test(sample, 1);
+  test.advance(150);
+  const TestState saved = test.save();
+  // Every array holds something, so that each is carried through the file (one empty array
+  // would round-trip whatever the reader did with it).
+  forEachStateField(saved, [](const std::string& name, const auto& value) {
+    if constexpr (requires { value.size(); }) {
+      INFO(name);
+      CHECK(value.size() > 0);
+    }
+  });
+  const RunBookkeeping run{{{"snapshots/snapshot-0000.h5", 1e-3, 2e-4, 400, 700, 1300}}, 12345, 2e-4};
+  const std::string path = tmp.file("checkpoint.h5");
+  writeCheckpoint(path, saved, run, "# config\n");
+
+  TestState read;
+  RunBookkeeping read_run;
+  readCheckpoint(path, withMembrane(sample).model, read, read_run);
+  CHECK(read == saved);  // the compiler's member-wise comparison, independent of the field lists
+  CHECK(read_run.series_bytes == run.series_bytes);
+  CHECK(read_run.axial_strain == run.axial_strain);
+  REQUIRE(read_run.snapshots.size() == 1);
+  CHECK(read_run.snapshots[0].file == run.snapshots[0].file);
+  CHECK(read_run.snapshots[0].triangles == 1300);
+  CHECK(readCheckpointStrain(path) == run.axial_strain);
+
+  // The field lists name every member: the paths below are the checkpoint's datasets.
+  Hdf5Reader h5(path);
+  for (const char* name : {"state/simulation/bodies/wrench", "state/simulation/neighbors/listed_position",
+                           "state/simulation/plane_histories/1", "state/platen/q", "state/initial_volume_m3"})
+    CHECK(h5.has(name));
+  CHECK(h5.shape("state/simulation/bodies/wrench")[1] == 7);
+  CHECK(h5.shape("state/simulation/planes")[1] == 12);
+}
+
+TEST_CASE("A checkpoint that does not fit the test is refused with its dataset named", "[run][checkpoint]") {
+  test::TempDir tmp;
+  const PreparedSample& sample = smallSample().sample;
+  const TriaxialTest test(sample, 1);
+  const std::string path = tmp.file("checkpoint.h5");
+  writeCheckpoint(path, test.save(), RunBookkeeping{}, "");
+  Model model = withMembrane(sample).model;
+  TestState state;
+  RunBookkeeping run;
+  model.planes.pop_back();  // a sample with one plane less
+  CHECK_THROWS_WITH(readCheckpoint(path, model, state, run), Catch::Contains("state/simulation/planes"));
+  {
+    Hdf5Writer damaged(path, Hdf5Writer::Update{});
+    damaged.write("state/simulation/bodies/position", std::vector<double>(10, 0.0), 2);
+    damaged.commit();
+  }
+  CHECK_THROWS_WITH(readCheckpoint(path, withMembrane(sample).model, state, run),
+                    Catch::Contains("state/simulation/bodies/position"));
+  {
+    Hdf5Writer old(path, true);
+    old.write("bodies/id", std::vector<std::int64_t>{0});
+    old.commit();
+  }
+  CHECK_THROWS_WITH(readCheckpoint(path, withMembrane(sample).model, state, run), Catch::Contains("older triax"));
+}
+
+TEST_CASE("The field lists' member count follows the structs", "[checkpoint]") {
+  struct Probe {
+    std::vector<double> a;
+    WallLoad b;  // an aggregate member counts once
+    double c = 0.0;
+  };
+  STATIC_REQUIRE(detail::aggregateMemberCount<Probe>() == 3);
+  STATIC_REQUIRE(detail::aggregateMemberCount<BodyStore>() == 15);
+  STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 14);
+  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 5);
 }

@@ -27,7 +27,8 @@ struct alignas(64) Wrench {
   Vec3 force;
   Vec3 torque;
   double contacts = 0.0;
-  double unused = 0.0;
+  double unused = 0.0;  // padding, which a vector loop may write
+  bool operator==(const Wrench& o) const { return force == o.force && torque == o.torque && contacts == o.contacts; }
 };
 
 struct SphereSpec {
@@ -82,6 +83,8 @@ class BodyStore {
   void checkUniqueIds() const;
 
   SphereSpec spec(std::size_t i) const;
+
+  bool operator==(const BodyStore&) const = default;
 };
 
 }  // namespace triax

@@ -50,6 +50,7 @@ struct NeighborListState {
   std::vector<Vec3> build_position;      // at the candidates' build [m]
   std::vector<std::uint32_t> candidate_offsets, candidate_partners;
   std::vector<Vec3> listed_position;  // when the contact list was last made [m]
+  bool operator==(const NeighborListState&) const = default;
 };
 
 class NeighborList {

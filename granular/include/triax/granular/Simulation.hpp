@@ -35,6 +35,7 @@
 #include "triax/granular/Membrane.hpp"
 #include "triax/granular/Model.hpp"
 #include "triax/granular/NeighborList.hpp"
+#include "triax/granular/SimulationState.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
@@ -61,39 +62,26 @@ struct PhaseTimes {
 // portable scalar one. Both follow the same entry order; they agree to round-off.
 enum class PairKernel { Auto, Portable, Avx512 };
 
-// What a Simulation holds besides its model, its bodies and its membrane's lattice: with the
-// bodies (all their arrays, in storage order) it is the whole state, for checkpoints. A
-// Simulation restarted from it goes on bit for bit as the one it was taken from.
-struct SimulationRestart {
-  double time = 0.0;  // [s]
-  std::int64_t step = 0;
-  std::vector<PlaneWall> planes;           // current poses and velocities
-  std::vector<Quaternion> plane_rotations;
-  std::vector<WallLoad> plane_loads;          // with the membrane's carried nodes
-  std::vector<WallLoad> plane_contact_loads;  // the grains' contacts alone
-  WallLoad cylinder_load;
-  std::vector<std::vector<Vec3>> plane_histories;  // per plane, per body (storage order) [m]
-  std::vector<Vec3> cylinder_history;              // per body [m]
-  std::vector<std::uint16_t> wall_touch;           // per body
-  NeighborListState list;
-  std::vector<int> carried_by;        // per membrane node
-  std::vector<Vec3> carried_offsets;  // per membrane node [m]
-};
+// What advance() leaves in the body store: the state at its end (Now), or the store behind the
+// contact loop's packed records until syncBodies() (Deferred: a minimiser's loop of single steps
+// that reads loads and norms alone, and saves the copy every step).
+enum class BodySync { Now, Deferred };
 
 class Simulation {
  public:
   Simulation(Model model, BodyStore bodies, int threads = 1, PairKernel kernel = PairKernel::Auto);
-  // Continues exactly from a saved state: restartState() and the bodies as they were then, with
-  // the same membrane lattice (or none). Throws InputError if they do not fit together.
-  Simulation(Model model, BodyStore bodies, SimulationRestart restart, Membrane membrane, int threads = 1,
+  // Continues exactly from a saved state(), with the same membrane lattice (or none). Throws
+  // InputError if they do not fit together.
+  Simulation(Model model, SimulationState state, Membrane membrane, int threads = 1,
              PairKernel kernel = PairKernel::Auto);
-  SimulationRestart restartState() const;
+  // The whole state now; like bodies(), throws std::logic_error while the store is behind.
+  SimulationState state() const;
 
   // Advances `steps` steps. `between`, if given, runs after each step but the last, as soon as
   // the step's wall loads are complete (planeLoads), on one thread while the others add the
   // membrane's forces to its nodes: it may read the loads and call setPlanePose for the next
   // step (the coupler steps the platen there), nothing else.
-  void advance(std::int64_t steps = 1, const std::function<void()>& between = {});
+  void advance(std::int64_t steps = 1, const std::function<void()>& between = {}, BodySync sync = BodySync::Now);
 
   const Model& model() const { return model_; }
   // Changes the time step from the next step on (a minimiser's adaptive step); time() goes on
@@ -102,11 +90,13 @@ class Simulation {
   // Changes the friction coefficient of every contact from the next step on (a preparation that
   // controls its density); the tangential displacements are clipped to the new limit as usual.
   void setFriction(double mu);
-  // The bodies as they stand now. During advance() their positions, velocities and spins live in
-  // the contact loop's packed records; this call copies them into the store (a cheap no-op when
-  // nothing has moved since), so call it again after advance() rather than keep the reference;
-  // not for concurrent calls on one Simulation.
+  // The bodies as they stand, a plain read. During a step their positions, velocities, spins
+  // and orientations live in the contact loop's packed records, which advance() copies back at
+  // its end. Throws std::logic_error while the store is behind them: after
+  // advance(..., BodySync::Deferred) or steerVelocities, until syncBodies().
   const BodyStore& bodies() const;
+  // Copies the packed records into the store where it is behind them (else nothing).
+  void syncBodies();
   double time() const { return time_; }
   std::int64_t stepCount() const { return step_; }
 
@@ -196,16 +186,15 @@ class Simulation {
   // kin_, spin_ and orientation_ from bodies_; the damping mobility from `mobility` (per body),
   // else kept as the records hold it.
   void packRecords(const std::vector<double>* mobility = nullptr);
-  void syncBodies() const;   // bodies_ from kin_, spin_ and orientation_, where they are behind
   void syncPositions();      // bodies_'s positions alone from kin_
   void sortNodesByBody();
   void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
   // Positions, velocities, spins and orientations live in kin_, spin_ and orientation_ during a
-  // run; bodies_ gets them when looked at (bodies(), syncBodies()).
-  mutable BodyStore bodies_;
-  mutable bool bodies_behind_ = false;  // kin_, spin_ and orientation_ are newer than bodies_
+  // step; bodies_ gets them at the end of advance() or from syncBodies().
+  BodyStore bodies_;
+  bool bodies_behind_ = false;  // kin_, spin_ and orientation_ are newer than bodies_
   int threads_ = 1;
   double time_ = 0.0;
   std::int64_t step_ = 0;

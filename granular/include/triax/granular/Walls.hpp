@@ -15,6 +15,7 @@ struct PlaneWall {
   Vec3 normal;    // unit normal pointing to the side the grains are on
   Vec3 velocity;  // translation velocity [m/s]
   Vec3 angular_velocity{};  // [rad/s], about `point`: a contact point c moves with velocity + w x (c - point)
+  bool operator==(const PlaneWall&) const = default;
 };
 
 // A plane's pose at the end of the coming step and its motion over that step (leap-frog: the
@@ -42,6 +43,7 @@ struct WallLoad {
     force += o.force; torque += o.torque; contacts += o.contacts;
     return *this;
   }
+  bool operator==(const WallLoad&) const = default;
 };
 
 }  // namespace triax

@@ -58,6 +58,7 @@ struct PlatenState {
 struct PlatenCheckpoint {
   std::int64_t step = 0;
   std::vector<double> q, u;
+  bool operator==(const PlatenCheckpoint& o) const { return step == o.step && q == o.q && u == o.u; }
 };
 
 class PlatenSystem {

@@ -12,14 +12,32 @@
 
 namespace triax {
 
-// The whole state of a test, for checkpoints.
+// The whole state of a test, for checkpoints: a test resumed from it goes on bit for bit.
 struct TestState {
-  BodyStore bodies;                 // storage order
-  SimulationRestart restart;
+  SimulationState granular;
   rigid::PlatenCheckpoint platen;
   std::int64_t first_step = 0;  // the step of t0
   double initial_stress = 0.0;  // sigma0 [Pa]
   double initial_volume = 0.0;  // V0 [m^3]
+  bool operator==(const TestState&) const = default;
+};
+
+template <>
+struct StateFields<rigid::PlatenCheckpoint> {
+  static constexpr auto fields() {
+    using P = rigid::PlatenCheckpoint;
+    return std::tuple{StateField{"step", &P::step}, StateField{"q", &P::q}, StateField{"u", &P::u}};
+  }
+};
+
+template <>
+struct StateFields<TestState> {
+  static constexpr auto fields() {
+    using T = TestState;
+    return std::tuple{StateField{"simulation", &T::granular}, StateField{"platen", &T::platen},
+                      StateField{"first_step", &T::first_step}, StateField{"initial_stress_Pa", &T::initial_stress},
+                      StateField{"initial_volume_m3", &T::initial_volume}};
+  }
 };
 
 // One line of series.csv.

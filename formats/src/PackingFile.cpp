@@ -1,4 +1,4 @@
-#include "triax/granular/PackingFile.hpp"
+#include "triax/formats/PackingFile.hpp"
 
 #include <cmath>
 #include <fstream>

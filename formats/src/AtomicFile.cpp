@@ -1,4 +1,4 @@
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 
 #include <unistd.h>
 

@@ -1,4 +1,4 @@
-#include "triax/granular/ParticleCsv.hpp"
+#include "triax/formats/ParticleCsv.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -10,7 +10,7 @@
 #include <unordered_set>
 #include <vector>
 
-#include "triax/granular/AtomicFile.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
 
 namespace triax {

@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "TempDir.hpp"
+#include "../granular/TempDir.hpp"
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/granular/ParticleCsv.hpp"
+#include "triax/formats/ParticleCsv.hpp"
 
 using namespace triax;
 using triax::test::TempDir;

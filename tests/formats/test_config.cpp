@@ -8,8 +8,8 @@
 #include <fstream>
 #include <string>
 
-#include "TempDir.hpp"
-#include "triax/granular/Config.hpp"
+#include "../granular/TempDir.hpp"
+#include "triax/formats/Config.hpp"
 #include "triax/granular/Error.hpp"
 
 using namespace triax;

@@ -1,6 +1,6 @@
-#include "triax/granular/Config.hpp"
+#include "triax/formats/Config.hpp"
 
-#include "triax/granular/ConfigTable.hpp"
+#include "triax/formats/ConfigTable.hpp"
 
 namespace triax {
 namespace {

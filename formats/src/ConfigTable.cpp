@@ -1,4 +1,4 @@
-#include "triax/granular/ConfigTable.hpp"
+#include "triax/formats/ConfigTable.hpp"
 
 #include <cmath>
 #include <fstream>
