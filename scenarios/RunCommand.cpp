@@ -85,17 +85,98 @@ void catchStops() {
   std::signal(SIGTERM, requestStop);
 }
 
+struct RunOptions {
+  std::string test, tilt, sample, config, preset, to_strain, out, kernel = "auto";
+  double velocity = 0.0, checkpoint_minutes = 10.0;
+  std::int64_t grains = 0, seed = 0;
+  int threads = 0;
+  bool force = false, quiet = false;
+  bool velocity_given = false, grains_given = false, seed_given = false;
+};
+
+// The test's parameters after --test, --tilt, --velocity and --to-strain.
+void applyTestOptions(const RunOptions& o, TestParams& test) {
+  if (!o.test.empty()) {
+    if (o.test.size() != 1 || std::string("ABCD").find(o.test[0]) == std::string::npos)
+      throw InputError("--test must be A, B, C or D, got '" + o.test + "'");
+    test.velocity = (o.test == "A" || o.test == "B") ? 0.01 : 0.02;
+    test.tilt = o.test == "A" || o.test == "C";
+  }
+  if (!o.tilt.empty()) {
+    if (o.tilt != "on" && o.tilt != "off") throw InputError("--tilt must be on or off, got '" + o.tilt + "'");
+    test.tilt = o.tilt == "on";
+  }
+  if (o.velocity_given) {
+    if (!(o.velocity > 0.0 && std::isfinite(o.velocity)))
+      throw InputError("--velocity must be a positive speed in m/s (the platen comes down), got " +
+                       std::to_string(o.velocity));
+    test.velocity = o.velocity;
+  }
+  if (!o.to_strain.empty()) test.to_strain = parseStrain(o.to_strain);
+}
+
+// Without --sample: a sample of `config` (with --grains and --seed) prepared first, with its progress.
+SampleFolder prepareFirst(TriaxialConfig config, const RunOptions& o, int threads) {
+  if (o.grains_given) config = withGrainCount(config, o.grains);
+  if (o.seed_given) {
+    if (o.seed < 0) throw InputError("--seed must be zero or positive");
+    config.preparation.seed = static_cast<std::uint64_t>(o.seed);
+  }
+  config.validate();
+  SampleFolder sample;
+  Progress preparing(0, o.quiet);
+  if (!o.quiet) std::fprintf(stderr, "preparing a sample of %lld grains first\n", static_cast<long long>(config.grains.count));
+  sample.sample = prepareSample(config, threads, sample.report, [&](const PreparationProgress& p) {
+    char extra[120];
+    std::snprintf(extra, sizeof extra, "preparing: height %.3f mm  %.2f contacts/grain", 1e3 * p.height, p.coordination);
+    preparing.update(p.step, extra);
+  });
+  preparing.finish(sample.report.steps);
+  if (!o.quiet) std::fprintf(stderr, "%s", formatReport(sample.sample, sample.report).c_str());
+  return sample;
+}
+
+// Everything is checked before any long work starts.
+int runTest(RunOptions o) {
+  if (!o.force && std::filesystem::exists(o.out)) throw InputError("'" + o.out + "' exists; pass --force to overwrite it");
+  TriaxialConfig config = !o.config.empty() ? readTriaxialConfigFile(o.config)
+                          : !o.preset.empty() ? presetConfig(o.preset)
+                                              : TriaxialConfig{};
+  // The test: the config's [test] (a sample's own when no config is given), then the options.
+  applyTestOptions(o, config.test);
+  const PairKernel kernel = parsePairKernel(o.kernel);
+  const int threads = o.threads > 0 ? o.threads : omp_get_num_procs();
+
+  SampleFolder sample;
+  TriaxialConfig run;  // the run's config: the sample's, with its test, contact law and time step
+  if (!o.sample.empty()) {
+    if (o.grains_given || o.seed_given) throw InputError("--grains and --seed prepare a sample: not with --sample");
+    sample = readSampleFolder(o.sample);
+    // A config file gives the test (and may repeat the sample's tables); a preset must match.
+    TriaxialConfig wanted = !o.config.empty()   ? readTriaxialConfigOver(sample.sample.config, o.config)
+                            : !o.preset.empty() ? config
+                                                : sample.sample.config;
+    if (!o.preset.empty()) wanted.test = config.test;
+    applyTestOptions(o, wanted.test);
+    run = runConfig(sample.sample.config, wanted);
+  } else {
+    sample = prepareFirst(config, o, threads);
+    run = sample.sample.config;
+  }
+  Progress progress(0, o.quiet);
+  std::int64_t first_step = -1;
+  catchStops();
+  const RunSettings s = settings(o.out, threads, kernel, o.checkpoint_minutes, o.quiet, progress, first_step);
+  if (!o.quiet)
+    std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s\n", run.test.velocity,
+                 run.test.tilt ? "on" : "off", run.test.to_strain, o.out.c_str());
+  return finish(startRun(sample, run, s, o.force), o.out, o.quiet);
+}
+
 }  // namespace
 
 Runner addRunCommand(CLI::App& app) {
-  struct Options {
-    std::string test, tilt, sample, config, preset, to_strain, out, kernel = "auto";
-    double velocity = 0.0, checkpoint_minutes = 10.0;
-    std::int64_t grains = 0, seed = 0;
-    int threads = 0;
-    bool force = false, quiet = false;
-  };
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<RunOptions>();
   auto* cmd = app.add_subcommand("run", "Run a strain-controlled triaxial test (the paper's A, B, C, D) into a run folder");
   cmd->add_option("--test", o->test, "A (10 mm/s, tilt on), B (10 mm/s, off), C (20 mm/s, on), D (20 mm/s, off)");
   cmd->add_option("--tilt", o->tilt, "on or off: may the upper platen tilt (overrides --test)");
@@ -116,76 +197,12 @@ Runner addRunCommand(CLI::App& app) {
                   "A checkpoint at least this often in wall-clock time (default 10; also every [test] checkpoint_every steps)");
   cmd->add_flag("--force", o->force, "Overwrite an existing run folder");
   cmd->add_flag("--quiet", o->quiet, "No progress line and no report");
-
   return [o, velocity, grains, seed]() {
-    // Everything is checked before any long work starts.
-    if (!o->force && std::filesystem::exists(o->out))
-      throw InputError("'" + o->out + "' exists; pass --force to overwrite it");
-    TriaxialConfig config = !o->config.empty() ? readTriaxialConfigFile(o->config)
-                            : !o->preset.empty() ? presetConfig(o->preset)
-                                                 : TriaxialConfig{};
-    // The test: the config's [test] (a sample's own when no config is given), then the options.
-    auto applyOptions = [&](TestParams& test) {
-      if (!o->test.empty()) {
-        if (o->test.size() != 1 || std::string("ABCD").find(o->test[0]) == std::string::npos)
-          throw InputError("--test must be A, B, C or D, got '" + o->test + "'");
-        test.velocity = (o->test == "A" || o->test == "B") ? 0.01 : 0.02;
-        test.tilt = o->test == "A" || o->test == "C";
-      }
-      if (!o->tilt.empty()) {
-        if (o->tilt != "on" && o->tilt != "off") throw InputError("--tilt must be on or off, got '" + o->tilt + "'");
-        test.tilt = o->tilt == "on";
-      }
-      if (velocity->count() > 0) {
-        if (!(o->velocity > 0.0 && std::isfinite(o->velocity)))
-          throw InputError("--velocity must be a positive speed in m/s (the platen comes down), got " +
-                           std::to_string(o->velocity));
-        test.velocity = o->velocity;
-      }
-      if (!o->to_strain.empty()) test.to_strain = parseStrain(o->to_strain);
-    };
-    applyOptions(config.test);
-    const PairKernel kernel = parsePairKernel(o->kernel);
-    const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
-
-    SampleFolder sample;
-    TriaxialConfig run;  // the run's config: the sample's, with its test, contact law and time step
-    if (!o->sample.empty()) {
-      if (grains->count() > 0 || seed->count() > 0) throw InputError("--grains and --seed prepare a sample: not with --sample");
-      sample = readSampleFolder(o->sample);
-      // A config file gives the test (and may repeat the sample's tables); a preset must match.
-      TriaxialConfig wanted = !o->config.empty()   ? readTriaxialConfigOver(sample.sample.config, o->config)
-                              : !o->preset.empty() ? config
-                                                   : sample.sample.config;
-      if (!o->preset.empty()) wanted.test = config.test;
-      applyOptions(wanted.test);
-      run = runConfig(sample.sample.config, wanted);
-    } else {
-      if (grains->count() > 0) config = withGrainCount(config, o->grains);
-      if (seed->count() > 0) {
-        if (o->seed < 0) throw InputError("--seed must be zero or positive");
-        config.preparation.seed = static_cast<std::uint64_t>(o->seed);
-      }
-      config.validate();
-      Progress preparing(0, o->quiet);
-      if (!o->quiet) std::fprintf(stderr, "preparing a sample of %lld grains first\n", static_cast<long long>(config.grains.count));
-      sample.sample = prepareSample(config, threads, sample.report, [&](const PreparationProgress& p) {
-        char extra[120];
-        std::snprintf(extra, sizeof extra, "preparing: height %.3f mm  %.2f contacts/grain", 1e3 * p.height, p.coordination);
-        preparing.update(p.step, extra);
-      });
-      preparing.finish(sample.report.steps);
-      if (!o->quiet) std::fprintf(stderr, "%s", formatReport(sample.sample, sample.report).c_str());
-      run = sample.sample.config;
-    }
-    Progress progress(0, o->quiet);
-    std::int64_t first_step = -1;
-    catchStops();
-    const RunSettings s = settings(o->out, threads, kernel, o->checkpoint_minutes, o->quiet, progress, first_step);
-    if (!o->quiet)
-      std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s\n", run.test.velocity,
-                   run.test.tilt ? "on" : "off", run.test.to_strain, o->out.c_str());
-    return finish(startRun(sample, run, s, o->force), o->out, o->quiet);
+    RunOptions given = *o;
+    given.velocity_given = velocity->count() > 0;
+    given.grains_given = grains->count() > 0;
+    given.seed_given = seed->count() > 0;
+    return runTest(given);
   };
 }
 

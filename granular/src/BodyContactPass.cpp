@@ -23,6 +23,7 @@
 #include <cmath>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -49,27 +50,172 @@ void pauseBriefly(int spins) {
   std::this_thread::yield();
 }
 
+// What the threads of one pass share: the step's flags, and what the sweeps and the slabs'
+// contacts need.
+struct PassShared {
+  std::size_t bodies, blocks, slabs, block_size;
+  NeighborList& list;
+  // Per step: blocks free (0), being swept (1) or swept (2); pairs claimed; even slabs' contacts done.
+  std::vector<std::atomic<std::uint8_t>> block_state, pair_claimed, even_done;
+  std::vector<double>& block_moved2;    // per block [m^2]
+  std::vector<std::uint8_t>& slab_left;  // per slab
+  double limit2;                         // (contact_skin / 2)^2 [m^2]
+  const std::function<detail::IntegrationSweep(std::size_t)>& sweep_block;
+  void (*pair_forces)(const detail::PairContext&, const detail::PairRange&);
+  const detail::PairContext& pair_context;
+
+  std::size_t bodyStart(std::size_t s) const { return s < slabs ? list.slabBegin(s) : bodies; }
+};
+
+// What one thread found in its part of the pass; the pass takes the largest of each over the threads.
+struct PassFindings {
+  double moved2 = 0.0, speed2 = 0.0;  // largest squared displacement and speed [m^2], [m^2/s^2]
+  std::int64_t bad = -1;              // a body with a non-finite state, or -1
+  std::int64_t out_of_order = -1;     // a slab whose contacts ran too early, or -1
+  bool left = false;                  // some slab waits for the remade list
+  double busy = 0.0, sweeping = 0.0;  // seconds working (not waiting), of them sweeping
+};
+
+// One thread's walk through its team's pairs of slabs (the file's comment).
+class PassThread {
+ public:
+  PassThread(PassShared& shared, std::size_t team_begin, std::size_t team_end, bool from_top)
+      : s_(shared), team_begin_(team_begin), team_end_(team_end), from_top_(from_top) {}
+
+  PassFindings run() {
+    const auto t_start = Clock::now();
+    if (!from_top_) {
+      std::size_t u = team_begin_;
+      for (; u < team_end_ && claim(u); ++u) {
+        sweepBodies(s_.bodyStart(2 * u), s_.bodyStart(2 * u + 2), false);
+        contactsOf(2 * u);
+        if (u > team_begin_) contactsOf(2 * u - 1);  // the odd slab below, after both its even neighbours
+      }
+      // Met the other thread at pair u: help sweep it (from below), then the odd slab under it.
+      if (u < team_end_) sweepBodies(s_.bodyStart(2 * u), s_.bodyStart(2 * u + 2), false);
+      if (u > team_begin_ && claimOdd(u - 1)) oddContactsOf(2 * u - 1);
+    } else {
+      std::size_t u = team_end_;
+      for (; u > team_begin_ && claim(u - 1); --u) {
+        sweepBodies(s_.bodyStart(2 * u - 2), s_.bodyStart(2 * u), true);
+        contactsOf(2 * u - 2);
+        oddContactsOf(2 * u - 1);  // the even slab above it is this thread's or the next team's
+      }
+      // Met the other thread at pair u - 1, its last: help sweep it (from above), and take its
+      // odd slab if the other thread has not yet.
+      if (u > team_begin_) {
+        sweepBodies(s_.bodyStart(2 * u - 2), s_.bodyStart(2 * u), true);
+        if (claimOdd(u - 1)) oddContactsOf(2 * u - 1);
+      }
+    }
+    // Blocks beyond the slabs, if any.
+    sweepBodies(s_.bodyStart(s_.slabs), s_.bodies, false);
+    found_.busy = secondsSince(t_start) - waited_;
+    return found_;
+  }
+
+ private:
+  void waitFor(const std::atomic<std::uint8_t>& flag, std::uint8_t value) {
+    if (flag.load(std::memory_order_acquire) == value) return;
+    const auto w0 = Clock::now();
+    for (int spins = 0; flag.load(std::memory_order_acquire) != value; ++spins) pauseBriefly(spins);
+    waited_ += secondsSince(w0);
+  }
+
+  // Block blk swept, by this thread if no other has claimed it.
+  void sweep(std::size_t blk) {
+    std::uint8_t expected = 0;
+    if (!s_.block_state[blk].compare_exchange_strong(expected, 1, std::memory_order_acq_rel))
+      return waitFor(s_.block_state[blk], 2);
+    const auto s0 = Clock::now();
+    const detail::IntegrationSweep done = s_.sweep_block(blk);
+    s_.block_moved2[blk] = done.moved2;
+    found_.moved2 = std::max(found_.moved2, done.moved2);
+    found_.speed2 = std::max(found_.speed2, done.speed2);
+    if (done.first_bad != SIZE_MAX) found_.bad = std::max(found_.bad, static_cast<std::int64_t>(done.first_bad));
+    found_.sweeping += secondsSince(s0);
+    s_.block_state[blk].store(2, std::memory_order_release);
+  }
+
+  // The blocks holding bodies [begin, end) swept, upwards or downwards.
+  void sweepBodies(std::size_t begin, std::size_t end, bool downwards) {
+    if (begin >= end) return;
+    const std::size_t lo = begin / s_.block_size, hi = (end - 1) / s_.block_size;
+    for (std::size_t k = 0; k <= hi - lo; ++k) sweep(downwards ? hi - k : lo + k);
+  }
+
+  // Slab k's contacts, if the list holds every touching pair among the bodies they reach.
+  // They must run after every block they reach is swept, and an odd slab's after the even
+  // slabs on either side: checked every time, so a missing wait fails at once (a race
+  // otherwise shows only now and then, as a sum taken in another order).
+  void contactsOf(std::size_t k) {
+    const std::size_t reach_end = s_.bodyStart(std::min(k + 2, s_.slabs));
+    double reach_moved2 = 0.0;
+    bool in_order = k % 2 == 0 || (s_.even_done[k - 1].load(std::memory_order_acquire) == 1 &&
+                                    (k + 1 == s_.slabs || s_.even_done[k + 1].load(std::memory_order_acquire) == 1));
+    for (std::size_t blk = s_.bodyStart(k) / s_.block_size; blk < s_.blocks && blk * s_.block_size < reach_end; ++blk) {
+      in_order = in_order && s_.block_state[blk].load(std::memory_order_acquire) == 2;
+      reach_moved2 = std::max(reach_moved2, s_.block_moved2[blk]);
+    }
+    if (!in_order) found_.out_of_order = std::max(found_.out_of_order, static_cast<std::int64_t>(k));
+    if (reach_moved2 > s_.limit2) {
+      s_.slab_left[k] = 1;
+      found_.left = true;
+    } else {
+      NeighborList& l = s_.list;
+      s_.pair_forces(s_.pair_context, {l.owners.data(), l.partners.data(), l.history_x.data(), l.history_y.data(),
+                                       l.history_z.data(), l.slabEntryBegin(k), l.slabEntryEnd(k)});
+    }
+    if (k % 2 == 0) s_.even_done[k].store(1, std::memory_order_release);
+  }
+
+  // Odd slab k's contacts, once the even slabs on either side are done.
+  void oddContactsOf(std::size_t k) {
+    if (k >= s_.slabs) return;
+    waitFor(s_.even_done[k - 1], 1);
+    if (k + 1 < s_.slabs) waitFor(s_.even_done[k + 1], 1);
+    contactsOf(k);
+  }
+
+  // Pair u's flag: bit 0, the pair is claimed; bit 1, so is the odd slab 2u + 1, where the two
+  // threads of a team meet (whichever is free first runs it).
+  bool claim(std::size_t u) { return (s_.pair_claimed[u].fetch_or(1, std::memory_order_acq_rel) & 1) == 0; }
+  bool claimOdd(std::size_t u) { return (s_.pair_claimed[u].fetch_or(2, std::memory_order_acq_rel) & 2) == 0; }
+
+  PassShared& s_;
+  const std::size_t team_begin_, team_end_;
+  const bool from_top_;
+  PassFindings found_;
+  double waited_ = 0.0;
+};
+
+// The threads' findings together: the largest displacement, speed and flags; busy and sweeping summed.
+PassFindings combine(const std::vector<PassFindings>& found) {
+  PassFindings all;
+  for (const PassFindings& f : found) {
+    all.moved2 = std::max(all.moved2, f.moved2);
+    all.speed2 = std::max(all.speed2, f.speed2);
+    all.bad = std::max(all.bad, f.bad);
+    all.out_of_order = std::max(all.out_of_order, f.out_of_order);
+    all.left = all.left || f.left;
+    all.busy += f.busy;
+    all.sweeping += f.sweeping;
+  }
+  return all;
+}
+
 }  // namespace
 
 void Simulation::bodyContactPass(bool integrate, double dt_history) {
   const auto t0 = Clock::now();
-  BodyStore& b = bodies_;
-  const std::size_t n = b.size();
+  const std::size_t n = bodies_.size();
   const std::size_t blocks = (n + kBlock - 1) / kBlock;
   const std::size_t per_block = planes_.size() + 1;  // block_loads_: the planes', then the cylinder's
   block_loads_.assign(blocks * per_block, WallLoad{});
   block_moved2_.assign(blocks, 0.0);
   near_.resize(n);
   const std::size_t slabs = list_.slabCount();
-  const std::size_t pairs = (slabs + 1) / 2;  // pair u: slabs 2u and 2u + 1
   slab_left_.assign(slabs, 0);
-  const std::size_t threads_wanted = static_cast<std::size_t>(threads_);
-  std::vector<double> busy(threads_wanted, 0.0), sweeping(threads_wanted, 0.0);
-  // Per step: blocks free (0), being swept (1) or swept (2); pairs claimed; even slabs' contacts done.
-  std::vector<std::atomic<std::uint8_t>> block_state(blocks), pair_claimed(pairs), even_done(slabs);
-  for (auto& f : block_state) f.store(0, std::memory_order_relaxed);
-  for (auto& f : pair_claimed) f.store(0, std::memory_order_relaxed);
-  for (auto& f : even_done) f.store(0, std::memory_order_relaxed);
 
   const detail::SweepContext sweep_context{integrate,
                                            model_.dt,
@@ -82,122 +228,64 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                                            spin_.data(),
                                            &orientation_,
                                            uncheckedSpeed2(integrate)};
+  const std::function<detail::IntegrationSweep(std::size_t)> sweep_block = [&](std::size_t blk) {
+    return sweepBlock(blk, sweep_context, dt_history);
+  };
   const detail::PairContext pair_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
-                                         b.wrench.data(), static_cast<std::uint32_t>(n)};
-  const auto pair_kernel = kernels_.pair_forces;
-  const double half_skin = 0.5 * list_.contactSkin(), limit2 = half_skin * half_skin;
-  const auto bodyStart = [&](std::size_t s) -> std::size_t { return s < slabs ? list_.slabBegin(s) : n; };
+                                         bodies_.wrench.data(), static_cast<std::uint32_t>(n)};
+  const double half_skin = 0.5 * list_.contactSkin();
+  PassShared shared{n,
+                    blocks,
+                    slabs,
+                    kBlock,
+                    list_,
+                    std::vector<std::atomic<std::uint8_t>>(blocks),
+                    std::vector<std::atomic<std::uint8_t>>((slabs + 1) / 2),  // pair u: slabs 2u and 2u + 1
+                    std::vector<std::atomic<std::uint8_t>>(slabs),
+                    block_moved2_,
+                    slab_left_,
+                    half_skin * half_skin,
+                    sweep_block,
+                    kernels_.pair_forces,
+                    pair_context};
+  for (auto* flags : {&shared.block_state, &shared.pair_claimed, &shared.even_done})
+    for (auto& f : *flags) f.store(0, std::memory_order_relaxed);
 
-  double moved2 = 0.0, speed2 = 0.0;
-  std::int64_t bad = -1, out_of_order = -1;
-  int left = 0;
-#pragma omp parallel num_threads(threads_) reduction(max : moved2, speed2, bad, left, out_of_order)
+  std::vector<PassFindings> found(static_cast<std::size_t>(threads_));
+#pragma omp parallel num_threads(threads_)
   {
     const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     const std::vector<std::size_t> first_pair = teamPairs(threads);
-    const std::size_t team_begin = first_pair[t / 2], team_end = first_pair[t / 2 + 1];
-    const bool from_top = t % 2 == 1;
-    const auto t_start = Clock::now();
-    double waited = 0.0;
-    const auto waitFor = [&](const std::atomic<std::uint8_t>& flag, std::uint8_t value) {
-      if (flag.load(std::memory_order_acquire) == value) return;
-      const auto w0 = Clock::now();
-      for (int spins = 0; flag.load(std::memory_order_acquire) != value; ++spins) pauseBriefly(spins);
-      waited += secondsSince(w0);
-    };
-    // Block blk swept, by this thread if no other has claimed it.
-    const auto sweep = [&](std::size_t blk) {
-      std::uint8_t expected = 0;
-      if (!block_state[blk].compare_exchange_strong(expected, 1, std::memory_order_acq_rel))
-        return waitFor(block_state[blk], 2);
-      const auto s0 = Clock::now();
-      const detail::IntegrationSweep done = sweepBlock(blk, sweep_context, dt_history);
-      block_moved2_[blk] = done.moved2;
-      moved2 = std::max(moved2, done.moved2);
-      speed2 = std::max(speed2, done.speed2);
-      if (done.first_bad != SIZE_MAX) bad = std::max(bad, static_cast<std::int64_t>(done.first_bad));
-      sweeping[t] += secondsSince(s0);
-      block_state[blk].store(2, std::memory_order_release);
-    };
-    // The blocks holding bodies [begin, end) swept, upwards or downwards.
-    const auto sweepBodies = [&](std::size_t begin, std::size_t end, bool downwards) {
-      if (begin >= end) return;
-      const std::size_t lo = begin / kBlock, hi = (end - 1) / kBlock;
-      for (std::size_t k = 0; k <= hi - lo; ++k) sweep(downwards ? hi - k : lo + k);
-    };
-    // Slab k's contacts, if the list holds every touching pair among the bodies they reach.
-    // They must run after every block they reach is swept, and an odd slab's after the even
-    // slabs on either side: checked every time, so a missing wait fails at once (a race
-    // otherwise shows only now and then, as a sum taken in another order).
-    const auto contactsOf = [&](std::size_t k) {
-      const std::size_t reach_end = bodyStart(std::min(k + 2, slabs));
-      double reach_moved2 = 0.0;
-      bool in_order = k % 2 == 0 || (even_done[k - 1].load(std::memory_order_acquire) == 1 &&
-                                      (k + 1 == slabs || even_done[k + 1].load(std::memory_order_acquire) == 1));
-      for (std::size_t blk = bodyStart(k) / kBlock; blk < blocks && blk * kBlock < reach_end; ++blk) {
-        in_order = in_order && block_state[blk].load(std::memory_order_acquire) == 2;
-        reach_moved2 = std::max(reach_moved2, block_moved2_[blk]);
-      }
-      if (!in_order) out_of_order = std::max(out_of_order, static_cast<std::int64_t>(k));
-      if (reach_moved2 > limit2) {
-        slab_left_[k] = 1;
-        left = 1;
-      } else {
-        pair_kernel(pair_context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(),
-                                   list_.history_y.data(), list_.history_z.data(), list_.slabEntryBegin(k),
-                                   list_.slabEntryEnd(k)});
-      }
-      if (k % 2 == 0) even_done[k].store(1, std::memory_order_release);
-    };
-    // Odd slab k's contacts, once the even slabs on either side are done.
-    const auto oddContactsOf = [&](std::size_t k) {
-      if (k >= slabs) return;
-      waitFor(even_done[k - 1], 1);
-      if (k + 1 < slabs) waitFor(even_done[k + 1], 1);
-      contactsOf(k);
-    };
-    // Pair u's flag: bit 0, the pair is claimed; bit 1, so is the odd slab 2u + 1, where the two
-    // threads of a team meet (whichever is free first runs it).
-    const auto claim = [&](std::size_t u) { return (pair_claimed[u].fetch_or(1, std::memory_order_acq_rel) & 1) == 0; };
-    const auto claimOdd = [&](std::size_t u) { return (pair_claimed[u].fetch_or(2, std::memory_order_acq_rel) & 2) == 0; };
-
-    if (!from_top) {
-      std::size_t u = team_begin;
-      for (; u < team_end && claim(u); ++u) {
-        sweepBodies(bodyStart(2 * u), bodyStart(2 * u + 2), false);
-        contactsOf(2 * u);
-        if (u > team_begin) contactsOf(2 * u - 1);  // the odd slab below, after both its even neighbours
-      }
-      // Met the other thread at pair u: help sweep it (from below), then the odd slab under it.
-      if (u < team_end) sweepBodies(bodyStart(2 * u), bodyStart(2 * u + 2), false);
-      if (u > team_begin && claimOdd(u - 1)) oddContactsOf(2 * u - 1);
-    } else {
-      std::size_t u = team_end;
-      for (; u > team_begin && claim(u - 1); --u) {
-        sweepBodies(bodyStart(2 * u - 2), bodyStart(2 * u), true);
-        contactsOf(2 * u - 2);
-        oddContactsOf(2 * u - 1);  // the even slab above it is this thread's or the next team's
-      }
-      // Met the other thread at pair u - 1, its last: help sweep it (from above), and take its
-      // odd slab if the other thread has not yet.
-      if (u > team_begin) {
-        sweepBodies(bodyStart(2 * u - 2), bodyStart(2 * u), true);
-        if (claimOdd(u - 1)) oddContactsOf(2 * u - 1);
-      }
-    }
-    // Blocks beyond the slabs, if any.
-    sweepBodies(bodyStart(slabs), n, false);
-    busy[t] = secondsSince(t_start) - waited;
+    found[t] = PassThread(shared, first_pair[t / 2], first_pair[t / 2 + 1], t % 2 == 1).run();
   }
   if (integrate) bodies_behind_ = true;
-  if (out_of_order >= 0)
-    throw std::logic_error("slab " + std::to_string(out_of_order) + "'s contacts ran before the bodies they reach were " +
-                           "integrated or before the slabs beside it were done, at step " + std::to_string(step_ + 1) +
-                           " (a missing wait between threads)");
-  if (bad >= 0)
-    throw std::runtime_error("body " + std::to_string(b.id[bad]) + " has a non-finite state at step " +
+  const PassFindings all = combine(found);
+  if (all.out_of_order >= 0)
+    throw std::logic_error("slab " + std::to_string(all.out_of_order) + "'s contacts ran before the bodies they reach " +
+                           "were integrated or before the slabs beside it were done, at step " +
+                           std::to_string(step_ + 1) + " (a missing wait between threads)");
+  if (all.bad >= 0)
+    throw std::runtime_error("body " + std::to_string(bodies_.id[all.bad]) + " has a non-finite state at step " +
                              std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
+  sumWallLoads(blocks);
+  // The pass's time, split between the body pass and the contacts as the threads spent it.
+  const double pass = secondsSince(t0);
+  const double swept_share = all.busy > 0 ? all.sweeping / all.busy : 0.5;
+  times_.bodies += pass * swept_share;
+  times_.pairs += pass * (1.0 - swept_share);
+
+  if (integrate) displacement_bound_ += model_.dt * std::sqrt(all.speed2);
+  if (integrate && all.moved2 > shared.limit2) {
+    const auto t1 = Clock::now();
+    remakeContactList(all.left, dt_history);
+    times_.neighbor += secondsSince(t1);
+  }
+}
+
+// The walls' loads: the blocks' sums, in block order.
+void Simulation::sumWallLoads(std::size_t blocks) {
+  const std::size_t per_block = planes_.size() + 1;
   plane_contact_loads_.assign(planes_.size(), WallLoad{});
   cylinder_load_ = {};
   for (std::size_t k = 0; k < blocks; ++k) {
@@ -206,19 +294,6 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     cylinder_load_ += loads[per_block - 1];
   }
   plane_loads_ = plane_contact_loads_;  // the membrane's carried nodes add theirs
-  // The pass's time, split between the body pass and the contacts as the threads spent it.
-  const double pass = secondsSince(t0);
-  const double total_busy = std::accumulate(busy.begin(), busy.end(), 0.0);
-  const double swept_share = total_busy > 0 ? std::accumulate(sweeping.begin(), sweeping.end(), 0.0) / total_busy : 0.5;
-  times_.bodies += pass * swept_share;
-  times_.pairs += pass * (1.0 - swept_share);
-
-  if (integrate) displacement_bound_ += model_.dt * std::sqrt(speed2);
-  if (integrate && moved2 > limit2) {
-    const auto t1 = Clock::now();
-    remakeContactList(left != 0, dt_history);
-    times_.neighbor += secondsSince(t1);
-  }
 }
 
 // The speed below which a body has certainly stayed within half the contact skin of where it was

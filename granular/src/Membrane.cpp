@@ -168,108 +168,139 @@ CylindricalMembrane makeCylindricalMembrane(const MembraneParams& params, double
   return out;
 }
 
-std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies, std::span<const std::size_t> grains,
-                               std::span<const std::size_t> node_index, double axis_x, double axis_y, int threads) {
-  const std::size_t n = membrane.nodeCount();
-  if (n == 0) return 0;
-  struct Cyl {
-    double angle, z, rho;
-  };
-  auto cylindrical = [&](const Vec3& p) {
-    const double dx = p.x - axis_x, dy = p.y - axis_y;
-    return Cyl{std::atan2(dy, dx), p.z, std::hypot(dx, dy)};
-  };
-  std::vector<Cyl> node(n);
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  double rho_sum = 0.0, rho_min = kInf, z_min = kInf, z_max = -kInf, edge = 0.0;
-  const auto nodes = static_cast<std::int64_t>(n);
+namespace {
+
+// A point in cylindrical coordinates about the sample's axis.
+struct Cylindrical {
+  double angle, z, rho;  // [rad] in [-pi, pi], [m], [m]
+};
+
+// The membrane's nodes in bins of (arc length on the mean radius, height) at least one longest
+// edge wide: a point of the surface has a corner of its triangle within one edge, so a 3 x 3
+// search usually finds the nearest node (and nearestRho makes sure).
+class NodeBins {
+ public:
+  NodeBins(const Membrane& membrane, const BodyStore& bodies, std::span<const std::size_t> node_index, double axis_x,
+           double axis_y, int threads)
+      : axis_x_(axis_x), axis_y_(axis_y), node_(membrane.nodeCount()) {
+    const std::size_t n = node_.size();
+    double rho_sum = 0.0, edge = 0.0;
+    const auto nodes = static_cast<std::int64_t>(n);
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : edge)
-  for (std::int64_t k = 0; k < nodes; ++k) {
-    node[k] = cylindrical(bodies.position[node_index[k]]);
-    for (const std::uint32_t j : membrane.neighbours(k))
-      edge = std::max(edge, norm(bodies.position[node_index[j]] - bodies.position[node_index[k]]));
-  }
-  for (const Cyl& c : node) {  // in node order: the mean does not depend on the thread count
-    rho_sum += c.rho;
-    rho_min = std::min(rho_min, c.rho);
-    z_min = std::min(z_min, c.z);
-    z_max = std::max(z_max, c.z);
-  }
-  // Bins in (arc length on the mean radius, height) at least one longest edge wide: a point of
-  // the surface has a corner of its triangle within one edge, so a 3 x 3 search usually finds
-  // the nearest node (and the search below makes sure).
-  const double rho_mean = rho_sum / static_cast<double>(n);
-  const double two_pi = 2.0 * std::numbers::pi;
-  const int bins_around = std::max(1, static_cast<int>(two_pi * rho_mean / std::max(edge, 1e-12)));
-  const int bins_high = std::max(1, static_cast<int>((z_max - z_min) / std::max(edge, 1e-12)));
-  const double bin_width = std::min(two_pi * rho_mean / bins_around, (z_max - z_min) / bins_high);
-  auto bin_around = [&](double angle) {
-    return std::min(bins_around - 1, static_cast<int>((angle + std::numbers::pi) / two_pi * bins_around));
-  };
-  auto bin_high = [&](double z) {
-    return std::clamp(static_cast<int>((z - z_min) / (z_max - z_min) * bins_high), 0, bins_high - 1);
-  };
-  // The nodes of bin b are bin_nodes[bin_begin[b] .. bin_begin[b + 1]).
-  const std::size_t bin_count = static_cast<std::size_t>(bins_around) * static_cast<std::size_t>(bins_high);
-  std::vector<std::uint32_t> bin_of(n), bin_begin(bin_count + 1, 0), bin_nodes(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    bin_of[k] = static_cast<std::uint32_t>(bin_high(node[k].z) * bins_around + bin_around(node[k].angle));
-    ++bin_begin[bin_of[k] + 1];
-  }
-  std::partial_sum(bin_begin.begin(), bin_begin.end(), bin_begin.begin());
-  {
-    std::vector<std::uint32_t> filled(bin_begin.begin(), bin_begin.end() - 1);
-    for (std::size_t k = 0; k < n; ++k) bin_nodes[filled[bin_of[k]]++] = static_cast<std::uint32_t>(k);
+    for (std::int64_t k = 0; k < nodes; ++k) {
+      node_[k] = cylindrical(bodies.position[node_index[k]]);
+      for (const std::uint32_t j : membrane.neighbours(k))
+        edge = std::max(edge, norm(bodies.position[node_index[j]] - bodies.position[node_index[k]]));
+    }
+    for (const Cylindrical& c : node_) {  // in node order: the mean does not depend on the thread count
+      rho_sum += c.rho;
+      rho_min = std::min(rho_min, c.rho);
+      z_min = std::min(z_min, c.z);
+      z_max = std::max(z_max, c.z);
+    }
+    rho_mean_ = rho_sum / static_cast<double>(n);
+    bins_around_ = std::max(1, static_cast<int>(kTwoPi * rho_mean_ / std::max(edge, 1e-12)));
+    bins_high_ = std::max(1, static_cast<int>((z_max - z_min) / std::max(edge, 1e-12)));
+    bin_width_ = std::min(kTwoPi * rho_mean_ / bins_around_, (z_max - z_min) / bins_high_);
+    // The nodes of bin b are bin_nodes_[bin_begin_[b] .. bin_begin_[b + 1]).
+    const std::size_t bin_count = static_cast<std::size_t>(bins_around_) * static_cast<std::size_t>(bins_high_);
+    std::vector<std::uint32_t> bin_of(n);
+    bin_begin_.assign(bin_count + 1, 0);
+    bin_nodes_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      bin_of[k] = static_cast<std::uint32_t>(binHigh(node_[k].z) * bins_around_ + binAround(node_[k].angle));
+      ++bin_begin_[bin_of[k] + 1];
+    }
+    std::partial_sum(bin_begin_.begin(), bin_begin_.end(), bin_begin_.begin());
+    std::vector<std::uint32_t> filled(bin_begin_.begin(), bin_begin_.end() - 1);
+    for (std::size_t k = 0; k < n; ++k) bin_nodes_[filled[bin_of[k]]++] = static_cast<std::uint32_t>(k);
   }
 
+  Cylindrical cylindrical(const Vec3& p) const {
+    const double dx = p.x - axis_x_, dy = p.y - axis_y_;
+    return {std::atan2(dy, dx), p.z, std::hypot(dx, dy)};
+  }
+
+  // The radius of the node nearest to p on the unrolled surface. The 3 x 3 bins around p first; a
+  // node outside a window of `reach` bins on each side is farther than reach bin widths, so where
+  // the nearest found is farther than that (or none is found: under a tilted platen a grain near
+  // the axis lies above the ring's local height), the window grows until it surely holds the
+  // nearest node.
+  double nearestRho(const Cylindrical& p) const {
+    const int ba = binAround(p.angle), bh = binHigh(p.z);
+    Nearest nearest;
+    for (int reach = 1;; reach *= 2) {
+      const bool all_around = 2 * reach + 1 >= bins_around_;
+      for (int h = std::max(0, bh - reach); h <= std::min(bins_high_ - 1, bh + reach); ++h) {
+        if (all_around)
+          for (int a = 0; a < bins_around_; ++a) searchBin(a, h, p, nearest);
+        else
+          for (int da = -reach; da <= reach; ++da)
+            searchBin(((ba + da) % bins_around_ + bins_around_) % bins_around_, h, p, nearest);
+      }
+      const double surely = reach * bin_width_;
+      if (nearest.d2 <= surely * surely || (all_around && bh - reach <= 0 && bh + reach >= bins_high_ - 1)) break;
+    }
+    return nearest.rho;
+  }
+
+  double rho_min = std::numeric_limits<double>::infinity();  // of the nodes [m]
+  double z_min = std::numeric_limits<double>::infinity(), z_max = -std::numeric_limits<double>::infinity();
+
+ private:
+  static constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  struct Nearest {
+    double d2 = std::numeric_limits<double>::infinity(), rho = 0.0;
+  };
+
+  int binAround(double angle) const {
+    return std::min(bins_around_ - 1, static_cast<int>((angle + std::numbers::pi) / kTwoPi * bins_around_));
+  }
+  int binHigh(double z) const {
+    return std::clamp(static_cast<int>((z - z_min) / (z_max - z_min) * bins_high_), 0, bins_high_ - 1);
+  }
+  void searchBin(int a, int h, const Cylindrical& p, Nearest& nearest) const {
+    const std::size_t bin = static_cast<std::size_t>(h * bins_around_ + a);
+    for (std::uint32_t e = bin_begin_[bin]; e < bin_begin_[bin + 1]; ++e) {
+      const Cylindrical& c = node_[bin_nodes_[e]];
+      // Both angles lie in [-pi, pi]: one wrap brings the difference there (std::remainder
+      // gives the same but costs tens of nanoseconds, and this runs ~10^6 times a check).
+      double dangle = c.angle - p.angle;
+      if (dangle > std::numbers::pi) dangle -= kTwoPi;
+      else if (dangle < -std::numbers::pi) dangle += kTwoPi;
+      const double arc = dangle * rho_mean_, dz = c.z - p.z;
+      const double d2 = arc * arc + dz * dz;
+      if (d2 < nearest.d2) nearest = {d2, c.rho};
+    }
+  }
+
+  double axis_x_, axis_y_;
+  std::vector<Cylindrical> node_;
+  double rho_mean_ = 0.0, bin_width_ = 0.0;
+  int bins_around_ = 1, bins_high_ = 1;
+  std::vector<std::uint32_t> bin_begin_, bin_nodes_;
+};
+
+}  // namespace
+
+std::size_t countGrainsOutside(const Membrane& membrane, const BodyStore& bodies, std::span<const std::size_t> grains,
+                               std::span<const std::size_t> node_index, double axis_x, double axis_y, int threads) {
+  if (membrane.nodeCount() == 0) return 0;
+  const NodeBins bins(membrane, bodies, node_index, axis_x, axis_y, threads);
   std::size_t outside = 0;
   const auto count = static_cast<std::int64_t>(grains.size());
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : outside)
   for (std::int64_t q = 0; q < count; ++q) {
     const Vec3& x = bodies.position[grains[q]];
-    if (x.z < z_min || x.z > z_max) {
+    if (x.z < bins.z_min || x.z > bins.z_max) {
       ++outside;
       continue;
     }
     // Nearer the axis than every node: inside, whichever node is nearest (most grains; their
     // angle is not needed).
-    if (std::hypot(x.x - axis_x, x.y - axis_y) <= rho_min) continue;
-    const Cyl p = cylindrical(x);
-    const int ba = bin_around(p.angle), bh = bin_high(p.z);
-    double best = std::numeric_limits<double>::infinity(), rho_nearest = 0.0;
-    auto searchBin = [&](int a, int h) {
-      const std::size_t bin = static_cast<std::size_t>(h * bins_around + a);
-      for (std::uint32_t e = bin_begin[bin]; e < bin_begin[bin + 1]; ++e) {
-        const std::uint32_t k = bin_nodes[e];
-        // Both angles lie in [-pi, pi]: one wrap brings the difference there (std::remainder
-        // gives the same but costs tens of nanoseconds, and this runs ~10^6 times a check).
-        double dangle = node[k].angle - p.angle;
-        if (dangle > std::numbers::pi) dangle -= two_pi;
-        else if (dangle < -std::numbers::pi) dangle += two_pi;
-        const double arc = dangle * rho_mean, dz = node[k].z - p.z;
-        const double d2 = arc * arc + dz * dz;
-        if (d2 < best) {
-          best = d2;
-          rho_nearest = node[k].rho;
-        }
-      }
-    };
-    // The 3 x 3 bins around the grain first; a node outside a window of `reach` bins on each side
-    // is farther than reach bin widths, so where the nearest found is farther than that (or none
-    // is found: under a tilted platen a grain near the axis lies above the ring's local height),
-    // the window grows until it surely holds the nearest node.
-    for (int reach = 1;; reach *= 2) {
-      const bool all_around = 2 * reach + 1 >= bins_around;
-      for (int h = std::max(0, bh - reach); h <= std::min(bins_high - 1, bh + reach); ++h) {
-        if (all_around)
-          for (int a = 0; a < bins_around; ++a) searchBin(a, h);
-        else
-          for (int da = -reach; da <= reach; ++da) searchBin(((ba + da) % bins_around + bins_around) % bins_around, h);
-      }
-      const double surely = reach * bin_width;
-      if (best <= surely * surely || (all_around && bh - reach <= 0 && bh + reach >= bins_high - 1)) break;
-    }
-    if (p.rho > rho_nearest) ++outside;
+    if (std::hypot(x.x - axis_x, x.y - axis_y) <= bins.rho_min) continue;
+    const Cylindrical p = bins.cylindrical(x);
+    if (p.rho > bins.nearestRho(p)) ++outside;
   }
   return outside;
 }

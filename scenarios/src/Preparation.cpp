@@ -70,20 +70,15 @@ double grainVolume(const BodyStore& grains) {
   return v;
 }
 
-// One preparation with the grains' friction `friction` while they are compacted.
-PreparedSample compact(const TriaxialConfig& config, double friction, int threads, PreparationReport& report,
-                       const std::function<void(const PreparationProgress&)>& progress) {
+// The grains at random places in the cylinder of height h, moving down at v0 z / h.
+BodyStore placeGrains(const TriaxialConfig& config, double h) {
   const PreparationParams& p = config.preparation;
-  const double R = config.radius();
-  const double h = p.height_factor * config.sample.height;
-
   std::mt19937_64 rng(p.seed);
   const std::vector<double> diameters =
       drawDiameters(config.grains.count, config.grains.diameter_mean, config.grains.diameter_sd, rng);
   std::vector<double> radii(diameters.size());
   std::transform(diameters.begin(), diameters.end(), radii.begin(), [](double d) { return 0.5 * d; });
-  const std::vector<Vec3> x = placeInCylinder(radii, R, h, p.max_overlap, rng);
-
+  const std::vector<Vec3> x = placeInCylinder(radii, config.radius(), h, p.max_overlap, rng);
   BodyStore grains;
   for (std::size_t k = 0; k < x.size(); ++k) {
     SphereSpec s;
@@ -94,32 +89,96 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
     s.velocity = {0.0, 0.0, -p.v0 * x[k].z / h};
     grains.add(s);
   }
+  return grains;
+}
 
+// The compaction's walls: the bottom platen, the top one coming down at v0 from h, the cylinder;
+// no gravity; the grains' friction `friction`.
+Model compactionModel(const TriaxialConfig& config, double friction, double h) {
   Model model = config.model;
   model.contact.mu = friction;  // the paper's: 0, friction off during the preparation
   model.gravity = {};
-  model.planes = {{"bottom", {0, 0, 0}, {0, 0, 1}, {}}, {"top", {0, 0, h}, {0, 0, -1}, {0, 0, -p.v0}}};
-  model.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, R};
-  Simulation sim(model, std::move(grains), threads);
-  // FIRE's largest step: with friction also a twelfth of the period of the stiffest tangential
-  // contact (two of the lightest grains, spring k_t, mobility 7/m): at a fifth of it the tangential
-  // modes went unstable and FIRE kept restarting (docs/model.md).
-  double fire_dt_max = p.fire_dt_max;
-  if (friction > 0.0) {
-    const double r_min = *std::min_element(radii.begin(), radii.end());
+  model.planes = {{"bottom", {0, 0, 0}, {0, 0, 1}, {}}, {"top", {0, 0, h}, {0, 0, -1}, {0, 0, -config.preparation.v0}}};
+  model.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, config.radius()};
+  return model;
+}
+
+// FIRE's largest step: with friction also a twelfth of the period of the stiffest tangential
+// contact (two of the lightest grains, spring k_t, mobility 7/m): at a fifth of it the tangential
+// modes went unstable and FIRE kept restarting (docs/model.md).
+double fireLargestStep(const TriaxialConfig& config, const Model& model, const BodyStore& grains) {
+  double dt_max = config.preparation.fire_dt_max;
+  if (model.contact.mu > 0.0) {
+    const double r_min = *std::min_element(grains.radius.begin(), grains.radius.end());
     const double m_min = config.grains.density * 4.0 / 3.0 * std::numbers::pi * r_min * r_min * r_min;
     const double period = 2.0 * std::numbers::pi * std::sqrt(m_min / (7.0 * model.contact.kt));
-    fire_dt_max = std::max(model.dt, std::min(fire_dt_max, period / 12.0));
+    dt_max = std::max(model.dt, std::min(dt_max, period / 12.0));
   }
+  return dt_max;
+}
+
+// Compacting until jammed; then relaxing (FIRE or quench) and free windows of the paper's
+// dynamics, which alone can end the preparation.
+enum class Phase { Compacting, Relaxing, Free };
+
+// The phase after a check that did not end the preparation; a free window runs at the paper's
+// time step dt.
+Phase nextPhase(Phase phase, const PreparationParams& p, bool stabilising, double coordination, bool at_rest,
+                std::int64_t step, double dt, Simulation& sim, Fire& fire, PreparationReport& report) {
+  using Relaxation = PreparationParams::Relaxation;
+  if (phase == Phase::Compacting) {
+    if (stabilising && p.relaxation != Relaxation::None && coordination >= p.relax_from_coordination) {
+      report.relax_from_step = step;
+      return Phase::Relaxing;
+    }
+    return phase;
+  }
+  if (p.relaxation == Relaxation::Fire) {  // FIRE until at rest; a free window confirms it
+    if (phase == Phase::Relaxing && at_rest) {
+      sim.setTimeStep(dt);
+      ++report.free_windows;
+      return Phase::Free;
+    }
+    if (phase == Phase::Free) fire = {};
+    return Phase::Relaxing;
+  }
+  // quench: windows alternate
+  report.free_windows += phase == Phase::Relaxing;
+  return phase == Phase::Relaxing ? Phase::Free : Phase::Relaxing;
+}
+
+// The prepared grains by id between the platens where they stand, and the packing's numbers.
+PreparedSample collectSample(Simulation& sim, const TriaxialConfig& config, PreparationReport& report) {
+  const double R = config.radius(), n = static_cast<double>(config.grains.count);
+  PreparedSample sample;
+  sample.config = config;
+  sim.syncBodies();
+  sample.grains = grainsById(sim.bodies());
+  sample.bottom_z = sim.planes()[kBottomPlaten].point.z;
+  sample.top_z = sim.planes()[kTopPlaten].point.z;
+  report.height = sample.top_z - sample.bottom_z;
+  report.solid_fraction = grainVolume(sample.grains) / (std::numbers::pi * R * R * report.height);
+  report.mean_coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
+  std::size_t rattlers = 0;
+  for (std::size_t i = 0; i < sim.bodies().size(); ++i) rattlers += sim.bodies().contactCount(i) == 0;
+  report.rattler_fraction = static_cast<double>(rattlers) / n;
+  return sample;
+}
+
+// One preparation with the grains' friction `friction` while they are compacted.
+PreparedSample compact(const TriaxialConfig& config, double friction, int threads, PreparationReport& report,
+                       const std::function<void(const PreparationProgress&)>& progress) {
+  const PreparationParams& p = config.preparation;
+  const double h = p.height_factor * config.sample.height;
+  const Model model = compactionModel(config, friction, h);
+  Simulation sim(model, placeGrains(config, h), threads);
+  const double fire_dt_max = fireLargestStep(config, model, sim.bodies());
 
   const double force_s = config.stabilisingForce();
   const double n = static_cast<double>(config.grains.count);
-  using Relaxation = PreparationParams::Relaxation;
   double v_top = -p.v0;
   bool stabilising = false;
-  // Compacting until jammed; then relaxing (FIRE or quench) and free windows of the paper's
-  // dynamics, which alone can end the preparation.
-  enum class Phase { Compacting, Relaxing, Free } phase = Phase::Compacting;
+  Phase phase = Phase::Compacting;
   Fire fire;
   double push_sum = 0.0;  // the grains' push on the platen, summed since the last check [N]
   report = {};
@@ -136,7 +195,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
     v_top += sim.model().dt * platen_force / p.platen_mass;
     if (phase == Phase::Relaxing) {
       const double power = sim.calcContactPower() + platen_force * v_top;
-      if (p.relaxation == Relaxation::Fire) {
+      if (p.relaxation == PreparationParams::Relaxation::Fire) {
         fire.step(sim, power, platen_force, v_top, p.platen_mass, model.dt, fire_dt_max);
       } else if (power < 0.0) {  // quench
         v_top = 0.0;
@@ -165,24 +224,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
       if (progress) progress({step, height, ke, std::abs(v_top), coordination, true, true});
       break;
     }
-    if (phase == Phase::Compacting) {
-      if (stabilising && p.relaxation != Relaxation::None && coordination >= p.relax_from_coordination) {
-        phase = Phase::Relaxing;
-        report.relax_from_step = step;
-      }
-    } else if (p.relaxation == Relaxation::Fire) {  // FIRE until at rest; a free window confirms it
-      if (phase == Phase::Relaxing && at_rest) {
-        phase = Phase::Free;
-        sim.setTimeStep(model.dt);  // the paper's dynamics
-        ++report.free_windows;
-      } else if (phase == Phase::Free) {
-        phase = Phase::Relaxing;
-        fire = {};
-      }
-    } else {  // quench: windows alternate
-      phase = phase == Phase::Relaxing ? Phase::Free : Phase::Relaxing;
-      report.free_windows += phase == Phase::Free;
-    }
+    phase = nextPhase(phase, p, stabilising, coordination, at_rest, step, model.dt, sim, fire, report);
     if (progress) progress({step, height, ke, std::abs(v_top), coordination, stabilising, phase != Phase::Compacting});
     if (step >= p.max_steps) {
       char why[200];
@@ -192,20 +234,7 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
     }
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-  PreparedSample sample;
-  sample.config = config;
-  sim.syncBodies();
-  sample.grains = grainsById(sim.bodies());
-  sample.bottom_z = sim.planes()[kBottomPlaten].point.z;
-  sample.top_z = sim.planes()[kTopPlaten].point.z;
-  report.height = sample.top_z - sample.bottom_z;
-  report.solid_fraction = grainVolume(sample.grains) / (std::numbers::pi * R * R * report.height);
-  report.mean_coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
-  std::size_t rattlers = 0;
-  for (std::size_t i = 0; i < sim.bodies().size(); ++i) rattlers += sim.bodies().contactCount(i) == 0;
-  report.rattler_fraction = static_cast<double>(rattlers) / n;
-  return sample;
+  return collectSample(sim, config, report);
 }
 
 }  // namespace

@@ -98,12 +98,10 @@ std::vector<double> runStops(const StudyPlan& plan, const StudyRun& run) {
   return out;
 }
 
-StudyPlan readStudyText(const std::string& text, const std::string& source, const std::string& base_dir) {
-  const toml::table root = parseTomlText(text, source);
-  rejectUnknownKeys(root, {"study", "sample", "test"}, source);
-  StudyPlan plan;
-  plan.source = source;
+namespace {
 
+// [study]: the strains, the analyses, the pool.
+void readStudyTable(const toml::table& root, const std::string& source, StudyPlan& plan) {
   const toml::table* study = subTable(root, "study", source);
   const toml::table empty;
   const toml::table& s = study ? *study : empty;
@@ -128,8 +126,10 @@ StudyPlan readStudyText(const std::string& text, const std::string& source, cons
   if (plan.band_at != 0.0 &&
       std::none_of(plan.analyse_at.begin(), plan.analyse_at.end(), [&](double a) { return std::abs(a - plan.band_at) < 1e-12; }))
     throw InputError(source + ": study.band_at must be one of study.analyse_at");
+}
 
-  // The tests: the paper's, then the file's.
+// The tests: the paper's, then those of [[test]].
+void readTests(const toml::table& root, const std::string& source, StudyPlan& plan) {
   plan.tests = kPaperTests;
   if (const toml::node* node = root.get("test")) {
     const toml::array* array = node->as_array();
@@ -165,8 +165,10 @@ StudyPlan readStudyText(const std::string& text, const std::string& source, cons
       plan.tests.push_back(test);
     }
   }
+}
 
-  // The samples.
+// [[sample]]: each from a folder, or a config to prepare.
+void readSamples(const toml::table& root, const std::string& source, const std::string& base_dir, StudyPlan& plan) {
   const toml::node* node = root.get("sample");
   if (!node) throw InputError(source + ": no [[sample]]: a study needs at least one sample");
   const toml::array* array = node->as_array();
@@ -208,8 +210,10 @@ StudyPlan readStudyText(const std::string& text, const std::string& source, cons
   for (const std::string& name : plan.pool)
     if (std::none_of(plan.samples.begin(), plan.samples.end(), [&](const StudySample& x) { return x.name == name; }))
       throw InputError(source + ": study.pool names '" + name + "', which is not a sample");
+}
 
-  // The runs: each sample with each of its tests.
+// The runs: each sample with each of its tests, their snapshots on the analyses' strains.
+void planRuns(const std::string& source, StudyPlan& plan) {
   for (std::size_t si = 0; si < plan.samples.size(); ++si) {
     const StudySample& sample = plan.samples[si];
     for (const std::string& test_name : sample.tests) {
@@ -236,6 +240,19 @@ StudyPlan readStudyText(const std::string& text, const std::string& source, cons
       plan.runs.push_back(run);
     }
   }
+}
+
+}  // namespace
+
+StudyPlan readStudyText(const std::string& text, const std::string& source, const std::string& base_dir) {
+  const toml::table root = parseTomlText(text, source);
+  rejectUnknownKeys(root, {"study", "sample", "test"}, source);
+  StudyPlan plan;
+  plan.source = source;
+  readStudyTable(root, source, plan);
+  readTests(root, source, plan);
+  readSamples(root, source, base_dir, plan);
+  planRuns(source, plan);
   return plan;
 }
 

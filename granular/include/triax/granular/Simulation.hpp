@@ -175,6 +175,7 @@ class Simulation {
                          WallLoad& load, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
+  void sumWallLoads(std::size_t blocks);  // the blocks' wall loads, in block order
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_left, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
