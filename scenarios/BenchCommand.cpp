@@ -27,8 +27,8 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   Simulation sim(sys.model, std::move(sys.bodies), threads, kernel);
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
-  std::printf("threads %d, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n", threads,
-              sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
+  std::printf("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
+              ranksAndThreads(threads).c_str(), sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
               wall_contacts);
   sim.resetPhaseTimes();
   const std::size_t builds_before = sim.neighborList().builds(), refreshes_before = sim.neighborList().refreshes();
@@ -75,8 +75,8 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
                 sim.neighborList().builds() - builds, sim.neighborList().refreshes() - refreshes, 100 * p.membrane / total);
     return seconds;
   };
-  std::printf("threads %d, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n", threads,
-              dir.c_str(), sample.grains.size(), static_cast<long long>(steps), static_cast<long long>(warm_up));
+  std::printf("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
+              ranksAndThreads(threads).c_str(), dir.c_str(), sample.grains.size(), static_cast<long long>(steps), static_cast<long long>(warm_up));
 
   const MembraneSystem m = withMembrane(sample);
   Model kinematic = m.model;

@@ -49,4 +49,4 @@ add_custom_target(triax_version
 add_dependencies(triax triax_version)
 target_include_directories(triax PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(triax PRIVATE TRIAX_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot/triax_plot.py")
-target_link_libraries(triax PRIVATE triax_scenarios triax_coupling triax_analysis CLI11::CLI11 triax_warnings)
+target_link_libraries(triax PRIVATE triax_scenarios triax_coupling triax_analysis triax_parallel CLI11::CLI11 triax_warnings)

@@ -10,6 +10,9 @@ namespace triax::cli {
 
 using Runner = std::function<int()>;
 
+// What a command runs on, for its report: "1 rank x 2 threads".
+std::string ranksAndThreads(int threads);
+
 // "auto", "portable" or "avx512"; throws InputError otherwise.
 PairKernel parsePairKernel(const std::string& name);
 

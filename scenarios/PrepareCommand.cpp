@@ -54,7 +54,9 @@ Runner addPrepareCommand(CLI::App& app) {
     });
     progress.finish(report.steps);
     writeSampleFolder(o->out, sample, report, o->force);
-    if (!o->quiet) std::fprintf(stderr, "%swrote %s\n", formatReport(sample, report).c_str(), o->out.c_str());
+    if (!o->quiet)
+      std::fprintf(stderr, "%swrote %s (prepared on %s)\n", formatReport(sample, report).c_str(), o->out.c_str(),
+                   ranksAndThreads(threads).c_str());
     return 0;
   };
 }

@@ -168,8 +168,8 @@ int runTest(RunOptions o) {
   catchStops();
   const RunSettings s = settings(o.out, threads, kernel, o.checkpoint_minutes, o.quiet, progress, first_step);
   if (!o.quiet)
-    std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s\n", run.test.velocity,
-                 run.test.tilt ? "on" : "off", run.test.to_strain, o.out.c_str());
+    std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s, on %s\n", run.test.velocity,
+                 run.test.tilt ? "on" : "off", run.test.to_strain, o.out.c_str(), ranksAndThreads(threads).c_str());
   return finish(startRun(sample, run, s, o.force), o.out, o.quiet);
 }
 
@@ -229,6 +229,7 @@ Runner addResumeCommand(CLI::App& app) {
     catchStops();
     const RunSettings s =
         settings(o->dir, o->threads, parsePairKernel(o->kernel), o->checkpoint_minutes, o->quiet, progress, first_step);
+    if (!o->quiet) std::fprintf(stderr, "resuming %s on %s\n", o->dir.c_str(), ranksAndThreads(s.threads).c_str());
     return finish(resumeRun(s, to_strain), o->dir, o->quiet);
   };
 }

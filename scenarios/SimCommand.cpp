@@ -56,8 +56,8 @@ Runner addSimCommand(CLI::App& app) {
     progress.finish(steps);
     writeParticleCsv(o->out, sim.bodies(), input.has_density, input.has_fixed, o->force);
     if (!o->quiet) {
-      std::fprintf(stderr, "wrote %s: %zu bodies at t = %.9g s, %zu touching pairs\n", o->out.c_str(),
-                   sim.bodies().size(), sim.time(), sim.pairContactCount());
+      std::fprintf(stderr, "wrote %s: %zu bodies at t = %.9g s, %zu touching pairs (%s)\n", o->out.c_str(),
+                   sim.bodies().size(), sim.time(), sim.pairContactCount(), ranksAndThreads(threads).c_str());
       for (std::size_t k = 0; k < sim.planes().size(); ++k) {
         const Vec3 f = sim.planeLoads()[k].force;
         std::fprintf(stderr, "plane '%s': force on it (%.6g, %.6g, %.6g) N from %d contacts\n",

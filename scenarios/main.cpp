@@ -2,12 +2,18 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <optional>
 
 #include "Commands.hpp"
 #include "TriaxVersion.hpp"
 #include "triax/granular/Error.hpp"
+#include "triax/parallel/RankSession.hpp"
 
 namespace triax::cli {
+
+std::string ranksAndThreads(int threads) {
+  return parallel::describeRanks(parallel::RankSession::current().size(), threads);
+}
 
 PairKernel parsePairKernel(const std::string& name) {
   if (name == "auto") return PairKernel::Auto;
@@ -19,6 +25,13 @@ PairKernel parsePairKernel(const std::string& name) {
 }  // namespace triax::cli
 
 int main(int argc, char** argv) {
+  std::optional<triax::parallel::RankSession> ranks;
+  try {
+    ranks.emplace(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "triax: failed: %s\n", e.what());
+    return 1;
+  }
   CLI::App app{"triax " TRIAX_VERSION ": DEM simulation of triaxial shear tests on granular media"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "triax " TRIAX_VERSION);
@@ -42,6 +55,14 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  if (ranks->size() > 1) {  // every rank refuses; one says why
+    if (ranks->rank() == 0)
+      std::fprintf(stderr,
+                   "triax: error: started on %d MPI ranks; a triax job runs on one rank (with --threads threads): "
+                   "the domain decomposition over ranks is not built\n",
+                   ranks->size());
+    return 2;
   }
   try {
     for (const auto& [command, run] : runners)

@@ -62,7 +62,10 @@ add_test(NAME cli_analysis COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ana
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
 add_test(NAME cli_study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.sh $<TARGET_FILE:triax>
          ${CMAKE_CURRENT_SOURCE_DIR}/data ${PROJECT_SOURCE_DIR}/scripts)
-set_tests_properties(cli_sim cli_prepare cli_run cli_analysis cli_study PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+# One rank on its own and under mpiexec; more ranks refused.
+add_test(NAME cli_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ranks.sh $<TARGET_FILE:triax>
+         ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli_sim cli_prepare cli_run cli_analysis cli_study cli_ranks PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 
 # The shear-band analysis against exact answers.
 triax_test_executable(triax_tests_analysis
