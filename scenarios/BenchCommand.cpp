@@ -1,6 +1,7 @@
 // triax bench: the reference workload of docs/performance.md, timed by phase; or a prepared
 // sample's test step, with and without its membrane, and with the Simbody platen.
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -49,15 +50,23 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
               sim.pairContactCount(), sim.calcKineticEnergy(), sim.planeLoads().at(1).force.z);
 }
 
+// The largest resident memory of the process so far [bytes].
+double peakResidentBytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return 1024.0 * static_cast<double>(usage.ru_maxrss);  // Linux gives kilobytes
+}
+
 // The cost of the membrane in a test step: the prepared sample with its membrane and the top
-// platen moving down at 10 mm/s, against the same grains held by the preparation's rigid cylinder.
-void runSample(const std::string& dir, std::int64_t steps, int threads, PairKernel kernel) {
+// platen moving down at 10 mm/s, against the same grains held by the preparation's rigid cylinder;
+// then the test's step with the platen a Simbody body. One simulation at a time, so the peak
+// memory is that of the largest.
+void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up, int threads, PairKernel kernel) {
   const SampleFolder folder = readSampleFolder(dir);
   const PreparedSample& sample = folder.sample;
   const Vec3 platen_velocity{0.0, 0.0, -0.01};
   // Untimed first: the membrane's hand-over from the cylinder (its light nodes settle on the
   // grains) is not what a test step costs.
-  const std::int64_t warm_up = 2000;
   auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance) {
     advance(warm_up);
     sim.resetPhaseTimes();
@@ -67,30 +76,37 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
-    std::printf("  %s: %zu bodies, %zu list entries, %.1f steps/s (%.3f ms a step); split: contacts %.1f %%, bodies %.1f %%, "
-                "neighbour list %.1f %% (%zu rebuilds, %zu refreshes), membrane springs and pressure %.1f %%\n",
+    std::printf("  %s: %zu bodies, %zu list entries, %.1f steps/s (%.3f ms a step, %.1f ns a body-step); split: "
+                "contacts %.1f %%, bodies %.1f %%, neighbour list %.1f %% (%zu rebuilds, %zu refreshes), membrane "
+                "springs and pressure %.1f %%\n",
                 what, sim.bodies().size(), sim.neighborList().entryCount(), static_cast<double>(steps) / seconds,
                 1e3 * seconds / static_cast<double>(steps),
+                1e9 * seconds / static_cast<double>(steps) / static_cast<double>(sim.bodies().size()),
                 100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
                 sim.neighborList().builds() - builds, sim.neighborList().refreshes() - refreshes, 100 * p.membrane / total);
     return seconds;
   };
   std::printf("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
-              ranksAndThreads(threads).c_str(), dir.c_str(), sample.grains.size(), static_cast<long long>(steps), static_cast<long long>(warm_up));
+              ranksAndThreads(threads).c_str(), dir.c_str(), sample.grains.size(), static_cast<long long>(steps),
+              static_cast<long long>(warm_up));
 
   const MembraneSystem m = withMembrane(sample);
   Model kinematic = m.model;
   kinematic.planes[kTopPlaten].velocity = platen_velocity;
-  Simulation with(kinematic, m.bodies, threads, kernel);
-  with.setMembrane(m.membrane, m.carried_by);
-  const double t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); });
-
-  Model rigid = kinematic;
-  rigid.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, sample.radius()};
-  Simulation without(rigid, sample.grains, threads, kernel);
-  const double t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); });
+  double t_with = 0.0, t_without = 0.0;
+  {
+    Simulation with(kinematic, m.bodies, threads, kernel);
+    with.setMembrane(m.membrane, m.carried_by);
+    t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); });
+  }
+  {
+    Model rigid = kinematic;
+    rigid.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, sample.radius()};
+    Simulation without(rigid, sample.grains, threads, kernel);
+    t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); });
+  }
   std::printf("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
-              with.membrane().nodeCount(), 100.0 * (t_with - t_without) / t_with);
+              m.membrane.nodeCount(), 100.0 * (t_with - t_without) / t_with);
 
   // The same membrane test with the top platen a free-tilting Simbody body (test A's).
   Simulation posed(m.model, m.bodies, threads, kernel);
@@ -108,6 +124,9 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
   const double coupling = coupler.couplingSeconds() - coupling_before;
   std::printf("  Simbody's step and the exchange: %.2f us a step, %.2f %% of a coupled test step\n",
               1e6 * coupling / static_cast<double>(steps), 100.0 * coupling / t_coupled);
+  const double bodies = static_cast<double>(m.bodies.size());
+  std::printf("  peak resident memory %.1f MB, %.0f bytes a body (grains and membrane nodes)\n",
+              1e-6 * peakResidentBytes(), peakResidentBytes() / bodies);
 }
 
 }  // namespace
@@ -115,7 +134,7 @@ void runSample(const std::string& dir, std::int64_t steps, int threads, PairKern
 Runner addBenchCommand(CLI::App& app) {
   struct Options {
     std::string packing, sample;
-    std::int64_t steps = 10000;
+    std::int64_t steps = 10000, warm_up = 2000;
     std::vector<int> threads;
     std::string kernel = "auto";
     bool contact_loop = false;
@@ -129,6 +148,8 @@ Runner addBenchCommand(CLI::App& app) {
   packing_option->excludes(sample_option);
   sample_option->excludes(packing_option);
   auto* steps_option = cmd->add_option("--steps", o->steps, "Time steps to run (default 10000)");
+  auto* warm_up_option =
+      cmd->add_option("--warm-up", o->warm_up, "With --sample: untimed steps before each timing (default 2000)");
   cmd->add_flag("--contact-loop", o->contact_loop,
                 "Instead: the contact loop alone over the packing's list, portable and AVX-512 alternating, "
                 "one thread; --steps passes each (default 300)");
@@ -136,8 +157,10 @@ Runner addBenchCommand(CLI::App& app) {
       cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
   auto* kernel_option =
       cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
-  return [o, steps_option, threads_option, kernel_option]() {
+  return [o, steps_option, warm_up_option, threads_option, kernel_option]() {
     if (o->steps < 1) throw InputError("--steps must be at least 1");
+    if (o->warm_up < 0) throw InputError("--warm-up must be zero or positive");
+    if (warm_up_option->count() > 0 && o->sample.empty()) throw InputError("--warm-up goes with --sample");
     if (o->contact_loop) {
       if (!o->sample.empty() || o->packing.empty()) throw InputError("--contact-loop needs --packing FILE");
       if (threads_option->count() > 0 || kernel_option->count() > 0)
@@ -152,7 +175,7 @@ Runner addBenchCommand(CLI::App& app) {
       if (t < 1) throw InputError("--threads must be at least 1");
     const PairKernel kernel = parsePairKernel(o->kernel);
     if (!o->sample.empty()) {
-      for (int t : threads) runSample(o->sample, o->steps, t, kernel);
+      for (int t : threads) runSample(o->sample, o->steps, o->warm_up, t, kernel);
       return 0;
     }
     if (o->packing.empty()) throw InputError("give --packing FILE or --sample DIR");

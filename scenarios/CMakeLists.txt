@@ -5,6 +5,7 @@ add_library(triax_scenarios
   src/RandomPlacement.cpp
   src/Preparation.cpp
   src/SampleFiles.cpp
+  src/SampleTiling.cpp
   src/Hdf5File.cpp
   src/TriaxialTest.cpp
   src/RunFiles.cpp
@@ -38,6 +39,7 @@ add_executable(triax
   BenchCommand.cpp
   ContactLoopBench.cpp
   PrepareCommand.cpp
+  TileCommand.cpp
   StudyCommand.cpp
   Progress.cpp
 )

@@ -19,6 +19,7 @@ PairKernel parsePairKernel(const std::string& name);
 Runner addSimCommand(CLI::App& app);
 Runner addBenchCommand(CLI::App& app);
 Runner addPrepareCommand(CLI::App& app);
+Runner addTileCommand(CLI::App& app);
 Runner addRunCommand(CLI::App& app);
 Runner addResumeCommand(CLI::App& app);
 Runner addAnalyzeCommand(CLI::App& app);

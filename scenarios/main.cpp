@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   add(triax::cli::addSimCommand);
   add(triax::cli::addBenchCommand);
   add(triax::cli::addPrepareCommand);
+  add(triax::cli::addTileCommand);
   add(triax::cli::addRunCommand);
   add(triax::cli::addResumeCommand);
   add(triax::cli::addAnalyzeCommand);

@@ -53,5 +53,11 @@ expect_error "grains that cannot fit" full.log full-out "too full"
 # The small preset is the scaled paper config.
 check "the small preset reads" bash -c "grep -q 'count = 3000' '$data/small.toml'"
 
+# --- tile: a sample too small for a prism is refused, nothing written ----------------------
+run tile.log tile --sample tiny --scale 2 --out tiled
+expect_error "tile refuses a sample too small to tile" tile.log tiled "too small to tile"
+run tile-scale.log tile --sample tiny --scale 0.5 --out tiled
+expect_error "tile refuses a scale below 1" tile-scale.log tiled "at least 1"
+
 echo "$passed passed, $failed failed"
 if [[ $failed -ne 0 ]]; then exit 1; fi

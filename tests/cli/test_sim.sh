@@ -31,6 +31,12 @@ if grep -q 'AVX-512 : best' loop.log; then
 fi
 run loop-bad.log bench --contact-loop
 expect_error "triax bench --contact-loop without a packing is refused" loop-bad.log none '--contact-loop needs --packing'
+run sample-bench.log bench --sample "$data/sample-400" --steps 20 --warm-up 10 --threads 1
+expect_ok "triax bench --sample runs" sample-bench.log
+check "it reports the time per body-step and the peak memory" \
+  bash -c "grep -q 'ns a body-step' sample-bench.log && grep -q 'peak resident memory' sample-bench.log"
+run warm-bad.log bench --packing "$data/packing-27000.txt" --warm-up 10
+expect_error "--warm-up without --sample is refused" warm-bad.log none '--warm-up goes with --sample'
 run loop-threads.log bench --packing "$data/packing-27000.txt" --contact-loop --threads 2
 expect_error "triax bench --contact-loop refuses --threads" loop-threads.log none 'takes no --threads or --kernel'
 run none.log
