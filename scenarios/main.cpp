@@ -7,12 +7,12 @@
 #include "Commands.hpp"
 #include "TriaxVersion.hpp"
 #include "triax/granular/Error.hpp"
-#include "triax/parallel/RankSession.hpp"
+#include "triax/parallel/Ranks.hpp"
 
 namespace triax::cli {
 
 std::string ranksAndThreads(int threads) {
-  return parallel::describeRanks(parallel::RankSession::current().size(), threads);
+  return parallel::describeRanks(parallel::Ranks::current().size(), threads);
 }
 
 PairKernel parsePairKernel(const std::string& name) {
@@ -25,7 +25,7 @@ PairKernel parsePairKernel(const std::string& name) {
 }  // namespace triax::cli
 
 int main(int argc, char** argv) {
-  std::optional<triax::parallel::RankSession> ranks;
+  std::optional<triax::parallel::Ranks> ranks;
   try {
     ranks.emplace(argc, argv);
   } catch (const std::exception& e) {

@@ -1,4 +1,4 @@
-#include "triax/parallel/RankSession.hpp"
+#include "triax/parallel/Ranks.hpp"
 
 #include <mpi.h>
 
@@ -8,7 +8,7 @@
 namespace triax::parallel {
 namespace {
 
-const RankSession* g_current = nullptr;
+const Ranks* g_current = nullptr;
 
 }  // namespace
 
@@ -18,8 +18,8 @@ bool startedByMpiLauncher() {
   return false;
 }
 
-RankSession::RankSession(int& argc, char**& argv) {
-  if (g_current) throw std::logic_error("RankSession: one session per process");
+Ranks::Ranks(int& argc, char**& argv) {
+  if (g_current) throw std::logic_error("Ranks: one per process");
   if (startedByMpiLauncher()) {
     int provided = 0;
     if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
@@ -31,13 +31,13 @@ RankSession::RankSession(int& argc, char**& argv) {
   g_current = this;
 }
 
-RankSession::~RankSession() {
+Ranks::~Ranks() {
   if (mpi_) MPI_Finalize();
   g_current = nullptr;
 }
 
-const RankSession& RankSession::current() {
-  if (!g_current) throw std::logic_error("RankSession::current: no session was made");
+const Ranks& Ranks::current() {
+  if (!g_current) throw std::logic_error("Ranks::current: none was made");
   return *g_current;
 }
 

@@ -8,21 +8,21 @@
 
 namespace triax::parallel {
 
-class RankSession {
+class Ranks {
  public:
   // Joins the MPI job if there is one (MPI_Init_thread, threads funnelled through the main one).
-  // Throws std::runtime_error if MPI cannot start. One session per process.
-  RankSession(int& argc, char**& argv);
-  ~RankSession();  // MPI_Finalize, where MPI was started
-  RankSession(const RankSession&) = delete;
-  RankSession& operator=(const RankSession&) = delete;
+  // Throws std::runtime_error if MPI cannot start. One per process.
+  Ranks(int& argc, char**& argv);
+  ~Ranks();  // MPI_Finalize, where MPI was started
+  Ranks(const Ranks&) = delete;
+  Ranks& operator=(const Ranks&) = delete;
 
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool usesMpi() const { return mpi_; }
 
-  // The live session of the process; throws std::logic_error where none was made.
-  static const RankSession& current();
+  // The process's live one; throws std::logic_error where none was made.
+  static const Ranks& current();
 
  private:
   int rank_ = 0, size_ = 1;
