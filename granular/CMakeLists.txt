@@ -7,6 +7,8 @@ add_library(triax_granular
   src/NeighborList.cpp
   src/Simulation.cpp
   src/BodyContactPass.cpp
+  src/SimulationRanks.cpp
+  src/Decomposition.cpp
   src/ReferenceSimulation.cpp
   src/PairKernelPortable.cpp
   src/PairKernelAvx512.cpp

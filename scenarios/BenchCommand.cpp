@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "Commands.hpp"
@@ -16,6 +17,7 @@
 #include "triax/granular/Error.hpp"
 #include "triax/formats/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
+#include "triax/parallel/MpiRankLink.hpp"
 #include "triax/scenarios/Preparation.hpp"
 #include "triax/scenarios/SampleFiles.hpp"
 
@@ -25,10 +27,27 @@ namespace {
 void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel kernel) {
   PackedSystem sys = makePackedSystem(packing, Model{}, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
-  Simulation sim(sys.model, std::move(sys.bodies), threads, kernel);
+  // On several ranks, each starts from its share of the packing; rank 0 reports (its own split
+  // and lists).
+  const parallel::Ranks& ranks = parallel::Ranks::current();
+  std::optional<parallel::MpiRankLink> link;
+  std::optional<Simulation> job;
+  if (ranks.size() > 1) {
+    link.emplace(ranks);
+    const std::size_t r = static_cast<std::size_t>(ranks.rank()), p = static_cast<std::size_t>(ranks.size());
+    BodyStore share;
+    for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(sys.bodies.spec(i));
+    job.emplace(sys.model, std::move(share), *link, threads, kernel);
+  } else {
+    job.emplace(sys.model, std::move(sys.bodies), threads, kernel);
+  }
+  Simulation& sim = *job;
+  const auto printf = [&](const char* format, auto... values) {
+    if (ranks.rank() == 0) std::printf(format, values...);
+  };
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
-  std::printf("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
+  printf("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
               ranksAndThreads(threads).c_str(), sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
               wall_contacts);
   sim.resetPhaseTimes();
@@ -38,16 +57,18 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const PhaseTimes& p = sim.phaseTimes();
   const double total = std::max(p.total(), 1e-30);
-  std::printf("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
+  printf("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
               static_cast<double>(n) * static_cast<double>(steps) / seconds);
-  std::printf("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
+  printf("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
               "neighbour list %.1f %% (%zu rebuilds, %zu refreshes)\n",
               100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
               sim.neighborList().builds() - builds_before, sim.neighborList().refreshes() - refreshes_before);
-  std::printf("  lists: %zu candidates, %zu in the contact list\n", sim.neighborList().candidateCount(),
+  printf("  lists (rank 0's): %zu candidates, %zu in the contact list\n", sim.neighborList().candidateCount(),
               sim.neighborList().entryCount());
-  std::printf("  end: %zu grain-grain contacts, kinetic energy %.4e J, top plane force %.6e N\n",
-              sim.pairContactCount(), sim.calcKineticEnergy(), sim.planeLoads().at(1).force.z);
+  const std::size_t touching = sim.pairContactCount();
+  const double kinetic = sim.calcKineticEnergy();
+  printf("  end: %zu grain-grain contacts, kinetic energy %.4e J, top plane force %.6e N\n", touching, kinetic,
+         sim.planeLoads().at(1).force.z);
 }
 
 // The largest resident memory of the process so far [bytes].
@@ -175,6 +196,9 @@ Runner addBenchCommand(CLI::App& app) {
       if (t < 1) throw InputError("--threads must be at least 1");
     const PairKernel kernel = parsePairKernel(o->kernel);
     if (!o->sample.empty()) {
+      if (parallel::Ranks::current().size() > 1)
+        throw InputError("bench --sample runs on one rank (the membrane is not yet distributed); on several ranks: "
+                         "bench --packing");
       for (int t : threads) runSample(o->sample, o->steps, o->warm_up, t, kernel);
       return 0;
     }

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "Commands.hpp"
 #include "Progress.hpp"
@@ -11,6 +12,7 @@
 #include "triax/granular/Error.hpp"
 #include "triax/formats/ParticleCsv.hpp"
 #include "triax/granular/Simulation.hpp"
+#include "triax/parallel/MpiRankLink.hpp"
 
 namespace triax::cli {
 
@@ -43,9 +45,23 @@ Runner addSimCommand(CLI::App& app) {
     const PairKernel kernel = parsePairKernel(o->kernel);
     ParticleFile input = readParticleCsv(o->particles, config.density);
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
+    const parallel::Ranks& ranks = parallel::Ranks::current();
+    const bool speaks = ranks.rank() == 0;  // what the job reports and writes, rank 0 does
 
-    Simulation sim(config.model, std::move(input.bodies), threads, kernel);
-    Progress progress(steps, o->quiet);
+    std::optional<parallel::MpiRankLink> link;
+    std::optional<Simulation> job;
+    if (ranks.size() > 1) {  // each rank starts from its share of the file's bodies
+      link.emplace(ranks);
+      const std::size_t n = input.bodies.size(), r = static_cast<std::size_t>(ranks.rank());
+      const std::size_t p = static_cast<std::size_t>(ranks.size());
+      BodyStore share;
+      for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(input.bodies.spec(i));
+      job.emplace(config.model, std::move(share), *link, threads, kernel);
+    } else {
+      job.emplace(config.model, std::move(input.bodies), threads, kernel);
+    }
+    Simulation& sim = *job;
+    Progress progress(steps, o->quiet || !speaks);
     const std::int64_t chunk = 100;
     for (std::int64_t done = 0; done < steps;) {
       const std::int64_t n = std::min(chunk, steps - done);
@@ -54,15 +70,20 @@ Runner addSimCommand(CLI::App& app) {
       progress.update(done);
     }
     progress.finish(steps);
-    writeParticleCsv(o->out, sim.bodies(), input.has_density, input.has_fixed, o->force);
+    const BodyStore bodies = sim.gatherBodies();
+    const std::size_t touching = sim.pairContactCount();
+    if (!speaks) return 0;
+    writeParticleCsv(o->out, bodies, input.has_density, input.has_fixed, o->force);
     if (!o->quiet) {
       std::fprintf(stderr, "wrote %s: %zu bodies at t = %.9g s, %zu touching pairs (%s)\n", o->out.c_str(),
-                   sim.bodies().size(), sim.time(), sim.pairContactCount(), ranksAndThreads(threads).c_str());
+                   bodies.size(), sim.time(), touching, ranksAndThreads(threads).c_str());
       for (std::size_t k = 0; k < sim.planes().size(); ++k) {
         const Vec3 f = sim.planeLoads()[k].force;
         std::fprintf(stderr, "plane '%s': force on it (%.6g, %.6g, %.6g) N from %d contacts\n",
                      sim.planes()[k].name.c_str(), f.x, f.y, f.z, sim.planeLoads()[k].contacts);
       }
+      std::fprintf(stderr, "neighbour list: %zu builds, %zu refreshes of the contact list\n", sim.neighborList().builds(),
+                   sim.neighborList().refreshes());
     }
     return 0;
   };

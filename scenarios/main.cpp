@@ -3,6 +3,8 @@
 #include <exception>
 #include <map>
 #include <optional>
+#include <set>
+#include <string>
 
 #include "Commands.hpp"
 #include "TriaxVersion.hpp"
@@ -57,23 +59,31 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  if (ranks->size() > 1) {  // every rank refuses; one says why
-    if (ranks->rank() == 0)
-      std::fprintf(stderr,
-                   "triax: error: started on %d MPI ranks; a triax job runs on one rank (with --threads threads): "
-                   "the domain decomposition over ranks is not built\n",
-                   ranks->size());
-    return 2;
-  }
+  const bool several = ranks->size() > 1, speaks = ranks->rank() == 0;
+  // The commands that run on several ranks (Decomposition.hpp); the others refuse, every rank, one saying why.
+  static const std::set<std::string> on_ranks{"sim", "bench"};
+  for (const auto& [command, run] : runners)
+    if (command->parsed() && several && !on_ranks.count(command->get_name())) {
+      if (speaks)
+        std::fprintf(stderr, "triax: error: started on %d MPI ranks; 'triax %s' runs on one rank (with --threads "
+                             "threads); on several ranks: sim, bench\n", ranks->size(), command->get_name().c_str());
+      return 2;
+    }
   try {
     for (const auto& [command, run] : runners)
       if (command->parsed()) return run();
   } catch (const triax::InputError& e) {
-    std::fprintf(stderr, "triax: error: %s\n", e.what());
+    // Bad input is found alike on every rank: one says so, and all stop.
+    if (speaks) std::fprintf(stderr, "triax: error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "triax: failed: %s\n", e.what());
-    return 1;
+    if (!several) {
+      std::fprintf(stderr, "triax: failed: %s\n", e.what());
+      return 1;
+    }
+    // A rank that fails may leave the others waiting for it: it brings the job down.
+    std::fprintf(stderr, "triax: failed on rank %d of %d: %s\n", ranks->rank(), ranks->size(), e.what());
+    ranks->abortJob(1);
   }
   return 1;
 }

@@ -27,6 +27,7 @@ triax_test_executable(triax_tests_physics
   granular/test_integration.cpp
   granular/test_membrane.cpp
   granular/test_restart.cpp
+  granular/test_decomposition.cpp
 )
 triax_test_executable(triax_tests_io
   formats/test_config.cpp

@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -204,6 +205,27 @@ PassFindings combine(const std::vector<PassFindings>& found) {
   return all;
 }
 
+// Blocks [first, last) swept by the team, before the ghosts are shared (a job of several ranks:
+// the pass then runs the contacts alone).
+PassFindings sweepBlocks(PassShared& s, std::size_t first, std::size_t last, int threads) {
+  std::vector<PassFindings> found(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+  {
+    PassFindings& f = found[static_cast<std::size_t>(omp_get_thread_num())];
+    const auto t0 = Clock::now();
+#pragma omp for schedule(dynamic, 1)
+    for (std::int64_t blk = static_cast<std::int64_t>(first); blk < static_cast<std::int64_t>(last); ++blk) {
+      const detail::IntegrationSweep done = s.sweep_block(static_cast<std::size_t>(blk));
+      s.block_moved2[blk] = done.moved2;
+      f.moved2 = std::max(f.moved2, done.moved2);
+      f.speed2 = std::max(f.speed2, done.speed2);
+      if (done.first_bad != SIZE_MAX) f.bad = std::max(f.bad, static_cast<std::int64_t>(done.first_bad));
+    }
+    f.sweeping = f.busy = secondsSince(t0);
+  }
+  return combine(found);
+}
+
 }  // namespace
 
 void Simulation::bodyContactPass(bool integrate, double dt_history) {
@@ -251,7 +273,12 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   for (auto* flags : {&shared.block_state, &shared.pair_claimed, &shared.even_done})
     for (auto& f : *flags) f.store(0, std::memory_order_relaxed);
 
-  std::vector<PassFindings> found(static_cast<std::size_t>(threads_));
+  std::vector<PassFindings> found(static_cast<std::size_t>(threads_) + 1);
+  if (link_) {  // the owned blocks first, then the ghosts from their owners: the pass runs the contacts
+    found.back() = sweepBlocks(shared, owned_begin_ / kBlock, (owned_end_ + kBlock - 1) / kBlock, threads_);
+    shareGhosts();
+    for (auto& f : shared.block_state) f.store(2, std::memory_order_relaxed);
+  }
 #pragma omp parallel num_threads(threads_)
   {
     const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
@@ -260,15 +287,19 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     found[t] = PassThread(shared, first_pair[t / 2], first_pair[t / 2 + 1], t % 2 == 1).run();
   }
   if (integrate) bodies_behind_ = true;
-  const PassFindings all = combine(found);
+  PassFindings all = combine(found);
+  double bad_id = all.bad >= 0 ? static_cast<double>(bodies_.id[all.bad]) : -1.0;
+  std::vector<WallLoad> job_loads;
+  if (link_) job_loads = jobBlockLoads(all.moved2, all.speed2, bad_id);
   if (all.out_of_order >= 0)
     throw std::logic_error("slab " + std::to_string(all.out_of_order) + "'s contacts ran before the bodies they reach " +
                            "were integrated or before the slabs beside it were done, at step " +
                            std::to_string(step_ + 1) + " (a missing wait between threads)");
-  if (all.bad >= 0)
-    throw std::runtime_error("body " + std::to_string(bodies_.id[all.bad]) + " has a non-finite state at step " +
-                             std::to_string(step_ + 1) + " (time step too large for the contact stiffness?)");
-  sumWallLoads(blocks);
+  if (bad_id >= 0)
+    throw std::runtime_error("body " + std::to_string(static_cast<std::int64_t>(bad_id)) +
+                             " has a non-finite state at step " + std::to_string(step_ + 1) +
+                             " (time step too large for the contact stiffness?)");
+  sumWallLoads(link_ ? job_loads : block_loads_);
   // The pass's time, split between the body pass and the contacts as the threads spent it.
   const double pass = secondsSince(t0);
   const double swept_share = all.busy > 0 ? all.sweeping / all.busy : 0.5;
@@ -284,12 +315,12 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
 }
 
 // The walls' loads: the blocks' sums, in block order.
-void Simulation::sumWallLoads(std::size_t blocks) {
-  const std::size_t per_block = planes_.size() + 1;
+void Simulation::sumWallLoads(std::span<const WallLoad> block_loads) {
+  const std::size_t per_block = planes_.size() + 1, blocks = block_loads.size() / per_block;
   plane_contact_loads_.assign(planes_.size(), WallLoad{});
   cylinder_load_ = {};
   for (std::size_t k = 0; k < blocks; ++k) {
-    const WallLoad* loads = &block_loads_[k * per_block];
+    const WallLoad* loads = &block_loads[k * per_block];
     for (std::size_t w = 0; w < planes_.size(); ++w) plane_contact_loads_[w] += loads[w];
     cylinder_load_ += loads[per_block - 1];
   }
@@ -337,27 +368,38 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
       if (slab_left_[k]) std::fill(row_left.begin() + list_.slabBegin(k), row_left.begin() + list_.slabEnd(k), 1);
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
-  std::vector<std::uint32_t> order;  // new body k was old body order[k]; empty: the same order
-  if (list_.refresh(bodies_, threads_)) displacement_bound_ = 0.0;
-  else order = rebuildNeighbors();
-  if (!slabs_left) return;
+  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_)};
+  if (link_) link_->maxOver(moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernels_.pair_forces;
-  if (order.empty()) {  // refreshed: the same bodies and slabs, a left slab's pairs are its entries
-    for (std::size_t k = 0; k < slab_left_.size(); ++k)
+  if (list_.refresh(bodies_, moved2[0], threads_)) {
+    displacement_bound_ = 0.0;
+    // The same bodies and slabs: a left slab's pairs are its entries.
+    for (std::size_t k = 0; slabs_left && k < slab_left_.size(); ++k)
       if (slab_left_[k])
         kernel(context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(), list_.history_y.data(),
                          list_.history_z.data(), list_.slabEntryBegin(k), list_.slabEntryEnd(k)});
     return;
   }
-  // Rebuilt: a pair's row was that of its lower old index.
-  const auto oldIndex = [&](std::uint32_t i) { return order[i]; };
+  Rebuilt rebuilt;
+  if (link_) {
+    rebuilt = redistribute(row_left);
+  } else {
+    const std::vector<std::uint32_t> order = rebuildNeighbors();
+    rebuilt.old_index.assign(order.begin(), order.end());
+    if (slabs_left)
+      for (const std::uint32_t old : order) rebuilt.row_left.push_back(row_left[old]);
+  }
+  if (std::none_of(rebuilt.row_left.begin(), rebuilt.row_left.end(), [](std::uint8_t left) { return left != 0; })) return;
+  // Rebuilt, re-sorted: a pair's row was that of the body first in the old order.
+  const detail::PairContext rebuilt_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+                                            bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   std::vector<std::uint32_t> owners, partners;
   std::vector<std::size_t> entries;
   for (std::size_t e = 0; e < list_.entryCount(); ++e) {
     const std::uint32_t i = list_.owners[e], j = list_.partners[e];
-    if (row_left[std::min(oldIndex(i), oldIndex(j))]) {
+    if (rebuilt.row_left[rebuilt.old_index[i] < rebuilt.old_index[j] ? i : j]) {
       entries.push_back(e);
       owners.push_back(i);
       partners.push_back(j);
@@ -369,7 +411,7 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
     sy[m] = list_.history_y[entries[m]];
     sz[m] = list_.history_z[entries[m]];
   }
-  kernel(context, {owners.data(), partners.data(), sx.data(), sy.data(), sz.data(), 0, entries.size()});
+  kernel(rebuilt_context, {owners.data(), partners.data(), sx.data(), sy.data(), sz.data(), 0, entries.size()});
   for (std::size_t m = 0; m < entries.size(); ++m) list_.setHistory(entries[m], {sx[m], sy[m], sz[m]});
 }
 

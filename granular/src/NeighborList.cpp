@@ -4,62 +4,36 @@
 #include <cmath>
 #include <numeric>
 #include <string>
-#include <unordered_map>
+#include <stdexcept>
 
 #include "triax/granular/Error.hpp"
 
 namespace triax {
 namespace {
 
-struct PairKey {
-  std::int64_t a, b;
-  bool operator==(const PairKey&) const = default;
-};
-struct PairKeyHash {
-  std::size_t operator()(const PairKey& k) const {
-    const auto h = static_cast<std::uint64_t>(k.a) * 0x9E3779B97F4A7C15ULL ^
-                   (static_cast<std::uint64_t>(k.b) + 0x632BE59BD9B4E019ULL);
-    return static_cast<std::size_t>(h ^ (h >> 29));
-  }
-};
-using HistoryMap = std::unordered_map<PairKey, Vec3, PairKeyHash>;
-
 // Orientation: the stored s is of the lower storage index relative to the higher one; the
 // id frame is of the lower id relative to the higher id.
-HistoryMap toIdFrame(const NeighborList& list, std::span<const std::int64_t> ids) {
-  HistoryMap map;
-  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
+std::vector<PairHistory> toIdFrame(const NeighborList& list, std::span<const std::int64_t> ids, std::size_t row_begin,
+                                   std::size_t row_end) {
+  std::vector<PairHistory> out;
+  for (std::size_t i = row_begin; i < row_end; ++i)
     for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
       const Vec3 s = list.history(e);
       if (s == Vec3{}) continue;
       const auto a = ids[i], b = ids[list.partners[e]];
-      if (a < b) map[{a, b}] = s;
-      else map[{b, a}] = -s;
+      out.push_back(a < b ? PairHistory{a, b, s} : PairHistory{b, a, -s});
     }
-  return map;
+  std::sort(out.begin(), out.end(), [](const PairHistory& p, const PairHistory& q) {
+    return p.id_a != q.id_a ? p.id_a < q.id_a : p.id_b < q.id_b;
+  });
+  return out;
 }
 
 // Far-flung bodies would make the grid huge: its cells are widened by kCellGrowth until it has
 // at most kCellsPerBody cells a body (plus kSpareCells, for tiny systems).
 constexpr double kCellsPerBody = 4.0, kSpareCells = 64.0, kCellGrowth = 1.5;
 
-struct Grid {
-  Vec3 origin;
-  double edge = 1.0;
-  std::int64_t nx = 1, ny = 1, nz = 1;
-
-  std::int64_t cellOf(const Vec3& p) const {
-    auto clampIndex = [](double u, std::int64_t n) {
-      return std::clamp(static_cast<std::int64_t>(u), std::int64_t{0}, n - 1);
-    };
-    const auto ix = clampIndex((p.x - origin.x) / edge, nx);
-    const auto iy = clampIndex((p.y - origin.y) / edge, ny);
-    const auto iz = clampIndex((p.z - origin.z) / edge, nz);
-    return (iz * ny + iy) * nx + ix;
-  }
-};
-
-Grid makeGrid(const BodyStore& b, double skin) {
+CellGrid makeGrid(const BodyStore& b, double skin) {
   Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   double r_max = 0.0;
   for (std::size_t i = 0; i < b.size(); ++i) {
@@ -68,19 +42,7 @@ Grid makeGrid(const BodyStore& b, double skin) {
     hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
     r_max = std::max(r_max, b.radius[i]);
   }
-  Grid g;
-  if (b.size() == 0) return g;  // an empty system: one cell
-  g.origin = lo;
-  g.edge = 2.0 * r_max + skin;
-  const double budget = kCellsPerBody * static_cast<double>(b.size()) + kSpareCells;
-  for (;;) {
-    g.nx = static_cast<std::int64_t>((hi.x - lo.x) / g.edge) + 1;
-    g.ny = static_cast<std::int64_t>((hi.y - lo.y) / g.edge) + 1;
-    g.nz = static_cast<std::int64_t>((hi.z - lo.z) / g.edge) + 1;
-    if (static_cast<double>(g.nx) * static_cast<double>(g.ny) * static_cast<double>(g.nz) <= budget) break;
-    g.edge *= kCellGrowth;
-  }
-  return g;
+  return CellGrid::spanning(lo, hi, r_max, b.size(), skin);
 }
 
 // Candidate rows made slab by slab (rows[k] holds the partners of slab k's bodies, one body
@@ -99,16 +61,47 @@ void joinRows(const std::vector<std::vector<std::uint32_t>>& rows, const std::ve
 
 }  // namespace
 
-std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double contact_skin, int threads) {
-  if (!(contact_skin >= 0.0 && contact_skin <= skin))
-    throw InputError("neighbor.contact_skin must lie in [0, skin], got " + std::to_string(contact_skin) + " m with skin " +
-                     std::to_string(skin) + " m");
-  skin_ = skin;
-  contact_skin_ = contact_skin;
-  const std::size_t n = b.size();
+std::size_t PairHistoryTable::KeyHash::operator()(const std::pair<std::int64_t, std::int64_t>& k) const {
+  const auto h = static_cast<std::uint64_t>(k.first) * 0x9E3779B97F4A7C15ULL ^
+                 (static_cast<std::uint64_t>(k.second) + 0x632BE59BD9B4E019ULL);
+  return static_cast<std::size_t>(h ^ (h >> 29));
+}
 
-  // Sort into cell order (z slowest), ties by id: the order depends on the state alone.
-  const Grid grid = makeGrid(b, skin);
+void PairHistoryTable::insert(const PairHistory& h) { map_[{h.id_a, h.id_b}] = h.displacement; }
+
+Vec3 PairHistoryTable::find(std::int64_t id_a, std::int64_t id_b) const {
+  const bool flip = id_b < id_a;
+  const auto it = map_.find(flip ? std::pair{id_b, id_a} : std::pair{id_a, id_b});
+  if (it == map_.end()) return {};
+  return flip ? -it->second : it->second;
+}
+
+CellGrid CellGrid::spanning(const Vec3& lo, const Vec3& hi, double r_max, std::size_t count, double skin) {
+  CellGrid g;
+  if (count == 0) return g;  // an empty system: one cell
+  g.origin = lo;
+  g.edge = 2.0 * r_max + skin;
+  const double budget = kCellsPerBody * static_cast<double>(count) + kSpareCells;
+  for (;;) {
+    g.nx = static_cast<std::int64_t>((hi.x - lo.x) / g.edge) + 1;
+    g.ny = static_cast<std::int64_t>((hi.y - lo.y) / g.edge) + 1;
+    g.nz = static_cast<std::int64_t>((hi.z - lo.z) / g.edge) + 1;
+    if (static_cast<double>(g.nx) * static_cast<double>(g.ny) * static_cast<double>(g.nz) <= budget) break;
+    g.edge *= kCellGrowth;
+  }
+  return g;
+}
+
+std::int64_t CellGrid::cellOf(const Vec3& p) const {
+  auto clampIndex = [](double u, std::int64_t n) { return std::clamp(static_cast<std::int64_t>(u), std::int64_t{0}, n - 1); };
+  const auto ix = clampIndex((p.x - origin.x) / edge, nx);
+  const auto iy = clampIndex((p.y - origin.y) / edge, ny);
+  const auto iz = clampIndex((p.z - origin.z) / edge, nz);
+  return (iz * ny + iy) * nx + ix;
+}
+
+std::vector<std::uint32_t> NeighborList::cellOrder(const BodyStore& b, const CellGrid& grid) {
+  const std::size_t n = b.size();
   std::vector<std::int64_t> cell(n);
   for (std::size_t i = 0; i < n; ++i) cell[i] = grid.cellOf(b.position[i]);
   std::vector<std::uint32_t> order(n);
@@ -116,41 +109,84 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double
   std::sort(order.begin(), order.end(), [&](std::uint32_t p, std::uint32_t q) {
     return cell[p] != cell[q] ? cell[p] < cell[q] : b.id[p] < b.id[q];
   });
-  b.permute(order);
+  return order;
+}
 
-  const std::size_t cells = static_cast<std::size_t>(grid.nx * grid.ny * grid.nz);
+void NeighborList::setSkins(double skin, double contact_skin) {
+  if (!(contact_skin >= 0.0 && contact_skin <= skin))
+    throw InputError("neighbor.contact_skin must lie in [0, skin], got " + std::to_string(contact_skin) + " m with skin " +
+                     std::to_string(skin) + " m");
+  skin_ = skin;
+  contact_skin_ = contact_skin;
+}
+
+std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double contact_skin, int threads) {
+  setSkins(skin, contact_skin);
+  // Sort into cell order (z slowest), ties by id: the order depends on the state alone.
+  const CellGrid grid = makeGrid(b, skin);
+  std::vector<std::uint32_t> order = cellOrder(b, grid);
+  b.permute(order);
+  listCandidates(b, grid, {0, grid.nz, 0, grid.nz, 0, b.size()}, threads);
+  makeContactList(b, &order, threads);
+  ++builds_;
+  return order;
+}
+
+void NeighborList::buildWindow(const BodyStore& b, const CellGrid& grid, const ListWindow& window,
+                               const PairHistoryTable& histories, double skin, double contact_skin, int threads) {
+  setSkins(skin, contact_skin);
+  listCandidates(b, grid, window, threads);
+  makeContactList(b, nullptr, threads, &histories);
+  ++builds_;
+}
+
+void NeighborList::listCandidates(const BodyStore& b, const CellGrid& grid, const ListWindow& window, int threads) {
+  const std::size_t n = b.size();
+  const std::int64_t layer_cells = grid.nx * grid.ny, first_cell = window.first_slab * layer_cells;
+  const std::size_t cells = static_cast<std::size_t>(window.slab_count * layer_cells);
+  // Cell of each body in the window's numbering (the grid's, less the slabs below it).
+  std::vector<std::uint32_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t c = grid.cellOf(b.position[i]) - first_cell;
+    if (c < 0 || c >= static_cast<std::int64_t>(cells) || (i > 0 && c < cell[i - 1]))
+      throw std::logic_error("NeighborList: body " + std::to_string(b.id[i]) + " is outside the window or out of cell order");
+    cell[i] = static_cast<std::uint32_t>(c);
+  }
   std::vector<std::uint32_t> cell_begin(cells + 1, 0);
-  for (std::size_t k = 0; k < n; ++k) ++cell_begin[static_cast<std::size_t>(cell[order[k]]) + 1];
+  for (std::size_t k = 0; k < n; ++k) ++cell_begin[cell[k] + 1];
   std::partial_sum(cell_begin.begin(), cell_begin.end(), cell_begin.begin());
 
-  slab_begin_.assign(static_cast<std::size_t>(grid.nz) + 1, 0);
-  for (std::int64_t z = 0; z <= grid.nz; ++z)
-    slab_begin_[static_cast<std::size_t>(z)] = cell_begin[static_cast<std::size_t>(z * grid.ny * grid.nx)];
+  slab_begin_.assign(static_cast<std::size_t>(window.slab_count) + 1, 0);
+  for (std::int64_t z = 0; z <= window.slab_count; ++z)
+    slab_begin_[static_cast<std::size_t>(z)] = cell_begin[static_cast<std::size_t>(z * layer_cells)];
 
   // Half stencil in ascending cell order: the own cell (j > i), then the 13 forward cells.
   // Slabs are scanned in parallel into their own arrays, then joined in slab order.
   auto scanRow = [&](std::size_t i, std::vector<std::uint32_t>& out) {
-    const std::int64_t c = grid.cellOf(b.position[i]);
-    const std::int64_t ix = c % grid.nx, iy = (c / grid.nx) % grid.ny, iz = c / (grid.nx * grid.ny);
+    if (i >= window.owned_end) return;  // j > i: neither is owned
+    // Below the owned bodies, the partners among them alone.
+    const std::size_t lowest = i < window.owned_begin ? window.owned_begin : 0;
+    const std::int64_t c = cell[i];
+    const std::int64_t ix = c % grid.nx, iy = (c / grid.nx) % grid.ny, iz = c / layer_cells;
     for (int dz = 0; dz <= 1; ++dz)
       for (int dy = (dz ? -1 : 0); dy <= 1; ++dy)
         for (int dx = (dz || dy ? -1 : 0); dx <= 1; ++dx) {
           const std::int64_t jx = ix + dx, jy = iy + dy, jz = iz + dz;
-          if (jx < 0 || jy < 0 || jx >= grid.nx || jy >= grid.ny || jz >= grid.nz) continue;
+          if (jx < 0 || jy < 0 || jx >= grid.nx || jy >= grid.ny || jz >= window.slab_count) continue;
           const auto cj = static_cast<std::size_t>((jz * grid.ny + jy) * grid.nx + jx);
           const std::uint32_t first = (dz || dy || dx) ? cell_begin[cj] : static_cast<std::uint32_t>(i + 1);
-          for (std::uint32_t j = first; j < cell_begin[cj + 1]; ++j) {
+          for (std::uint32_t j = std::max<std::uint32_t>(first, static_cast<std::uint32_t>(lowest)); j < cell_begin[cj + 1]; ++j) {
             if (b.group[i] >= 0 && b.group[i] == b.group[j]) continue;
-            const double reach = b.radius[i] + b.radius[j] + skin;
+            const double reach = b.radius[i] + b.radius[j] + skin_;
             if (norm2(b.position[i] - b.position[j]) < reach * reach) out.push_back(j);
           }
         }
   };
-  const std::int64_t slabs = static_cast<std::int64_t>(slabCount());
+  const std::int64_t slabs = window.slab_count;
   std::vector<std::vector<std::uint32_t>> slab_rows(static_cast<std::size_t>(slabs));
   candidate_offsets_.assign(n + 1, 0);
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
-  for (std::int64_t k = 0; k < slabs; ++k) {
+  for (std::int64_t k = window.row_slab_begin; k < window.row_slab_end; ++k) {
     auto& out = slab_rows[static_cast<std::size_t>(k)];
     for (std::size_t i = slab_begin_[k]; i < slab_begin_[k + 1]; ++i) {
       const std::size_t before = out.size();
@@ -160,26 +196,33 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double
   }
   joinRows(slab_rows, slab_begin_, candidate_offsets_, candidate_partners_, threads);
   build_position_ = b.position;
-  makeContactList(b, &order, threads);
-  ++builds_;
-  return order;
 }
 
 bool NeighborList::refresh(const BodyStore& b, int threads) {
   const std::size_t n = b.size();
   if (build_position_.size() != n || candidate_offsets_.size() != n + 1) return false;
-  const double allowed = 0.5 * (skin_ - contact_skin_);
+  return refresh(b, buildDisplacement2(b, 0, n), threads);
+}
+
+double NeighborList::buildDisplacement2(const BodyStore& b, std::size_t begin, std::size_t end) const {
+  if (build_position_.size() != b.size()) return INFINITY;  // no build for these bodies
   double moved2 = 0.0;
-  const auto count = static_cast<std::int64_t>(n);
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : moved2)
-  for (std::int64_t i = 0; i < count; ++i) moved2 = std::max(moved2, norm2(b.position[i] - build_position_[i]));
-  if (moved2 > allowed * allowed) return false;
+  for (std::size_t i = begin; i < end; ++i) moved2 = std::max(moved2, norm2(b.position[i] - build_position_[i]));
+  return moved2;
+}
+
+bool NeighborList::refresh(const BodyStore& b, double moved2_since_build, int threads) {
+  const double allowed = 0.5 * (skin_ - contact_skin_);
+  if (build_position_.size() != b.size() || candidate_offsets_.size() != b.size() + 1 ||
+      !(moved2_since_build <= allowed * allowed))
+    return false;
   makeContactList(b, nullptr, threads);
   ++refreshes_;
   return true;
 }
 
-void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::uint32_t>* order, int threads) {
+void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::uint32_t>* order, int threads,
+                                   const PairHistoryTable* histories) {
   const std::size_t n = b.size();
   // The list it replaces carries its histories over; its memory is reused next time.
   Rows& old = previous_;
@@ -188,7 +231,7 @@ void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::ui
   std::swap(old.x, history_x);
   std::swap(old.y, history_y);
   std::swap(old.z, history_z);
-  const bool carry = old.offsets.size() == n + 1;
+  const bool carry = histories == nullptr && old.offsets.size() == n + 1;
   // History of the pair (i, j) in the old list, oriented i relative to j. Same order: the old
   // row of i, whose partners ascend like the candidates', is walked along (cursor). Re-sorted:
   // the pair sits in the old row of its lower old index; a binary search finds it.
@@ -242,7 +285,7 @@ void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::ui
     std::size_t cursor = carry ? old.offsets[i] : 0;
     for (std::size_t e = offsets[i]; e < offsets[i + 1]; ++e) {
       const std::uint32_t j = *in++;
-      const Vec3 h = carry ? oldHistory(i, j, cursor) : Vec3{};
+      const Vec3 h = carry ? oldHistory(i, j, cursor) : histories ? histories->find(b.id[i], b.id[j]) : Vec3{};
       partners[e] = j;
       owners[e] = i;
       history_x[e] = h.x, history_y[e] = h.y, history_z[e] = h.z;
@@ -252,12 +295,12 @@ void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::ui
 }
 
 std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int64_t> ids) const {
-  std::vector<PairHistory> out;
-  for (const auto& [key, s] : toIdFrame(*this, ids)) out.push_back({key.a, key.b, s});
-  std::sort(out.begin(), out.end(), [](const PairHistory& p, const PairHistory& q) {
-    return p.id_a != q.id_a ? p.id_a < q.id_a : p.id_b < q.id_b;
-  });
-  return out;
+  return toIdFrame(*this, ids, 0, offsets.empty() ? 0 : offsets.size() - 1);
+}
+
+std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int64_t> ids, std::size_t row_begin,
+                                                       std::size_t row_end) const {
+  return toIdFrame(*this, ids, row_begin, row_end);
 }
 
 NeighborListState NeighborList::saved() const {

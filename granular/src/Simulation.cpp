@@ -102,9 +102,12 @@ void Simulation::allocate() {
   kin_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
   plane_loads_.assign(planes_.size(), WallLoad{});
   plane_contact_loads_.assign(planes_.size(), WallLoad{});
+  owned_begin_ = 0;
+  owned_end_ = n;
 }
 
 SimulationState Simulation::state() const {
+  if (link_) throw std::logic_error("Simulation::state: a job of several ranks has no checkpoint yet");
   SimulationState r{bodies(), time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
                     cylinder_load_, std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(),
                     carried_by_, carried_offset_};
@@ -174,6 +177,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
 
 void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   if (membrane_.nodeCount() > 0) throw InputError("the simulation already has a membrane");
+  if (link_) throw InputError("a membrane on several ranks is not supported yet: run the test on one rank");
   attachMembrane(std::move(membrane), std::move(carried_by));
   carried_offset_.assign(node_index_.size(), Vec3{});
   for (std::size_t k = 0; k < node_index_.size(); ++k)
@@ -417,11 +421,12 @@ void Simulation::applyWallContacts(detail::WallContactBatch& batch, detail::Wall
 }
 
 std::size_t Simulation::pairContactCount() const {
-  double touching = 0.0;
-  for (const auto& w : bodies_.wrench) touching += w.contacts;
+  std::array<double, 1> touching{0.0};  // contacts counted at both ends, walls' once
+  for (std::size_t i = owned_begin_; i < owned_end_; ++i) touching[0] += bodies_.wrench[i].contacts;
+  if (link_) link_->sumCounts(touching);
   std::size_t wall = static_cast<std::size_t>(cylinder_load_.contacts);
   for (const auto& l : plane_loads_) wall += static_cast<std::size_t>(l.contacts);
-  return (static_cast<std::size_t>(touching) - wall) / 2;
+  return (static_cast<std::size_t>(touching[0]) - wall) / 2;
 }
 
 std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs() const {
@@ -482,14 +487,22 @@ void Simulation::steerVelocities(double keep, double toward) {
 }
 
 // The energies and momenta read the packed records, which are current whether or not the store is.
+// Summed block by block, then the blocks in order: the same sum for any rank count.
 double Simulation::calcKineticEnergy() const {
   const BodyStore& b = bodies_;
-  double e = 0.0;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
-    const Vec3 v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
-    e += 0.5 * b.mass[i] * norm2(v) + (b.rotates[i] ? 0.5 * inertia * norm2(w) : 0.0);
+  std::vector<double> blocks;
+  for (std::size_t begin = owned_begin_; begin < owned_end_; begin += kBlock) {
+    double e = 0.0;
+    for (std::size_t i = begin; i < std::min(owned_end_, begin + kBlock); ++i) {
+      const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
+      const Vec3 v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
+      e += 0.5 * b.mass[i] * norm2(v) + (b.rotates[i] ? 0.5 * inertia * norm2(w) : 0.0);
+    }
+    blocks.push_back(e);
   }
+  if (link_) blocks = link_->gatherAll(blocks);
+  double e = 0.0;
+  for (const double block : blocks) e += block;
   return e;
 }
 

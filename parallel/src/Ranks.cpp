@@ -36,6 +36,11 @@ Ranks::~Ranks() {
   g_current = nullptr;
 }
 
+void Ranks::abortJob(int code) const {
+  if (mpi_) MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
+}
+
 const Ranks& Ranks::current() {
   if (!g_current) throw std::logic_error("Ranks::current: none was made");
   return *g_current;

@@ -1,40 +1,73 @@
 #!/usr/bin/env bash
-# triax on its own and under an MPI launcher: one rank without MPI, one rank under mpiexec with
-# the same result bit for bit, and more ranks refused with one message (the domain decomposition
-# over ranks is not built). Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
+# triax on its own and under an MPI launcher (docs/architecture.md, "Ranks"): `sim` gives the same
+# result bit for bit on 1, 2 and 3 ranks of 1 or 2 threads, while bodies and their contact
+# histories move between ranks at every rebuild; one rank under mpiexec equals a process on its
+# own; the commands not yet distributed, and more ranks than the sample can be cut into, are
+# refused with one message. Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 source "$here/common.sh" "$@"
-RUN_TIMEOUT=60
-launcher=(mpiexec)
+RUN_TIMEOUT=300
+launcher=(mpiexec --oversubscribe --mca mpi_yield_when_idle 1)
 if [[ $EUID -eq 0 ]]; then launcher+=(--allow-run-as-root); fi
 # run_ranks N LOG ARGS...: triax on N ranks (more than the cores allowed), exit status to $rc.
 run_ranks() {
   local ranks=$1 log=$2
   shift 2
   rc=0
-  timeout "$RUN_TIMEOUT" "${launcher[@]}" --oversubscribe -n "$ranks" "$triax" "$@" >"$log" 2>&1 || rc=$?
+  timeout "$RUN_TIMEOUT" "${launcher[@]}" -n "$ranks" "$triax" "$@" >"$log" 2>&1 || rc=$?
 }
 
-cat >pair.csv <<'CSV'
-id,x,y,z,r,vx,vy,vz,wx,wy,wz
-1,-0.0005,0,0,0.00045,0.1,0,0,0,0,0
-2,0.0005,0,0,0.00045,-0.1,0,0,0,0,0
-CSV
-run alone.log sim --particles pair.csv --out alone.csv --steps 2000 --threads 1
+# The lowest 6 mm of the benchmark packing (3404 grains: 7 blocks of the body pass), each grain
+# given a random velocity of up to 0.1 m/s a component, in the confined compression of
+# docs/config.md: 1000 steps move grains by up to 0.17 mm, so the candidates are rebuilt (and
+# the bodies redistributed among the ranks) several times.
+awk 'BEGIN { print "id,x,y,z,r,vx,vy,vz,wx,wy,wz"; srand(7) }
+     !/^#/ && $3 < 0.006 - $4 { n++; printf "%d,%.17g,%.17g,%.17g,%.17g,%.6g,%.6g,%.6g,0,0,0\n", n, $1, $2, $3, $4,
+                                (rand() - 0.5) * 0.2, (rand() - 0.5) * 0.2, (rand() - 0.5) * 0.2 }' \
+  "$data/packing-27000.txt" >grains.csv
+cat >compression.toml <<'TOML'
+[[plane]]
+name = "bottom"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+
+[[plane]]
+name = "top"
+point = [0.0, 0.0, 0.006]
+normal = [0.0, 0.0, -1.0]
+velocity = [0.0, 0.0, -0.01]
+
+[cylinder]
+radius = 0.011
+TOML
+sim_args=(sim --particles grains.csv --config compression.toml --steps 1000)
+
+run alone.log "${sim_args[@]}" --out alone.csv --threads 1
 expect_ok "sim on its own" alone.log
 check "its report names 1 rank x 1 thread" grep -qF "(1 rank x 1 thread)" alone.log
+check "the candidates were rebuilt during the run" \
+  awk '/^neighbour list:/ { found = 1; ok = ($3 + 0 >= 3) } END { exit !(found && ok) }' alone.log
 
-run_ranks 1 one.log sim --particles pair.csv --out one.csv --steps 2000 --threads 2
-expect_ok "sim under mpiexec -n 1" one.log
-check "its report names 1 rank x 2 threads" grep -qF "(1 rank x 2 threads)" one.log
-check "the same result bit for bit" cmp -s alone.csv one.csv
+for job in "1 2" "2 1" "2 2" "3 1" "3 2"; do
+  read -r ranks threads <<<"$job"
+  run_ranks "$ranks" "r$ranks-t$threads.log" "${sim_args[@]}" --out "r$ranks-t$threads.csv" --threads "$threads"
+  expect_ok "sim on $ranks ranks x $threads threads" "r$ranks-t$threads.log"
+  check "  its report names them once" \
+    test "$(grep -cE "\\($ranks ranks? x $threads threads?\\)" "r$ranks-t$threads.log")" -eq 1
+  check "  the same bodies, forces and contacts as one rank, bit for bit" cmp -s alone.csv "r$ranks-t$threads.csv"
+done
 
-run_ranks 2 two.log sim --particles pair.csv --out two.csv --steps 2000 --threads 1
-check "sim on 2 ranks is refused" test "$rc" -ne 0
-check "the refusal says why, once" test "$(grep -c "started on 2 MPI ranks" two.log)" -eq 1
-check "nothing was written" test ! -e two.csv
+run_ranks 8 eight.log "${sim_args[@]}" --out eight.csv --threads 1
+check "8 ranks for 7 blocks of bodies are refused" test "$rc" -ne 0
+check "  the refusal says why, once" test "$(grep -c "cannot be cut among 8 ranks" eight.log)" -eq 1
+check "  nothing was written" test ! -e eight.csv
+
+run_ranks 2 prepare.log prepare --grains 400 --out sample
+check "prepare on 2 ranks is refused" test "$rc" -ne 0
+check "  the refusal says why, once" test "$(grep -c "runs on one rank" prepare.log)" -eq 1
+check "  nothing was written" test ! -e sample
 
 echo "$passed passed, $failed failed"
 if [[ $failed -ne 0 ]]; then exit 1; fi

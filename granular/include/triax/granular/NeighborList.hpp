@@ -30,7 +30,9 @@
 // Histories are keyed by the ids of the pair, so they survive refreshes, rebuilds and re-sorting.
 // Pairs of one exclusion group are never listed.
 #include <cstdint>
+#include <cstddef>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "triax/granular/BodyStore.hpp"
@@ -41,6 +43,46 @@ namespace triax {
 struct PairHistory {
   std::int64_t id_a = 0, id_b = 0;
   Vec3 displacement;
+};
+
+// Histories keyed by the ids of their pair, for a list made on bodies that came from elsewhere
+// (another rank's list).
+class PairHistoryTable {
+ public:
+  void insert(const PairHistory& h);  // in the id frame; a pair given twice keeps the last
+  // s of body id_a relative to id_b (either order of the ids), zero where none is held.
+  Vec3 find(std::int64_t id_a, std::int64_t id_b) const;
+  std::size_t size() const { return map_.size(); }
+
+ private:
+  struct KeyHash {
+    std::size_t operator()(const std::pair<std::int64_t, std::int64_t>& k) const;
+  };
+  std::unordered_map<std::pair<std::int64_t, std::int64_t>, Vec3, KeyHash> map_;
+};
+
+// The cell grid of a build: cubic cells of edge at least 2 r_max + skin over the bodies' box,
+// numbered x fastest, z slowest; a z layer of cells is a slab. Made from the box alone, so the
+// ranks of a job that agree on the box agree on every body's cell.
+struct CellGrid {
+  Vec3 origin;
+  double edge = 1.0;  // [m]
+  std::int64_t nx = 1, ny = 1, nz = 1;
+
+  // The grid over bodies within [lo, hi] of largest radius r_max [m], `count` of them.
+  static CellGrid spanning(const Vec3& lo, const Vec3& hi, double r_max, std::size_t count, double skin);
+  std::int64_t cellOf(const Vec3& p) const;  // positions outside go to the nearest cell
+  std::int64_t layerOf(const Vec3& p) const { return cellOf(p) / (nx * ny); }
+};
+
+// The part of the job's list one rank builds: bodies of the grid's slabs [first_slab,
+// first_slab + slab_count) (the lowest of them may hold only its top bodies), the rows of the
+// bodies of the list's slabs [row_slab_begin, row_slab_end) alone (counted from first_slab), and
+// of those the pairs with a body in [owned_begin, owned_end) (local indices) alone.
+struct ListWindow {
+  std::int64_t first_slab = 0, slab_count = 1;
+  std::int64_t row_slab_begin = 0, row_slab_end = 1;
+  std::size_t owned_begin = 0, owned_end = SIZE_MAX;
 };
 
 // A list as it stands, for checkpoints (NeighborList::saved / restore).
@@ -72,11 +114,23 @@ class NeighborList {
   // listed are kept. Requires 0 <= contact_skin <= skin [m].
   std::vector<std::uint32_t> build(BodyStore& bodies, double skin, double contact_skin, int threads = 1);
 
+  // The order a build sorts bodies into on `grid`: cell, then id.
+  static std::vector<std::uint32_t> cellOrder(const BodyStore& bodies, const CellGrid& grid);
+  // A build of one rank's part (ListWindow) on the job's grid: `bodies` are in cell order
+  // already, and the histories come from `histories`. Requires 0 <= contact_skin <= skin [m].
+  void buildWindow(const BodyStore& bodies, const CellGrid& grid, const ListWindow& window,
+                   const PairHistoryTable& histories, double skin, double contact_skin, int threads = 1);
+
   // Remakes the contact list from the candidates at the bodies' current positions (same
   // storage order as the build), keeping histories; returns false, changing nothing, where the
   // candidates may miss a pair (a body moved more than (skin - contact_skin)/2 since the
   // build): then the caller builds.
   bool refresh(const BodyStore& bodies, int threads = 1);
+  // The same where the caller knows the largest squared displacement since the build over every
+  // body of the job [m^2] (a rank sees its own).
+  bool refresh(const BodyStore& bodies, double moved2_since_build, int threads = 1);
+  // Largest squared displacement since the build of bodies [begin, end) [m^2].
+  double buildDisplacement2(const BodyStore& bodies, std::size_t begin, std::size_t end) const;
 
   std::size_t slabCount() const { return slab_begin_.size() - 1; }
   std::uint32_t slabBegin(std::size_t k) const { return slab_begin_[k]; }
@@ -90,8 +144,11 @@ class NeighborList {
   const std::vector<Vec3>& listedPositions() const { return listed_position_; }
   double contactSkin() const { return contact_skin_; }
 
-  // The non-zero histories, in the id frame.
+  // The non-zero histories, in the id frame (of the rows of bodies [row_begin, row_end) alone,
+  // where given).
   std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids) const;
+  std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids, std::size_t row_begin,
+                                           std::size_t row_end) const;
 
   NeighborListState saved() const;
   // The list exactly as saved, for `bodies` bodies and the skins it was made with [m]; throws
@@ -101,7 +158,11 @@ class NeighborList {
  private:
   // Keeps the candidates closer than r_i + r_j + contact_skin_ as the contact list; histories
   // come from the list it replaces, whose body k is now body (*order)[k] (null: the same order).
-  void makeContactList(const BodyStore& bodies, const std::vector<std::uint32_t>* order, int threads);
+  void makeContactList(const BodyStore& bodies, const std::vector<std::uint32_t>* order, int threads,
+                       const PairHistoryTable* histories = nullptr);
+  // The slabs and the candidates of bodies in cell order on `grid` (the others' rows empty).
+  void listCandidates(const BodyStore& bodies, const CellGrid& grid, const ListWindow& window, int threads);
+  void setSkins(double skin, double contact_skin);
 
   struct Rows {  // a contact list's arrays, kept to reuse their memory
     std::vector<std::uint32_t> offsets, partners;

@@ -32,9 +32,11 @@
 #include <vector>
 
 #include "triax/granular/BodyStore.hpp"
+#include "triax/granular/Decomposition.hpp"
 #include "triax/granular/Membrane.hpp"
 #include "triax/granular/Model.hpp"
 #include "triax/granular/NeighborList.hpp"
+#include "triax/granular/RankLink.hpp"
 #include "triax/granular/SimulationState.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
@@ -74,8 +76,16 @@ class Simulation {
   // InputError if they do not fit together.
   Simulation(Model model, SimulationState state, Membrane membrane, int threads = 1,
              PairKernel kernel = PairKernel::Auto);
+  // One rank of a job of link.size() ranks (Decomposition.hpp): `held` is this rank's share of
+  // the job's bodies (any share; each body on one rank). The job runs as one rank would, bit for
+  // bit, for any rank and thread counts. Collective: every rank constructs at once, and then
+  // calls advance() alike. Grains and walls only (no membrane yet).
+  Simulation(Model model, BodyStore held, RankLink& link, int threads = 1, PairKernel kernel = PairKernel::Auto);
   // The whole state now; like bodies(), throws std::logic_error while the store is behind.
   SimulationState state() const;
+  // Every body of the job in its storage order, as one rank's bodies(), on rank 0 (the others
+  // get an empty store). Collective.
+  BodyStore gatherBodies();
 
   // Advances `steps` steps. `between`, if given, runs after each step but the last, as soon as
   // the step's wall loads are complete (planeLoads), on one thread while the others add the
@@ -148,7 +158,7 @@ class Simulation {
   const std::vector<WallLoad>& planeContactLoads() const { return plane_contact_loads_; }
   const WallLoad& cylinderLoad() const { return cylinder_load_; }
 
-  // Touching body pairs at the last force pass.
+  // Touching body pairs at the last force pass (of the job: collective where there are ranks).
   std::size_t pairContactCount() const;
   // Overlapping body pairs at the current positions, from the neighbour list, as
   // (lower id, higher id), sorted.
@@ -175,7 +185,23 @@ class Simulation {
                          WallLoad& load, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
-  void sumWallLoads(std::size_t blocks);  // the blocks' wall loads, in block order
+  void sumWallLoads(std::span<const WallLoad> block_loads);  // the job's blocks' wall loads, in block order
+  // The job's block loads (this rank's and the others', in block order), and the step's findings
+  // of the other ranks' passes folded into `moved2`, `speed2` and `bad_id` (largest of each).
+  std::vector<WallLoad> jobBlockLoads(double& moved2, double& speed2, double& bad_id);
+  // Where there are ranks: the owned bodies' records to the ranks that hold them as ghosts, and
+  // the ghosts' from their owners, with the largest displacement of their blocks.
+  void shareGhosts();
+  // The distributed rebuild (RankParts afresh; Decomposition.hpp): bodies, their wall histories
+  // and their rows' pair histories to the ranks whose windows hold them, each window sorted and
+  // its part of the list built. `row_left` (per body, or empty): its row's contacts wait for the
+  // new list; returned per new body with its old job index (for remakeContactList).
+  struct Rebuilt {
+    std::vector<std::uint64_t> old_index;
+    std::vector<std::uint8_t> row_left;
+  };
+  Rebuilt redistribute(const std::vector<std::uint8_t>& row_left);
+  bool ownsAll() const { return link_ == nullptr; }
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_left, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
@@ -192,6 +218,10 @@ class Simulation {
   void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
+  RankLink* link_ = nullptr;  // the other ranks of the job; null: this is the only one
+  std::vector<RankPart> parts_;  // every rank's part since the last rebuild
+  std::uint64_t first_index_ = 0;  // job storage index of local body 0
+  std::size_t owned_begin_ = 0, owned_end_ = 0;  // local indices of the bodies this rank owns
   // Positions, velocities, spins and orientations live in kin_, spin_ and orientation_ during a
   // step; bodies_ gets them at the end of advance() or from syncBodies().
   BodyStore bodies_;

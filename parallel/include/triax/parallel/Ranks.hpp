@@ -20,6 +20,8 @@ class Ranks {
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool usesMpi() const { return mpi_; }
+  // Ends every rank of the job with `code` (MPI_Abort; without MPI, this process).
+  [[noreturn]] void abortJob(int code) const;
 
   // The process's live one; throws std::logic_error where none was made.
   static const Ranks& current();

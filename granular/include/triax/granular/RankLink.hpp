@@ -1,0 +1,26 @@
+#pragma once
+// What one rank of a job needs of the others, as the step uses it. The granular core knows no
+// MPI: parallel/ implements this on MPI (MpiRankLink), and a job of one rank needs none.
+// Every call is collective: every rank of the job makes it, in the same order.
+#include <cstddef>
+#include <span>
+#include <vector>
+
+namespace triax {
+
+class RankLink {
+ public:
+  virtual ~RankLink() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // Each value becomes its largest over the ranks (exact in any order).
+  virtual void maxOver(std::span<double> values) = 0;
+  // Each value becomes its sum over the ranks; whole numbers only (below 2^53: exact in any order).
+  virtual void sumCounts(std::span<double> values) = 0;
+  // Every rank's values, concatenated in rank order.
+  virtual std::vector<double> gatherAll(std::span<const double> mine) = 0;
+  // Sends to_rank[q] to rank q (q = rank() included) and returns what each rank sent here, by rank.
+  virtual std::vector<std::vector<std::byte>> exchange(const std::vector<std::vector<std::byte>>& to_rank) = 0;
+};
+
+}  // namespace triax

@@ -1,0 +1,76 @@
+#include "triax/parallel/MpiRankLink.hpp"
+
+#include <mpi.h>
+
+#include <climits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace triax::parallel {
+namespace {
+
+int countOf(std::size_t n) {
+  if (n > static_cast<std::size_t>(INT_MAX))
+    throw std::runtime_error("a message between ranks of " + std::to_string(n) + " bytes is over MPI's 2 GiB count");
+  return static_cast<int>(n);
+}
+
+// Displacements of blocks of the given sizes laid end to end.
+std::vector<int> startsOf(const std::vector<int>& sizes) {
+  std::vector<int> starts(sizes.size(), 0);
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < sizes.size(); ++k) {
+    starts[k] = countOf(at);
+    at += static_cast<std::size_t>(sizes[k]);
+  }
+  countOf(at);
+  return starts;
+}
+
+}  // namespace
+
+MpiRankLink::MpiRankLink(const Ranks& ranks) : rank_(ranks.rank()), size_(ranks.size()) {
+  if (!ranks.usesMpi()) throw std::logic_error("MpiRankLink: this process did not start MPI");
+}
+
+void MpiRankLink::maxOver(std::span<double> values) {
+  MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+}
+
+void MpiRankLink::sumCounts(std::span<double> values) {
+  MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+}
+
+std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine) {
+  const int count = countOf(mine.size());
+  std::vector<int> counts(static_cast<std::size_t>(size_));
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  const std::vector<int> starts = startsOf(counts);
+  std::vector<double> all(static_cast<std::size_t>(starts.back()) + static_cast<std::size_t>(counts.back()));
+  MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), starts.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+  return all;
+}
+
+std::vector<std::vector<std::byte>> MpiRankLink::exchange(const std::vector<std::vector<std::byte>>& to_rank) {
+  const auto ranks = static_cast<std::size_t>(size_);
+  if (to_rank.size() != ranks) throw std::logic_error("MpiRankLink::exchange: one message per rank is needed");
+  std::vector<int> send_counts(ranks), receive_counts(ranks);
+  for (std::size_t q = 0; q < ranks; ++q) send_counts[q] = countOf(to_rank[q].size());
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  std::vector<std::byte> sent;
+  for (const auto& m : to_rank) sent.insert(sent.end(), m.begin(), m.end());
+  const std::vector<int> send_starts = startsOf(send_counts), receive_starts = startsOf(receive_counts);
+  std::vector<std::byte> received(static_cast<std::size_t>(receive_starts.back()) +
+                                  static_cast<std::size_t>(receive_counts.back()));
+  MPI_Alltoallv(sent.data(), send_counts.data(), send_starts.data(), MPI_BYTE, received.data(), receive_counts.data(),
+                receive_starts.data(), MPI_BYTE, MPI_COMM_WORLD);
+  std::vector<std::vector<std::byte>> from(ranks);
+  for (std::size_t q = 0; q < ranks; ++q) {
+    const auto first = received.begin() + receive_starts[q];
+    from[q].assign(first, first + receive_counts[q]);
+  }
+  return from;
+}
+
+}  // namespace triax::parallel

@@ -1,0 +1,88 @@
+// How a job's bodies are cut among ranks (Decomposition.hpp): the parts tile the storage order
+// in whole blocks, and each window holds what its rows reach.
+#include <catch2/catch.hpp>
+
+#include <numeric>
+#include <vector>
+
+#include "triax/granular/Decomposition.hpp"
+#include "triax/granular/Error.hpp"
+
+using namespace triax;
+
+namespace {
+
+// The slab of storage index g, counted from the slabs' sizes.
+std::int64_t slabOf(const std::vector<std::uint64_t>& slabs, std::uint64_t g) {
+  std::uint64_t first = 0;
+  for (std::size_t z = 0; z < slabs.size(); ++z) {
+    if (g < first + slabs[z]) return static_cast<std::int64_t>(z);
+    first += slabs[z];
+  }
+  return -1;
+}
+
+std::uint64_t firstOf(const std::vector<std::uint64_t>& slabs, std::int64_t z) {
+  return std::accumulate(slabs.begin(), slabs.begin() + z, std::uint64_t{0});
+}
+
+}  // namespace
+
+TEST_CASE("Ranks own whole blocks in storage order, and their windows hold what their rows reach", "[ranks]") {
+  // 25 slabs, thin ends, two empty slabs, like a sample on a grid a little larger than it.
+  std::vector<std::uint64_t> slabs{0, 90, 300, 700, 900, 1000, 1000, 0, 1000, 1000, 1000, 1000, 1000,
+                                   1000, 1000, 1000, 1000, 1000, 1000, 950, 900, 700, 300, 80, 0};
+  const std::uint64_t bodies = std::accumulate(slabs.begin(), slabs.end(), std::uint64_t{0});
+  const std::size_t block = 512;
+  for (const int ranks : {1, 2, 3, 7, 16}) {
+    const std::vector<RankPart> parts = planRanks(slabs, ranks, block);
+    REQUIRE(parts.size() == static_cast<std::size_t>(ranks));
+    std::uint64_t next = 0, smallest = bodies, largest = 0;
+    for (const RankPart& p : parts) {
+      CHECK(p.owned_begin == next);
+      CHECK(p.owned_begin % block == 0);
+      CHECK(p.owned_end > p.owned_begin);
+      next = p.owned_end;
+      smallest = std::min(smallest, p.owned_end - p.owned_begin);
+      largest = std::max(largest, p.owned_end - p.owned_begin);
+      // The window: from a block boundary and an even slab, up to the slab above the last row.
+      CHECK(p.window_begin % block == 0);
+      CHECK(p.first_slab % 2 == 0);
+      CHECK(firstOf(slabs, p.first_slab) <= p.window_begin);
+      const std::int64_t first_row = std::max<std::int64_t>(0, slabOf(slabs, p.owned_begin) - 1);
+      const std::int64_t last_row = slabOf(slabs, p.owned_end - 1);
+      CHECK(p.first_slab + p.row_slab_begin == first_row);
+      CHECK(p.first_slab + p.row_slab_end == last_row + 1);
+      CHECK(p.window_begin <= firstOf(slabs, first_row));
+      const std::int64_t top = std::min<std::int64_t>(static_cast<std::int64_t>(slabs.size()) - 1, last_row + 1);
+      CHECK(p.lastSlab() == top);
+      CHECK(p.window_end == firstOf(slabs, top + 1));
+    }
+    CHECK(next == bodies);
+    CHECK(largest - smallest <= block);  // as equal as whole blocks allow
+  }
+}
+
+TEST_CASE("The ghosts a rank receives are what its neighbour owns of its window", "[ranks]") {
+  const std::vector<std::uint64_t> slabs(30, 400);
+  const std::vector<RankPart> parts = planRanks(slabs, 3, 512);
+  for (std::size_t a = 0; a < parts.size(); ++a)
+    for (std::size_t b = 0; b < parts.size(); ++b) {
+      const IndexRun run = ghostsOf(parts[a], parts[b]);
+      if (run.empty()) continue;
+      CHECK(run.begin >= parts[a].owned_begin);
+      CHECK(run.end <= parts[a].owned_end);
+      CHECK(run.begin >= parts[b].window_begin);
+      CHECK(run.end <= parts[b].window_end);
+    }
+  // Neighbours see each other; the ends of a three-rank job do not (the middle one is thick).
+  CHECK_FALSE(ghostsOf(parts[0], parts[1]).empty());
+  CHECK_FALSE(ghostsOf(parts[1], parts[0]).empty());
+  CHECK(ghostsOf(parts[0], parts[2]).empty());
+}
+
+TEST_CASE("More ranks than blocks are refused", "[ranks]") {
+  const std::vector<std::uint64_t> slabs{600, 600};  // 1200 bodies: 3 blocks
+  CHECK_NOTHROW(planRanks(slabs, 3, 512));
+  CHECK_THROWS_AS(planRanks(slabs, 4, 512), InputError);
+}
