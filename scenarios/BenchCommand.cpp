@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <vector>
 
 #include "Commands.hpp"
@@ -17,7 +16,6 @@
 #include "triax/granular/Error.hpp"
 #include "triax/formats/PackingFile.hpp"
 #include "triax/granular/Simulation.hpp"
-#include "triax/parallel/MpiRankLink.hpp"
 #include "triax/scenarios/Preparation.hpp"
 #include "triax/scenarios/SampleFiles.hpp"
 
@@ -27,23 +25,10 @@ namespace {
 void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel kernel) {
   PackedSystem sys = makePackedSystem(packing, Model{}, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
-  // On several ranks, each starts from its share of the packing; rank 0 reports (its own split
-  // and lists).
-  const parallel::Ranks& ranks = parallel::Ranks::current();
-  std::optional<parallel::MpiRankLink> link;
-  std::optional<Simulation> job;
-  if (ranks.size() > 1) {
-    link.emplace(ranks);
-    const std::size_t r = static_cast<std::size_t>(ranks.rank()), p = static_cast<std::size_t>(ranks.size());
-    BodyStore share;
-    for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(sys.bodies.spec(i));
-    job.emplace(sys.model, std::move(share), *link, threads, kernel);
-  } else {
-    job.emplace(sys.model, std::move(sys.bodies), threads, kernel);
-  }
-  Simulation& sim = *job;
-  const auto printf = [&](const char* format, auto... values) {
-    if (ranks.rank() == 0) std::printf(format, values...);
+  // On several ranks rank 0 reports (its own split and lists).
+  Simulation sim = startSimulation(sys.model, sys.bodies, threads, kernel);
+  const auto printf = [](const char* format, auto... values) {
+    if (speaksForJob()) std::printf(format, values...);
   };
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
@@ -88,7 +73,10 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
   const Vec3 platen_velocity{0.0, 0.0, -0.01};
   // Untimed first: the membrane's hand-over from the cylinder (its light nodes settle on the
   // grains) is not what a test step costs.
-  auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance) {
+  const auto printf = [](const char* format, auto... values) {
+    if (speaksForJob()) std::printf(format, values...);
+  };
+  auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance, std::size_t n) {
     advance(warm_up);
     sim.resetPhaseTimes();
     const std::size_t builds = sim.neighborList().builds(), refreshes = sim.neighborList().refreshes();
@@ -97,17 +85,24 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
-    std::printf("  %s: %zu bodies, %zu list entries, %.1f steps/s (%.3f ms a step, %.1f ns a body-step); split: "
+    printf("  %s: %zu bodies, %zu list entries (rank 0's), %.1f steps/s (%.3f ms a step, %.1f ns a body-step); split: "
                 "contacts %.1f %%, bodies %.1f %%, neighbour list %.1f %% (%zu rebuilds, %zu refreshes), membrane "
                 "springs and pressure %.1f %%\n",
-                what, sim.bodies().size(), sim.neighborList().entryCount(), static_cast<double>(steps) / seconds,
+                what, n, sim.neighborList().entryCount(), static_cast<double>(steps) / seconds,
                 1e3 * seconds / static_cast<double>(steps),
-                1e9 * seconds / static_cast<double>(steps) / static_cast<double>(sim.bodies().size()),
+                1e9 * seconds / static_cast<double>(steps) / static_cast<double>(n),
                 100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
                 sim.neighborList().builds() - builds, sim.neighborList().refreshes() - refreshes, 100 * p.membrane / total);
+    // The state it ends in, in full: the same for any rank and thread counts.
+    const std::size_t touching = sim.pairContactCount();
+    const double kinetic = sim.calcKineticEnergy();
+    const WallLoad& top = sim.planeLoads()[kTopPlaten];
+    printf("    end: %zu grain-grain contacts, kinetic energy %.17g J, top platen force (%.17g, %.17g, %.17g) N, "
+           "torque (%.17g, %.17g, %.17g) N m\n", touching, kinetic, top.force.x, top.force.y, top.force.z, top.torque.x,
+           top.torque.y, top.torque.z);
     return seconds;
   };
-  std::printf("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
+  printf("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
               ranksAndThreads(threads).c_str(), dir.c_str(), sample.grains.size(), static_cast<long long>(steps),
               static_cast<long long>(warm_up));
 
@@ -116,21 +111,21 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
   kinematic.planes[kTopPlaten].velocity = platen_velocity;
   double t_with = 0.0, t_without = 0.0;
   {
-    Simulation with(kinematic, m.bodies, threads, kernel);
+    Simulation with = startSimulation(kinematic, m.bodies, threads, kernel);
     with.setMembrane(m.membrane, m.carried_by);
-    t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); });
+    t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); }, m.bodies.size());
   }
   {
     Model rigid = kinematic;
     rigid.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, sample.radius()};
-    Simulation without(rigid, sample.grains, threads, kernel);
-    t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); });
+    Simulation without = startSimulation(rigid, sample.grains, threads, kernel);
+    t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); }, sample.grains.size());
   }
-  std::printf("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
+  printf("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
               m.membrane.nodeCount(), 100.0 * (t_with - t_without) / t_with);
 
   // The same membrane test with the top platen a free-tilting Simbody body (test A's).
-  Simulation posed(m.model, m.bodies, threads, kernel);
+  Simulation posed = startSimulation(m.model, m.bodies, threads, kernel);
   posed.setMembrane(m.membrane, m.carried_by);
   rigid::PlatenSpec spec;
   const Vec3 top = posed.planes()[kTopPlaten].point;
@@ -141,12 +136,12 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
   const double t_coupled = time(coupler.granular(), "Simbody platen   ", [&](std::int64_t n) {
     coupling_before = coupler.couplingSeconds();
     coupler.advance(n);
-  });
+  }, m.bodies.size());
   const double coupling = coupler.couplingSeconds() - coupling_before;
-  std::printf("  Simbody's step and the exchange: %.2f us a step, %.2f %% of a coupled test step\n",
+  printf("  Simbody's step and the exchange: %.2f us a step, %.2f %% of a coupled test step\n",
               1e6 * coupling / static_cast<double>(steps), 100.0 * coupling / t_coupled);
   const double bodies = static_cast<double>(m.bodies.size());
-  std::printf("  peak resident memory %.1f MB, %.0f bytes a body (grains and membrane nodes)\n",
+  printf("  peak resident memory (rank 0's) %.1f MB, %.0f bytes a body (grains and membrane nodes)\n",
               1e-6 * peakResidentBytes(), peakResidentBytes() / bodies);
 }
 
@@ -196,9 +191,6 @@ Runner addBenchCommand(CLI::App& app) {
       if (t < 1) throw InputError("--threads must be at least 1");
     const PairKernel kernel = parsePairKernel(o->kernel);
     if (!o->sample.empty()) {
-      if (parallel::Ranks::current().size() > 1)
-        throw InputError("bench --sample runs on one rank (the membrane is not yet distributed); on several ranks: "
-                         "bench --packing");
       for (int t : threads) runSample(o->sample, o->steps, o->warm_up, t, kernel);
       return 0;
     }

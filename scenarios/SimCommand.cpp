@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <optional>
 
 #include "Commands.hpp"
 #include "Progress.hpp"
@@ -12,7 +11,6 @@
 #include "triax/granular/Error.hpp"
 #include "triax/formats/ParticleCsv.hpp"
 #include "triax/granular/Simulation.hpp"
-#include "triax/parallel/MpiRankLink.hpp"
 
 namespace triax::cli {
 
@@ -45,22 +43,8 @@ Runner addSimCommand(CLI::App& app) {
     const PairKernel kernel = parsePairKernel(o->kernel);
     ParticleFile input = readParticleCsv(o->particles, config.density);
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
-    const parallel::Ranks& ranks = parallel::Ranks::current();
-    const bool speaks = ranks.rank() == 0;  // what the job reports and writes, rank 0 does
-
-    std::optional<parallel::MpiRankLink> link;
-    std::optional<Simulation> job;
-    if (ranks.size() > 1) {  // each rank starts from its share of the file's bodies
-      link.emplace(ranks);
-      const std::size_t n = input.bodies.size(), r = static_cast<std::size_t>(ranks.rank());
-      const std::size_t p = static_cast<std::size_t>(ranks.size());
-      BodyStore share;
-      for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(input.bodies.spec(i));
-      job.emplace(config.model, std::move(share), *link, threads, kernel);
-    } else {
-      job.emplace(config.model, std::move(input.bodies), threads, kernel);
-    }
-    Simulation& sim = *job;
+    const bool speaks = speaksForJob();
+    Simulation sim = startSimulation(config.model, input.bodies, threads, kernel);
     Progress progress(steps, o->quiet || !speaks);
     const std::int64_t chunk = 100;
     for (std::int64_t done = 0; done < steps;) {

@@ -9,6 +9,7 @@
 #include "Commands.hpp"
 #include "TriaxVersion.hpp"
 #include "triax/granular/Error.hpp"
+#include "triax/parallel/MpiRankLink.hpp"
 #include "triax/parallel/Ranks.hpp"
 
 namespace triax::cli {
@@ -16,6 +17,18 @@ namespace triax::cli {
 std::string ranksAndThreads(int threads) {
   return parallel::describeRanks(parallel::Ranks::current().size(), threads);
 }
+
+Simulation startSimulation(const Model& model, const BodyStore& bodies, int threads, PairKernel kernel) {
+  const parallel::Ranks& ranks = parallel::Ranks::current();
+  if (ranks.size() == 1) return Simulation(model, bodies, threads, kernel);
+  static parallel::MpiRankLink link(ranks);
+  const std::size_t n = bodies.size(), r = static_cast<std::size_t>(ranks.rank()), p = static_cast<std::size_t>(ranks.size());
+  BodyStore share;
+  for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(bodies.spec(i));
+  return Simulation(model, std::move(share), link, threads, kernel);
+}
+
+bool speaksForJob() { return parallel::Ranks::current().rank() == 0; }
 
 PairKernel parsePairKernel(const std::string& name) {
   if (name == "auto") return PairKernel::Auto;

@@ -1,5 +1,6 @@
 #include "triax/coupling/PlatenCoupler.hpp"
 
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -10,6 +11,21 @@ namespace {
 
 Eigen::Vector3d toEigen(const Vec3& v) { return {v.x, v.y, v.z}; }
 Vec3 toVec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// The platen's pose from rank 0 to every rank of a job: 13 values.
+void sendPose(RankLink& link, const PlanePose& p) {
+  std::array<double, 13> v{p.point.x,          p.point.y,          p.point.z,          p.rotation.w,
+                           p.rotation.x,       p.rotation.y,       p.rotation.z,       p.velocity.x,
+                           p.velocity.y,       p.velocity.z,       p.angular_velocity.x, p.angular_velocity.y,
+                           p.angular_velocity.z};
+  link.broadcast(v, 0);
+}
+
+PlanePose receivePose(RankLink& link) {
+  std::array<double, 13> v{};
+  link.broadcast(v, 0);
+  return {{v[0], v[1], v[2]}, Quaternion{v[3], v[4], v[5], v[6]}, {v[7], v[8], v[9]}, {v[10], v[11], v[12]}};
+}
 
 }  // namespace
 
@@ -46,6 +62,11 @@ void PlatenCoupler::advance(std::int64_t steps) {
 
 void PlatenCoupler::stepPlaten() {
   const auto t0 = std::chrono::steady_clock::now();
+  if (RankLink* link = sim_.rankLink(); link && link->rank() != 0) {  // rank 0 steps the platen
+    sim_.setPlanePose(plane_, receivePose(*link));
+    coupling_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return;
+  }
   const WallLoad& grains = sim_.planeLoads()[plane_];
   PlatenLoad load{grains.force, grains.torque};
   if (extra_) {
@@ -54,7 +75,9 @@ void PlatenCoupler::stepPlaten() {
     load.torque += more.torque;
   }
   platen_.step(toEigen(load.force), toEigen(load.torque));
-  sim_.setPlanePose(plane_, planePoseOf(platen_.state()));
+  const PlanePose pose = planePoseOf(platen_.state());
+  if (RankLink* link = sim_.rankLink()) sendPose(*link, pose);
+  sim_.setPlanePose(plane_, pose);
   last_load_ = load;
   coupling_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

@@ -74,7 +74,8 @@ std::span<const std::uint32_t> Membrane::neighbours(std::size_t k) const {
   return {neighbour_.data() + neighbour_begin_[k], neighbour_.data() + neighbour_begin_[k + 1]};
 }
 
-void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads) const {
+void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads,
+                          std::span<const std::uint32_t> only) const {
   const double ks = params_.spring_stiffness, rest = params_.rest_length, pressure = params_.pressure;
   const double c = v.empty() ? 0.0 : params_.damping;
   const std::int64_t n = static_cast<std::int64_t>(nodeCount());
@@ -98,8 +99,10 @@ void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std:
 #pragma omp barrier
     }
     // ... then every node gathers its springs and its triangles' shares in a fixed order.
+    const std::int64_t count = only.empty() ? n : static_cast<std::int64_t>(only.size());
 #pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
+    for (std::int64_t m = 0; m < count; ++m) {
+      const std::int64_t i = only.empty() ? m : only[m];
       Vec3 f;
       const std::uint32_t first = neighbour_begin_[i], last = neighbour_begin_[i + 1];
       if (rest == 0.0) {

@@ -177,12 +177,12 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
 
 void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   if (membrane_.nodeCount() > 0) throw InputError("the simulation already has a membrane");
-  if (link_) throw InputError("a membrane on several ranks is not supported yet: run the test on one rank");
   attachMembrane(std::move(membrane), std::move(carried_by));
   carried_offset_.assign(node_index_.size(), Vec3{});
   for (std::size_t k = 0; k < node_index_.size(); ++k)
-    if (const int w = carried_by_[k]; w >= 0)
+    if (const int w = carried_by_[k]; w >= 0 && node_index_[k] != kAbsentNode)
       carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kin_[node_index_[k]]) - planes_[w].point);
+  if (link_) shareNodeValues(owned_nodes_, carried_offset_, carried_offset_);
   gatherNodes(0, bodies_.size());
   addMembraneForces(nullptr);
 }
@@ -190,38 +190,71 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
 void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
   if (carried_by.size() != membrane.nodeCount())
     throw InputError("setMembrane: one carrying plane (or -1) is needed per membrane node");
-  std::unordered_map<std::int64_t, std::size_t> index_of_id;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) index_of_id[bodies_.id[i]] = i;
-  std::vector<std::size_t> index(membrane.nodeCount());
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    const std::int64_t id = membrane.nodeIds()[k];
-    const auto found = index_of_id.find(id);
-    if (found == index_of_id.end()) throw InputError("membrane node " + std::to_string(id) + " is not a body");
-    index[k] = found->second;
-    const int plane = carried_by[k];
-    if (plane < -1 || plane >= static_cast<int>(planes_.size()))
-      throw InputError("membrane node " + std::to_string(id) + ": no plane " + std::to_string(plane));
-    if (plane >= 0 && !bodies_.fixed[index[k]])
-      throw InputError("membrane node " + std::to_string(id) + " is carried by a plane, so it must be fixed");
-  }
   membrane_ = std::move(membrane);
-  node_index_ = std::move(index);
   carried_by_ = std::move(carried_by);
   carried_nodes_.clear();
   for (std::size_t k = 0; k < carried_by_.size(); ++k)
     if (carried_by_[k] >= 0) carried_nodes_.push_back(static_cast<std::uint32_t>(k));
-  sortNodesByBody();
+  indexNodes();
+  for (std::size_t k = 0; k < node_index_.size(); ++k) {
+    const std::int64_t id = membrane_.nodeIds()[k];
+    const int plane = carried_by_[k];
+    if (plane < -1 || plane >= static_cast<int>(planes_.size()))
+      throw InputError("membrane node " + std::to_string(id) + ": no plane " + std::to_string(plane));
+    if (plane >= 0 && node_index_[k] != kAbsentNode && !bodies_.fixed[node_index_[k]])
+      throw InputError("membrane node " + std::to_string(id) + " is carried by a plane, so it must be fixed");
+  }
   node_x_.resize(node_index_.size());
   node_v_.resize(node_index_.size());
   node_f_.resize(node_index_.size());
 }
 
+void Simulation::indexNodes() {
+  std::unordered_map<std::int64_t, std::size_t> index_of_id;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) index_of_id[bodies_.id[i]] = i;
+  node_index_.assign(membrane_.nodeCount(), kAbsentNode);
+  owned_nodes_.clear();
+  owned_carried_.clear();
+  for (std::size_t k = 0; k < node_index_.size(); ++k) {
+    const auto found = index_of_id.find(membrane_.nodeIds()[k]);
+    if (found != index_of_id.end()) node_index_[k] = found->second;
+    else if (!link_) throw InputError("membrane node " + std::to_string(membrane_.nodeIds()[k]) + " is not a body");
+    if (link_ && found != index_of_id.end() && found->second >= owned_begin_ && found->second < owned_end_)
+      owned_nodes_.push_back(static_cast<std::uint32_t>(k));
+  }
+  for (std::size_t m = 0; link_ && m < carried_nodes_.size(); ++m)
+    if (const std::size_t i = node_index_[carried_nodes_[m]]; i >= owned_begin_ && i < owned_end_)
+      owned_carried_.push_back(static_cast<std::uint32_t>(m));
+  if (link_) {  // every node is a body of one rank
+    std::array<double, 1> owned{static_cast<double>(owned_nodes_.size())};
+    link_->sumCounts(owned);
+    if (owned[0] != static_cast<double>(node_index_.size()))
+      throw InputError("the membrane's " + std::to_string(node_index_.size()) + " nodes are not all bodies of the job");
+  }
+  sortNodesByBody();
+}
+
+void Simulation::shareNodeValues(std::span<const std::uint32_t> owned, std::vector<Vec3>& a, std::vector<Vec3>& b) const {
+  std::vector<double> mine;
+  for (const std::uint32_t k : owned)
+    mine.insert(mine.end(), {static_cast<double>(k), a[k].x, a[k].y, a[k].z, b[k].x, b[k].y, b[k].z});
+  const std::vector<double> all = link_->gatherAll(mine);
+  for (std::size_t m = 0; m + 6 < all.size(); m += 7) {
+    const auto k = static_cast<std::size_t>(all[m]);
+    a[k] = {all[m + 1], all[m + 2], all[m + 3]};
+    b[k] = {all[m + 4], all[m + 5], all[m + 6]};
+  }
+}
+
 void Simulation::sortNodesByBody() {
   const auto by_body = [&](std::uint32_t a, std::uint32_t b) { return node_index_[a] < node_index_[b]; };
-  nodes_by_body_.resize(node_index_.size());
-  std::iota(nodes_by_body_.begin(), nodes_by_body_.end(), 0u);
+  nodes_by_body_.clear();
+  for (std::uint32_t k = 0; k < node_index_.size(); ++k)
+    if (node_index_[k] != kAbsentNode) nodes_by_body_.push_back(k);
   std::sort(nodes_by_body_.begin(), nodes_by_body_.end(), by_body);
-  carried_by_body_ = carried_nodes_;
+  carried_by_body_.clear();
+  for (const std::uint32_t k : carried_nodes_)
+    if (node_index_[k] != kAbsentNode) carried_by_body_.push_back(k);
   std::sort(carried_by_body_.begin(), carried_by_body_.end(), by_body);
 }
 
@@ -243,17 +276,25 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
     return;
   }
   const auto t0 = Clock::now();
-  const std::int64_t nodes = static_cast<std::int64_t>(node_index_.size());
-  // node_x_ and node_v_ are current (the body pass gathered them).
-  membrane_.calcForces(node_x_, node_v_, node_f_, threads_);
+  const std::int64_t nodes = static_cast<std::int64_t>(nodes_by_body_.size());
+  // node_x_ and node_v_ are current (the body pass gathered them; on a rank, those it owns: the
+  // others come from their owners). A rank computes the forces on the nodes it owns.
+  if (link_) shareNodeValues(owned_nodes_, node_x_, node_v_);
+  membrane_.calcForces(node_x_, node_v_, node_f_, threads_, owned_nodes_);
   // What acts on a carried node acts on its plane (torque about the plane's point), in membrane
   // order: its wrench so far plus its membrane force, the sum the scatter below stores.
-  for (const std::uint32_t k : carried_nodes_) {
-    const std::size_t i = node_index_[k];
-    const Vec3 force = bodies_.wrench[i].force + node_f_[k];
-    WallLoad& load = plane_loads_[carried_by_[k]];
-    load.force += force;
-    load.torque += cross(positionOf(kin_[i]) - planes_[carried_by_[k]].point, force);
+  carried_force_.resize(carried_nodes_.size());
+  carried_at_.resize(carried_nodes_.size());
+  for (std::size_t m = 0; m < carried_nodes_.size(); ++m)
+    if (const std::size_t i = node_index_[carried_nodes_[m]]; i != kAbsentNode) {
+      carried_force_[m] = bodies_.wrench[i].force + node_f_[carried_nodes_[m]];
+      carried_at_[m] = positionOf(kin_[i]);
+    }
+  if (link_) shareNodeValues(owned_carried_, carried_force_, carried_at_);
+  for (std::size_t m = 0; m < carried_nodes_.size(); ++m) {
+    const int w = carried_by_[carried_nodes_[m]];
+    plane_loads_[w].force += carried_force_[m];
+    plane_loads_[w].torque += cross(carried_at_[m] - planes_[w].point, carried_force_[m]);
   }
   // The loads are complete: `between` runs on thread 0 while the others scatter the membrane's
   // forces into the bodies' wrenches, in storage order (the nodes lie scattered among the
@@ -283,7 +324,7 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
 
 // A carried node moves with its plane's velocity at its place (the contact law sees it), ...
 void Simulation::moveCarriedNodes() {
-  for (const std::uint32_t k : carried_nodes_) {
+  for (const std::uint32_t k : carried_by_body_) {
     const PlaneWall& p = planes_[carried_by_[k]];
     const Vec3 place = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
     const Vec3 v = p.velocity + cross(p.angular_velocity, place - p.point);

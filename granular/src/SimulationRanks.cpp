@@ -179,6 +179,10 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   kin_[m] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record (allocate)
   packRecords(&mobility);
   displacement_bound_ = 0.0;
+  if (membrane_.nodeCount() > 0) {
+    indexNodes();
+    gatherNodes(0, m);  // this step's, which the old owner gathered: the new one shares them
+  }
   return rebuilt;
 }
 

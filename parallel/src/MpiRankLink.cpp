@@ -42,6 +42,10 @@ void MpiRankLink::sumCounts(std::span<double> values) {
   MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
 }
 
+void MpiRankLink::broadcast(std::span<double> values, int root) {
+  MPI_Bcast(values.data(), countOf(values.size()), MPI_DOUBLE, root, MPI_COMM_WORLD);
+}
+
 std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine) {
   const int count = countOf(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(size_));

@@ -3,7 +3,8 @@
 # result bit for bit on 1, 2 and 3 ranks of 1 or 2 threads, while bodies and their contact
 # histories move between ranks at every rebuild; one rank under mpiexec equals a process on its
 # own; the commands not yet distributed, and more ranks than the sample can be cut into, are
-# refused with one message. Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
+# refused with one message; a test step with the membrane and test A's Simbody platen gives the
+# same state on 1, 2 and 3 ranks. Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
@@ -57,6 +58,24 @@ for job in "1 2" "2 1" "2 2" "3 1" "3 2"; do
   check "  its report names them once" \
     test "$(grep -cE "\\($ranks ranks? x $threads threads?\\)" "r$ranks-t$threads.log")" -eq 1
   check "  the same bodies, forces and contacts as one rank, bit for bit" cmp -s alone.csv "r$ranks-t$threads.csv"
+done
+
+# A test step with the membrane (its nodes move between ranks with the grains), then with test
+# A's free-tilting Simbody platen (on rank 0, its pose sent to every rank): bench --sample ends
+# each of its three runs with the state in full (contacts, kinetic energy, the platen's load).
+run prepare-1600.log prepare --grains 1600 --out sample-1600 --threads 2
+expect_ok "prepare a 1600-grain sample" prepare-1600.log
+bench_args=(bench --sample sample-1600 --steps 300 --warm-up 100)
+run bench-alone.log "${bench_args[@]}" --threads 1
+expect_ok "bench --sample on its own" bench-alone.log
+check "  its three runs end with their state" test "$(grep -c '  end: ' bench-alone.log)" -eq 3
+check "  the membrane runs rebuild the candidates" grep -q "membrane: .*([1-9][0-9]* rebuilds" bench-alone.log
+for job in "2 1" "2 2" "3 1"; do
+  read -r ranks threads <<<"$job"
+  run_ranks "$ranks" "bench-r$ranks-t$threads.log" "${bench_args[@]}" --threads "$threads"
+  expect_ok "bench --sample on $ranks ranks x $threads threads" "bench-r$ranks-t$threads.log"
+  check "  the membrane, rigid-cylinder and Simbody-platen runs end as on one rank, bit for bit" \
+    cmp -s <(grep '  end: ' bench-alone.log) <(grep '  end: ' "bench-r$ranks-t$threads.log")
 done
 
 run_ranks 8 eight.log "${sim_args[@]}" --out eight.csv --threads 1

@@ -49,8 +49,10 @@ class Membrane {
   // Spring, dashpot and pressure forces on every node [N] at the given node positions and
   // velocities (membrane order; no velocities: no dashpot). Each node sums its own springs and
   // triangles in a fixed order: deterministic for any thread count. Not for concurrent calls on
-  // one Membrane (it keeps a scratch buffer).
-  void calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads = 1) const;
+  // one Membrane (it keeps a scratch buffer). `only`, if not empty: the forces of those nodes
+  // alone (the same values), the others' left as they are.
+  void calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads = 1,
+                  std::span<const std::uint32_t> only = {}) const;
 
  private:
   MembraneParams params_;

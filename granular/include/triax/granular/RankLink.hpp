@@ -17,6 +17,8 @@ class RankLink {
   virtual void maxOver(std::span<double> values) = 0;
   // Each value becomes its sum over the ranks; whole numbers only (below 2^53: exact in any order).
   virtual void sumCounts(std::span<double> values) = 0;
+  // Rank `root`'s values, to every rank.
+  virtual void broadcast(std::span<double> values, int root) = 0;
   // Every rank's values, concatenated in rank order.
   virtual std::vector<double> gatherAll(std::span<const double> mine) = 0;
   // Sends to_rank[q] to rank q (q = rank() included) and returns what each rank sent here, by rank.

@@ -79,7 +79,7 @@ class Simulation {
   // One rank of a job of link.size() ranks (Decomposition.hpp): `held` is this rank's share of
   // the job's bodies (any share; each body on one rank). The job runs as one rank would, bit for
   // bit, for any rank and thread counts. Collective: every rank constructs at once, and then
-  // calls advance() alike. Grains and walls only (no membrane yet).
+  // calls advance() alike.
   Simulation(Model model, BodyStore held, RankLink& link, int threads = 1, PairKernel kernel = PairKernel::Auto);
   // The whole state now; like bodies(), throws std::logic_error while the store is behind.
   SimulationState state() const;
@@ -148,8 +148,12 @@ class Simulation {
   // at once. Set once.
   void setMembrane(Membrane membrane, std::vector<int> carried_by);
   const Membrane& membrane() const { return membrane_; }
-  // Body index of each membrane node (changes when the bodies are re-sorted).
+  // Body index of each membrane node (changes when the bodies are re-sorted); on a rank of a job,
+  // kAbsentNode for the nodes outside its window.
   const std::vector<std::size_t>& membraneNodeIndex() const { return node_index_; }
+  static constexpr std::size_t kAbsentNode = SIZE_MAX;
+  // The other ranks of the job, or null on a job of one rank.
+  RankLink* rankLink() const { return link_; }
 
   // What the grains put on each wall at the last force pass, with what acts on the membrane nodes
   // it carries (springs, pressure, their contacts): the whole load on a platen.
@@ -215,6 +219,9 @@ class Simulation {
   void packRecords(const std::vector<double>* mobility = nullptr);
   void syncPositions();      // bodies_'s positions alone from kin_
   void sortNodesByBody();
+  void indexNodes();  // node_index_ from the nodes' ids (absent: kAbsentNode where there are ranks)
+  // a[k] and b[k] of each k in `owned` (this rank's) to every rank, and the others' from theirs.
+  void shareNodeValues(std::span<const std::uint32_t> owned, std::vector<Vec3>& a, std::vector<Vec3>& b) const;
   void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
@@ -254,7 +261,10 @@ class Simulation {
   WallLoad cylinder_load_;
   Membrane membrane_;
   std::vector<std::size_t> node_index_;  // per membrane node: its body index
-  std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices
+  std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices (present ones)
+  std::vector<std::uint32_t> owned_nodes_;    // where there are ranks: the membrane nodes this rank owns
+  std::vector<std::uint32_t> owned_carried_;  // likewise the carried ones, as positions in carried_nodes_
+  std::vector<Vec3> carried_force_, carried_at_;  // per carried node: what acts on it [N], where it is [m]
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
   std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
   std::vector<std::uint32_t> carried_by_body_;  // the same in the order of their body indices

@@ -13,6 +13,7 @@ class MpiRankLink final : public RankLink {
   int size() const override { return size_; }
   void maxOver(std::span<double> values) override;
   void sumCounts(std::span<double> values) override;
+  void broadcast(std::span<double> values, int root) override;
   std::vector<double> gatherAll(std::span<const double> mine) override;
   std::vector<std::vector<std::byte>> exchange(const std::vector<std::vector<std::byte>>& to_rank) override;
 
