@@ -22,6 +22,29 @@
 namespace triax::cli {
 namespace {
 
+void resetCommCounts() {
+  if (parallel::MpiRankLink* link = jobLink()) link->resetCounts();
+}
+
+// Per rank, on a job of several: its bodies and ghosts, and what it sent and waited for a step
+// since resetCommCounts (the figures of docs/performance.md's scaling model).
+void reportRanks(const Simulation& sim, std::int64_t steps, double seconds) {
+  parallel::MpiRankLink* link = jobLink();
+  if (!link) return;
+  const parallel::CommCounts c = link->counts();
+  const double per_step = 1.0 / static_cast<double>(steps);
+  const std::vector<double> mine{static_cast<double>(sim.ownedCount()), static_cast<double>(sim.ghostCount()),
+                                 c.messages * per_step, c.bytes * per_step, c.collectives * per_step,
+                                 c.seconds * per_step};
+  const std::vector<double> all = link->gatherAll(mine);
+  if (!speaksForJob()) return;
+  for (std::size_t r = 0; r + 5 < all.size(); r += 6)
+    std::printf("    rank %zu: %.0f bodies, %.0f ghosts; a step: %.1f messages and %.1f kB to other ranks in %.1f "
+                "collectives, %.1f us in MPI (%.1f %% of the step)\n",
+                r / 6, all[r], all[r + 1], all[r + 2], 1e-3 * all[r + 3], all[r + 4], 1e6 * all[r + 5],
+                100.0 * all[r + 5] / (seconds * per_step));
+}
+
 void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel kernel) {
   PackedSystem sys = makePackedSystem(packing, Model{}, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
@@ -37,9 +60,11 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
               wall_contacts);
   sim.resetPhaseTimes();
   const std::size_t builds_before = sim.neighborList().builds(), refreshes_before = sim.neighborList().refreshes();
+  resetCommCounts();
   const auto t0 = std::chrono::steady_clock::now();
   sim.advance(steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  reportRanks(sim, steps, seconds);
   const PhaseTimes& p = sim.phaseTimes();
   const double total = std::max(p.total(), 1e-30);
   printf("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
@@ -80,9 +105,11 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
     advance(warm_up);
     sim.resetPhaseTimes();
     const std::size_t builds = sim.neighborList().builds(), refreshes = sim.neighborList().refreshes();
+    resetCommCounts();
     const auto t0 = std::chrono::steady_clock::now();
     advance(steps);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    reportRanks(sim, steps, seconds);
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
     printf("  %s: %zu bodies, %zu list entries (rank 0's), %.1f steps/s (%.3f ms a step, %.1f ns a body-step); split: "

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "triax/granular/Simulation.hpp"
+#include "triax/parallel/MpiRankLink.hpp"
 
 namespace triax::cli {
 
@@ -16,6 +17,8 @@ std::string ranksAndThreads(int threads);
 // The job's simulation of `bodies` (all of them, on every rank): on several ranks, each starts
 // from its share of them (Simulation's constructor for ranks); on one, as they are.
 Simulation startSimulation(const Model& model, const BodyStore& bodies, int threads, PairKernel kernel);
+// The link among the job's ranks, or null on one rank.
+parallel::MpiRankLink* jobLink();
 // Whether this process is the job's rank 0, which reports and writes.
 bool speaksForJob();
 

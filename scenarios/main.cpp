@@ -18,10 +18,16 @@ std::string ranksAndThreads(int threads) {
   return parallel::describeRanks(parallel::Ranks::current().size(), threads);
 }
 
+parallel::MpiRankLink* jobLink() {
+  if (parallel::Ranks::current().size() == 1) return nullptr;
+  static parallel::MpiRankLink link(parallel::Ranks::current());
+  return &link;
+}
+
 Simulation startSimulation(const Model& model, const BodyStore& bodies, int threads, PairKernel kernel) {
   const parallel::Ranks& ranks = parallel::Ranks::current();
   if (ranks.size() == 1) return Simulation(model, bodies, threads, kernel);
-  static parallel::MpiRankLink link(ranks);
+  parallel::MpiRankLink& link = *jobLink();
   const std::size_t n = bodies.size(), r = static_cast<std::size_t>(ranks.rank()), p = static_cast<std::size_t>(ranks.size());
   BodyStore share;
   for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(bodies.spec(i));

@@ -74,12 +74,28 @@ std::span<const std::uint32_t> Membrane::neighbours(std::size_t k) const {
   return {neighbour_.data() + neighbour_begin_[k], neighbour_.data() + neighbour_begin_[k + 1]};
 }
 
+Membrane::Part Membrane::part(std::span<const std::uint32_t> nodes) const {
+  Part p;
+  p.nodes.assign(nodes.begin(), nodes.end());
+  for (const std::uint32_t k : nodes) {
+    p.reached.push_back(k);
+    for (const std::uint32_t j : neighbours(k)) p.reached.push_back(j);
+    for (std::uint32_t m = triangle_begin_[k]; m < triangle_begin_[k + 1]; ++m) p.triangles.push_back(triangle_of_node_[m]);
+  }
+  for (auto* list : {&p.reached, &p.triangles}) {
+    std::sort(list->begin(), list->end());
+    list->erase(std::unique(list->begin(), list->end()), list->end());
+  }
+  return p;
+}
+
 void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads,
-                          std::span<const std::uint32_t> only) const {
+                          const Part* part) const {
   const double ks = params_.spring_stiffness, rest = params_.rest_length, pressure = params_.pressure;
   const double c = v.empty() ? 0.0 : params_.damping;
   const std::int64_t n = static_cast<std::int64_t>(nodeCount());
-  const std::int64_t triangles = static_cast<std::int64_t>(triangles_.size());
+  const std::int64_t triangles = static_cast<std::int64_t>(part ? part->triangles.size() : triangles_.size());
+  const std::int64_t pulled = static_cast<std::int64_t>(part ? part->reached.size() : nodeCount());
   corner_force_.resize(triangles_.size());
   spring_pull_.resize(nodeCount());
 #pragma omp parallel num_threads(threads)
@@ -88,21 +104,25 @@ void Membrane::calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std:
     // rest length, what each node's springs and dashpots pull its neighbours with, y = k_s x + c v:
     // the force on node i is then sum_j y_j - n_i y_i (n_i springs), one load per spring.
 #pragma omp for schedule(static) nowait
-    for (std::int64_t t = 0; t < triangles; ++t) {
+    for (std::int64_t m = 0; m < triangles; ++m) {
+      const std::int64_t t = part ? part->triangles[m] : m;
       const Triangle& tri = triangles_[t];
       corner_force_[t] = cornerPressureForce(pressure, x[tri[0]], x[tri[1]], x[tri[2]]);
     }
     if (rest == 0.0) {
 #pragma omp for schedule(static)
-      for (std::int64_t i = 0; i < n; ++i) spring_pull_[i] = c > 0.0 ? ks * x[i] + c * v[i] : ks * x[i];
+      for (std::int64_t m = 0; m < pulled; ++m) {
+        const std::int64_t i = part ? part->reached[m] : m;
+        spring_pull_[i] = c > 0.0 ? ks * x[i] + c * v[i] : ks * x[i];
+      }
     } else {
 #pragma omp barrier
     }
     // ... then every node gathers its springs and its triangles' shares in a fixed order.
-    const std::int64_t count = only.empty() ? n : static_cast<std::int64_t>(only.size());
+    const std::int64_t count = part ? static_cast<std::int64_t>(part->nodes.size()) : n;
 #pragma omp for schedule(static)
     for (std::int64_t m = 0; m < count; ++m) {
-      const std::int64_t i = only.empty() ? m : only[m];
+      const std::int64_t i = part ? part->nodes[m] : m;
       Vec3 f;
       const std::uint32_t first = neighbour_begin_[i], last = neighbour_begin_[i + 1];
       if (rest == 0.0) {

@@ -230,6 +230,8 @@ void Simulation::indexNodes() {
     link_->sumCounts(owned);
     if (owned[0] != static_cast<double>(node_index_.size()))
       throw InputError("the membrane's " + std::to_string(node_index_.size()) + " nodes are not all bodies of the job");
+    planNodeExchange();
+    own_part_ = membrane_.part(owned_nodes_);
   }
   sortNodesByBody();
 }
@@ -279,8 +281,8 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
   const std::int64_t nodes = static_cast<std::int64_t>(nodes_by_body_.size());
   // node_x_ and node_v_ are current (the body pass gathered them; on a rank, those it owns: the
   // others come from their owners). A rank computes the forces on the nodes it owns.
-  if (link_) shareNodeValues(owned_nodes_, node_x_, node_v_);
-  membrane_.calcForces(node_x_, node_v_, node_f_, threads_, owned_nodes_);
+  if (link_) exchangeNodes();
+  membrane_.calcForces(node_x_, node_v_, node_f_, threads_, link_ ? &own_part_ : nullptr);
   // What acts on a carried node acts on its plane (torque about the plane's point), in membrane
   // order: its wrench so far plus its membrane force, the sum the scatter below stores.
   carried_force_.resize(carried_nodes_.size());

@@ -186,6 +186,55 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   return rebuilt;
 }
 
+void Simulation::planNodeExchange() {
+  const auto ranks = static_cast<std::size_t>(link_->size());
+  // Every node's owner (the node lists of all ranks, tagged).
+  std::vector<double> mine;
+  for (const std::uint32_t k : owned_nodes_) mine.insert(mine.end(), {static_cast<double>(link_->rank()), static_cast<double>(k)});
+  const std::vector<double> all = link_->gatherAll(mine);
+  std::vector<int> owner(node_index_.size(), -1);
+  for (std::size_t m = 0; m + 1 < all.size(); m += 2) owner[static_cast<std::size_t>(all[m + 1])] = static_cast<int>(all[m]);
+  // The nodes this rank's nodes pull (their springs; a triangle's corners are ends of its springs).
+  std::vector<std::uint8_t> needed(node_index_.size(), 0);
+  for (const std::uint32_t k : owned_nodes_)
+    for (const std::uint32_t j : membrane_.neighbours(k)) needed[j] = owner[j] != link_->rank();
+  node_receives_.assign(ranks, {});
+  for (std::uint32_t k = 0; k < needed.size(); ++k)
+    if (needed[k]) node_receives_[static_cast<std::size_t>(owner[k])].push_back(k);
+  // Each owner learns what to send.
+  std::vector<std::vector<std::byte>> requests(ranks);
+  for (std::size_t q = 0; q < ranks; ++q) {
+    ByteWriter w(requests[q]);
+    for (const std::uint32_t k : node_receives_[q]) w.put(k);
+  }
+  const std::vector<std::vector<std::byte>> asked = link_->exchange(requests);
+  node_sends_.assign(ranks, {});
+  for (std::size_t q = 0; q < ranks; ++q) {
+    ByteReader r(asked[q]);
+    while (!r.done()) node_sends_[q].push_back(r.get<std::uint32_t>());
+  }
+}
+
+void Simulation::exchangeNodes() {
+  const auto ranks = static_cast<std::size_t>(link_->size());
+  std::vector<std::vector<std::byte>> out(ranks);
+  for (std::size_t q = 0; q < ranks; ++q) {
+    ByteWriter w(out[q]);
+    for (const std::uint32_t k : node_sends_[q]) {
+      w.put(node_x_[k]);
+      w.put(node_v_[k]);
+    }
+  }
+  const std::vector<std::vector<std::byte>> in = link_->exchange(out);
+  for (std::size_t q = 0; q < ranks; ++q) {
+    ByteReader r(in[q]);
+    for (const std::uint32_t k : node_receives_[q]) {
+      node_x_[k] = r.get<Vec3>();
+      node_v_[k] = r.get<Vec3>();
+    }
+  }
+}
+
 void Simulation::shareGhosts() {
   const int ranks = link_->size(), me = link_->rank();
   const std::uint64_t first_block = first_index_ / kBlock;

@@ -30,33 +30,49 @@ std::vector<int> startsOf(const std::vector<int>& sizes) {
 
 }  // namespace
 
+void MpiRankLink::count(double messages, double bytes, double seconds) {
+  counts_.collectives += 1;
+  counts_.messages += messages;
+  counts_.bytes += bytes;
+  counts_.seconds += seconds;
+}
+
 MpiRankLink::MpiRankLink(const Ranks& ranks) : rank_(ranks.rank()), size_(ranks.size()) {
   if (!ranks.usesMpi()) throw std::logic_error("MpiRankLink: this process did not start MPI");
 }
 
 void MpiRankLink::maxOver(std::span<double> values) {
+  const double t0 = MPI_Wtime();
   MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  count(1, 8.0 * static_cast<double>(values.size()), MPI_Wtime() - t0);
 }
 
 void MpiRankLink::sumCounts(std::span<double> values) {
+  const double t0 = MPI_Wtime();
   MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  count(1, 8.0 * static_cast<double>(values.size()), MPI_Wtime() - t0);
 }
 
 void MpiRankLink::broadcast(std::span<double> values, int root) {
+  const double t0 = MPI_Wtime();
   MPI_Bcast(values.data(), countOf(values.size()), MPI_DOUBLE, root, MPI_COMM_WORLD);
+  count(1, rank_ == root ? 8.0 * static_cast<double>(values.size()) : 0.0, MPI_Wtime() - t0);
 }
 
 std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine) {
+  const double t0 = MPI_Wtime();
   const int count = countOf(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(size_));
   MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
   const std::vector<int> starts = startsOf(counts);
   std::vector<double> all(static_cast<std::size_t>(starts.back()) + static_cast<std::size_t>(counts.back()));
   MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), starts.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+  this->count(2, 8.0 * static_cast<double>(mine.size()), MPI_Wtime() - t0);
   return all;
 }
 
 std::vector<std::vector<std::byte>> MpiRankLink::exchange(const std::vector<std::vector<std::byte>>& to_rank) {
+  const double t0 = MPI_Wtime();
   const auto ranks = static_cast<std::size_t>(size_);
   if (to_rank.size() != ranks) throw std::logic_error("MpiRankLink::exchange: one message per rank is needed");
   std::vector<int> send_counts(ranks), receive_counts(ranks);
@@ -74,6 +90,13 @@ std::vector<std::vector<std::byte>> MpiRankLink::exchange(const std::vector<std:
     const auto first = received.begin() + receive_starts[q];
     from[q].assign(first, first + receive_counts[q]);
   }
+  double messages = 1, bytes = 0;  // the sizes' all-to-all, then the non-empty messages
+  for (std::size_t q = 0; q < ranks; ++q)
+    if (static_cast<int>(q) != rank_ && !to_rank[q].empty()) {
+      messages += 1;
+      bytes += static_cast<double>(to_rank[q].size());
+    }
+  count(messages, bytes, MPI_Wtime() - t0);
   return from;
 }
 

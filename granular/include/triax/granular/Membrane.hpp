@@ -49,10 +49,17 @@ class Membrane {
   // Spring, dashpot and pressure forces on every node [N] at the given node positions and
   // velocities (membrane order; no velocities: no dashpot). Each node sums its own springs and
   // triangles in a fixed order: deterministic for any thread count. Not for concurrent calls on
-  // one Membrane (it keeps a scratch buffer). `only`, if not empty: the forces of those nodes
-  // alone (the same values), the others' left as they are.
+  // one Membrane (it keeps a scratch buffer). With a Part: the forces of its nodes alone (the
+  // same values), from the positions and velocities of the nodes it reaches; the others' left as
+  // they are.
+  struct Part {
+    std::vector<std::uint32_t> nodes;      // whose forces are computed
+    std::vector<std::uint32_t> triangles;  // those nodes' triangles, ascending
+    std::vector<std::uint32_t> reached;    // those nodes and their lattice neighbours, ascending
+  };
+  Part part(std::span<const std::uint32_t> nodes) const;
   void calcForces(std::span<const Vec3> x, std::span<const Vec3> v, std::span<Vec3> force, int threads = 1,
-                  std::span<const std::uint32_t> only = {}) const;
+                  const Part* part = nullptr) const;
 
  private:
   MembraneParams params_;

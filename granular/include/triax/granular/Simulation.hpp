@@ -154,6 +154,9 @@ class Simulation {
   static constexpr std::size_t kAbsentNode = SIZE_MAX;
   // The other ranks of the job, or null on a job of one rank.
   RankLink* rankLink() const { return link_; }
+  // The bodies this rank owns, and those it holds as ghosts (none on a job of one rank).
+  std::size_t ownedCount() const { return owned_end_ - owned_begin_; }
+  std::size_t ghostCount() const { return bodies_.size() - ownedCount(); }
 
   // What the grains put on each wall at the last force pass, with what acts on the membrane nodes
   // it carries (springs, pressure, their contacts): the whole load on a platen.
@@ -222,6 +225,10 @@ class Simulation {
   void indexNodes();  // node_index_ from the nodes' ids (absent: kAbsentNode where there are ranks)
   // a[k] and b[k] of each k in `owned` (this rank's) to every rank, and the others' from theirs.
   void shareNodeValues(std::span<const std::uint32_t> owned, std::vector<Vec3>& a, std::vector<Vec3>& b) const;
+  // Which nodes' positions and velocities each rank needs of the others each step: those its own
+  // nodes' springs and triangles reach (planned when the nodes change owners).
+  void planNodeExchange();
+  void exchangeNodes();  // node_x_ and node_v_ of those nodes from their owners
   void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
@@ -263,8 +270,10 @@ class Simulation {
   std::vector<std::size_t> node_index_;  // per membrane node: its body index
   std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices (present ones)
   std::vector<std::uint32_t> owned_nodes_;    // where there are ranks: the membrane nodes this rank owns
+  Membrane::Part own_part_;                   // and the part of the membrane they make
   std::vector<std::uint32_t> owned_carried_;  // likewise the carried ones, as positions in carried_nodes_
   std::vector<Vec3> carried_force_, carried_at_;  // per carried node: what acts on it [N], where it is [m]
+  std::vector<std::vector<std::uint32_t>> node_sends_, node_receives_;  // per rank: the nodes exchangeNodes moves
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
   std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
   std::vector<std::uint32_t> carried_by_body_;  // the same in the order of their body indices

@@ -5,6 +5,16 @@
 
 namespace triax::parallel {
 
+// What a rank has sent and waited for since the counts were reset: the figures of the scaling model
+// (docs/performance.md).
+struct CommCounts {
+  double collectives = 0;  // calls
+  double messages = 0;     // to other ranks: one per non-empty message of an exchange, one per
+                           // collective for the reductions, gathers and broadcasts
+  double bytes = 0;        // this rank's payload to other ranks
+  double seconds = 0.0;    // inside MPI (sending, and waiting for the others)
+};
+
 class MpiRankLink final : public RankLink {
  public:
   // Throws std::logic_error where `ranks` did not start MPI.
@@ -17,8 +27,13 @@ class MpiRankLink final : public RankLink {
   std::vector<double> gatherAll(std::span<const double> mine) override;
   std::vector<std::vector<std::byte>> exchange(const std::vector<std::vector<std::byte>>& to_rank) override;
 
+  const CommCounts& counts() const { return counts_; }
+  void resetCounts() { counts_ = {}; }
+
  private:
+  void count(double messages, double bytes, double seconds);
   int rank_ = 0, size_ = 1;
+  CommCounts counts_;
 };
 
 }  // namespace triax::parallel
