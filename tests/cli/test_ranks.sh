@@ -4,7 +4,7 @@
 # histories move between ranks at every rebuild; one rank under mpiexec equals a process on its
 # own; the commands not yet distributed, and more ranks than the sample can be cut into, are
 # refused with one message; a test step with the membrane and test A's Simbody platen gives the
-# same state on 1, 2 and 3 ranks. Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
+# same state on 1, 2 and 3 ranks; a rank killed mid-run ends the job. Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
@@ -77,6 +77,29 @@ for job in "2 1" "2 2" "3 1"; do
   check "  the membrane, rigid-cylinder and Simbody-platen runs end as on one rank, bit for bit" \
     cmp -s <(grep '  end: ' bench-alone.log) <(grep '  end: ' "bench-r$ranks-t$threads.log")
 done
+
+# A rank that dies mid-run (kill -9) ends the job with the launcher's message: no rank is left
+# waiting for it, and nothing is written.
+rc=0
+timeout 120 "${launcher[@]}" -n 2 "$triax" sim --particles grains.csv --config compression.toml --steps 10000000 \
+  --out killed.csv --threads 1 --quiet \
+  >killed.log 2>&1 &
+job=$!
+victim=""
+for _ in $(seq 300); do
+  for p in $(pgrep -f -- "--out killed.csv" || true); do
+    if tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1"; then victim=$p; fi
+  done
+  [[ -n $victim ]] && break
+  sleep 0.1
+done
+sleep 1
+if [[ -n $victim ]]; then kill -9 "$victim" || victim=""; fi
+wait "$job" || rc=$?
+check "a rank of the job was found and killed" test -n "$victim"
+check "  the job ends at once (not a hang, not a success)" bash -c "[[ $rc -ne 0 && $rc -ne 124 ]]"
+check "  the launcher says which rank died" grep -q "rank 1 .*exited on signal 9" killed.log
+check "  nothing was written" test ! -e killed.csv
 
 run_ranks 8 eight.log "${sim_args[@]}" --out eight.csv --threads 1
 check "8 ranks for 7 blocks of bodies are refused" test "$rc" -ne 0
