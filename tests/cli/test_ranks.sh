@@ -87,8 +87,11 @@ timeout 120 "${launcher[@]}" -n 2 "$triax" sim --particles grains.csv --config c
 job=$!
 victim=""
 for _ in $(seq 300); do
-  for p in $(pgrep -f -- "--out killed.csv" || true); do
-    if tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1"; then victim=$p; fi
+  for environ in /proc/[0-9]*/environ; do  # rank 1 of this job: its launcher's variables say so
+    p=${environ#/proc/}
+    p=${p%/environ}
+    if tr '\0' '\n' <"/proc/$p/cmdline" 2>/dev/null | grep -qx "killed.csv" &&
+      tr '\0' '\n' <"$environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1"; then victim=$p; fi
   done
   [[ -n $victim ]] && break
   sleep 0.1
