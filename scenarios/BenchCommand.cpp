@@ -22,6 +22,12 @@
 namespace triax::cli {
 namespace {
 
+// printf on the job's rank 0 alone (the one that reports).
+template <class... Values>
+void report(const char* format, Values... values) {
+  if (speaksForJob()) std::printf(format, values...);
+}
+
 void resetCommCounts() {
   if (parallel::MpiRankLink* link = jobLink()) link->resetCounts();
 }
@@ -50,12 +56,9 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   const std::size_t n = sys.bodies.size();
   // On several ranks rank 0 reports (its own split and lists).
   Simulation sim = startSimulation(sys.model, sys.bodies, threads, kernel);
-  const auto printf = [](const char* format, auto... values) {
-    if (speaksForJob()) std::printf(format, values...);
-  };
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
-  printf("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
+  report("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
               ranksAndThreads(threads).c_str(), sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
               wall_contacts);
   sim.resetPhaseTimes();
@@ -67,17 +70,17 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   reportRanks(sim, steps, seconds);
   const PhaseTimes& p = sim.phaseTimes();
   const double total = std::max(p.total(), 1e-30);
-  printf("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
+  report("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
               static_cast<double>(n) * static_cast<double>(steps) / seconds);
-  printf("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
+  report("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
               "neighbour list %.1f %% (%zu rebuilds, %zu refreshes)\n",
               100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
               sim.neighborList().builds() - builds_before, sim.neighborList().refreshes() - refreshes_before);
-  printf("  lists (rank 0's): %zu candidates, %zu in the contact list\n", sim.neighborList().candidateCount(),
+  report("  lists (rank 0's): %zu candidates, %zu in the contact list\n", sim.neighborList().candidateCount(),
               sim.neighborList().entryCount());
   const std::size_t touching = sim.pairContactCount();
   const double kinetic = sim.calcKineticEnergy();
-  printf("  end: %zu grain-grain contacts, kinetic energy %.4e J, top plane force %.6e N\n", touching, kinetic,
+  report("  end: %zu grain-grain contacts, kinetic energy %.4e J, top plane force %.6e N\n", touching, kinetic,
          sim.planeLoads().at(1).force.z);
 }
 
@@ -98,9 +101,6 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
   const Vec3 platen_velocity{0.0, 0.0, -0.01};
   // Untimed first: the membrane's hand-over from the cylinder (its light nodes settle on the
   // grains) is not what a test step costs.
-  const auto printf = [](const char* format, auto... values) {
-    if (speaksForJob()) std::printf(format, values...);
-  };
   auto time = [&](Simulation& sim, const char* what, const std::function<void(std::int64_t)>& advance, std::size_t n) {
     advance(warm_up);
     sim.resetPhaseTimes();
@@ -112,7 +112,7 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
     reportRanks(sim, steps, seconds);
     const PhaseTimes& p = sim.phaseTimes();
     const double total = std::max(p.total(), 1e-30);
-    printf("  %s: %zu bodies, %zu list entries (rank 0's), %.1f steps/s (%.3f ms a step, %.1f ns a body-step); split: "
+    report("  %s: %zu bodies, %zu list entries (rank 0's), %.1f steps/s (%.3f ms a step, %.1f ns a body-step); split: "
                 "contacts %.1f %%, bodies %.1f %%, neighbour list %.1f %% (%zu rebuilds, %zu refreshes), membrane "
                 "springs and pressure %.1f %%\n",
                 what, n, sim.neighborList().entryCount(), static_cast<double>(steps) / seconds,
@@ -124,12 +124,12 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
     const std::size_t touching = sim.pairContactCount();
     const double kinetic = sim.calcKineticEnergy();
     const WallLoad& top = sim.planeLoads()[kTopPlaten];
-    printf("    end: %zu grain-grain contacts, kinetic energy %.17g J, top platen force (%.17g, %.17g, %.17g) N, "
+    report("    end: %zu grain-grain contacts, kinetic energy %.17g J, top platen force (%.17g, %.17g, %.17g) N, "
            "torque (%.17g, %.17g, %.17g) N m\n", touching, kinetic, top.force.x, top.force.y, top.force.z, top.torque.x,
            top.torque.y, top.torque.z);
     return seconds;
   };
-  printf("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
+  report("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
               ranksAndThreads(threads).c_str(), dir.c_str(), sample.grains.size(), static_cast<long long>(steps),
               static_cast<long long>(warm_up));
 
@@ -148,7 +148,7 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
     Simulation without = startSimulation(rigid, sample.grains, threads, kernel);
     t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); }, sample.grains.size());
   }
-  printf("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
+  report("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
               m.membrane.nodeCount(), 100.0 * (t_with - t_without) / t_with);
 
   // The same membrane test with the top platen a free-tilting Simbody body (test A's).
@@ -165,10 +165,10 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
     coupler.advance(n);
   }, m.bodies.size());
   const double coupling = coupler.couplingSeconds() - coupling_before;
-  printf("  Simbody's step and the exchange: %.2f us a step, %.2f %% of a coupled test step\n",
+  report("  Simbody's step and the exchange: %.2f us a step, %.2f %% of a coupled test step\n",
               1e6 * coupling / static_cast<double>(steps), 100.0 * coupling / t_coupled);
   const double bodies = static_cast<double>(m.bodies.size());
-  printf("  peak resident memory (rank 0's) %.1f MB, %.0f bytes a body (grains and membrane nodes)\n",
+  report("  peak resident memory (rank 0's) %.1f MB, %.0f bytes a body (grains and membrane nodes)\n",
               1e-6 * peakResidentBytes(), peakResidentBytes() / bodies);
 }
 

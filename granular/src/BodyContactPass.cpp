@@ -368,7 +368,7 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
       if (slab_left_[k]) std::fill(row_left.begin() + list_.slabBegin(k), row_left.begin() + list_.slabEnd(k), 1);
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
-  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_)};
+  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_, threads_)};
   if (link_) link_->maxOver(moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};

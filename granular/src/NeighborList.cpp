@@ -201,13 +201,15 @@ void NeighborList::listCandidates(const BodyStore& b, const CellGrid& grid, cons
 bool NeighborList::refresh(const BodyStore& b, int threads) {
   const std::size_t n = b.size();
   if (build_position_.size() != n || candidate_offsets_.size() != n + 1) return false;
-  return refresh(b, buildDisplacement2(b, 0, n), threads);
+  return refresh(b, buildDisplacement2(b, 0, n, threads), threads);
 }
 
-double NeighborList::buildDisplacement2(const BodyStore& b, std::size_t begin, std::size_t end) const {
+double NeighborList::buildDisplacement2(const BodyStore& b, std::size_t begin, std::size_t end, int threads) const {
   if (build_position_.size() != b.size()) return INFINITY;  // no build for these bodies
   double moved2 = 0.0;
-  for (std::size_t i = begin; i < end; ++i) moved2 = std::max(moved2, norm2(b.position[i] - build_position_[i]));
+  const auto first = static_cast<std::int64_t>(begin), last = static_cast<std::int64_t>(end);
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : moved2)
+  for (std::int64_t i = first; i < last; ++i) moved2 = std::max(moved2, norm2(b.position[i] - build_position_[i]));
   return moved2;
 }
 

@@ -130,7 +130,7 @@ class NeighborList {
   // body of the job [m^2] (a rank sees its own).
   bool refresh(const BodyStore& bodies, double moved2_since_build, int threads = 1);
   // Largest squared displacement since the build of bodies [begin, end) [m^2].
-  double buildDisplacement2(const BodyStore& bodies, std::size_t begin, std::size_t end) const;
+  double buildDisplacement2(const BodyStore& bodies, std::size_t begin, std::size_t end, int threads = 1) const;
 
   std::size_t slabCount() const { return slab_begin_.size() - 1; }
   std::uint32_t slabBegin(std::size_t k) const { return slab_begin_[k]; }
