@@ -55,7 +55,7 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   PackedSystem sys = makePackedSystem(packing, Model{}, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
   // On several ranks rank 0 reports (its own split and lists).
-  Simulation sim = startSimulation(sys.model, sys.bodies, threads, kernel);
+  Simulation sim = startJob(sys.model, sys.bodies, jobLink(), threads, kernel);
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
   report("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
@@ -138,21 +138,21 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
   kinematic.planes[kTopPlaten].velocity = platen_velocity;
   double t_with = 0.0, t_without = 0.0;
   {
-    Simulation with = startSimulation(kinematic, m.bodies, threads, kernel);
+    Simulation with = startJob(kinematic, m.bodies, jobLink(), threads, kernel);
     with.setMembrane(m.membrane, m.carried_by);
     t_with = time(with, "with the membrane", [&](std::int64_t n) { with.advance(n); }, m.bodies.size());
   }
   {
     Model rigid = kinematic;
     rigid.cylinder = CylinderWall{{0, 0, 0}, {0, 0, 1}, sample.radius()};
-    Simulation without = startSimulation(rigid, sample.grains, threads, kernel);
+    Simulation without = startJob(rigid, sample.grains, jobLink(), threads, kernel);
     t_without = time(without, "rigid cylinder  ", [&](std::int64_t n) { without.advance(n); }, sample.grains.size());
   }
   report("  the membrane (%zu nodes: springs, pressure, node contacts) costs %.1f %% of a test step\n",
               m.membrane.nodeCount(), 100.0 * (t_with - t_without) / t_with);
 
   // The same membrane test with the top platen a free-tilting Simbody body (test A's).
-  Simulation posed = startSimulation(m.model, m.bodies, threads, kernel);
+  Simulation posed = startJob(m.model, m.bodies, jobLink(), threads, kernel);
   posed.setMembrane(m.membrane, m.carried_by);
   rigid::PlatenSpec spec;
   const Vec3 top = posed.planes()[kTopPlaten].point;

@@ -14,9 +14,6 @@ using Runner = std::function<int()>;
 // What a command runs on, for its report: "1 rank x 2 threads".
 std::string ranksAndThreads(int threads);
 
-// The job's simulation of `bodies` (all of them, on every rank): on several ranks, each starts
-// from its share of them (Simulation's constructor for ranks); on one, as they are.
-Simulation startSimulation(const Model& model, const BodyStore& bodies, int threads, PairKernel kernel);
 // The link among the job's ranks, or null on one rank.
 parallel::MpiRankLink* jobLink();
 // Whether this process is the job's rank 0, which reports and writes.

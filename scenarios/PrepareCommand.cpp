@@ -43,7 +43,9 @@ Runner addPrepareCommand(CLI::App& app) {
     }
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
 
-    Progress progress(0, o->quiet);
+    // On several ranks every rank prepares alike; rank 0 reports and writes.
+    const bool speaks = speaksForJob();
+    Progress progress(0, o->quiet || !speaks);
     PreparationReport report;
     const PreparedSample sample = prepareSample(config, threads, report, [&](const PreparationProgress& p) {
       char extra[200];
@@ -51,8 +53,9 @@ Runner addPrepareCommand(CLI::App& app) {
                     1e3 * p.height, p.coordination, p.kinetic_energy_per_grain, p.platen_speed,
                     p.relaxing ? "  stabilised, relaxing" : p.stabilising ? "  stabilised" : "");
       progress.update(p.step, extra);
-    });
+    }, jobLink());
     progress.finish(report.steps);
+    if (!speaks) return 0;
     writeSampleFolder(o->out, sample, report, o->force);
     if (!o->quiet)
       std::fprintf(stderr, "%swrote %s (prepared on %s)\n", formatReport(sample, report).c_str(), o->out.c_str(),

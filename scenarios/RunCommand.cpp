@@ -46,13 +46,14 @@ RunSettings settings(const std::string& dir, int threads, PairKernel kernel, dou
   if (!(checkpoint_minutes > 0.0)) throw InputError("--checkpoint-minutes must be positive");
   RunSettings s;
   s.dir = dir;
+  s.link = jobLink();
   s.checkpoint_seconds = 60.0 * checkpoint_minutes;
   s.threads = threads > 0 ? threads : omp_get_num_procs();
   s.kernel = kernel;
   s.version = TRIAX_VERSION;
   s.stop_requested = [] { return g_stop != 0; };
   s.progress = [&progress, &first_step, quiet](const TestMeasures& m, double, std::int64_t end_step) {
-    if (quiet) return;
+    if (quiet || !speaksForJob()) return;
     if (first_step < 0) {
       first_step = m.step;
       progress.restart();
@@ -67,6 +68,7 @@ RunSettings settings(const std::string& dir, int threads, PairKernel kernel, dou
 }
 
 int finish(RunOutcome outcome, const std::string& dir, bool quiet) {
+  if (!speaksForJob()) return outcome == RunOutcome::Stopped ? 130 : 0;
   if (outcome == RunOutcome::Stopped) {
     std::fprintf(stderr, "\ntriax: stopped; the checkpoint is written. Continue with: triax resume %s\n", dir.c_str());
     return 130;
@@ -160,14 +162,16 @@ int runTest(RunOptions o) {
     applyTestOptions(o, wanted.test);
     run = runConfig(sample.sample.config, wanted);
   } else {
+    if (jobLink())
+      throw InputError("on several ranks, 'triax run' takes a prepared --sample (prepare it with 'triax prepare' first)");
     sample = prepareFirst(config, o, threads);
     run = sample.sample.config;
   }
-  Progress progress(0, o.quiet);
+  Progress progress(0, o.quiet || !speaksForJob());
   std::int64_t first_step = -1;
   catchStops();
   const RunSettings s = settings(o.out, threads, kernel, o.checkpoint_minutes, o.quiet, progress, first_step);
-  if (!o.quiet)
+  if (!o.quiet && speaksForJob())
     std::fprintf(stderr, "test: platen at %.4g m/s, tilt %s, to axial strain %.4g, into %s, on %s\n", run.test.velocity,
                  run.test.tilt ? "on" : "off", run.test.to_strain, o.out.c_str(), ranksAndThreads(threads).c_str());
   return finish(startRun(sample, run, s, o.force), o.out, o.quiet);
@@ -224,12 +228,12 @@ Runner addResumeCommand(CLI::App& app) {
   return [o]() {
     std::optional<double> to_strain;
     if (!o->to_strain.empty()) to_strain = parseStrain(o->to_strain);
-    Progress progress(0, o->quiet);
+    Progress progress(0, o->quiet || !speaksForJob());
     std::int64_t first_step = -1;
     catchStops();
     const RunSettings s =
         settings(o->dir, o->threads, parsePairKernel(o->kernel), o->checkpoint_minutes, o->quiet, progress, first_step);
-    if (!o->quiet) std::fprintf(stderr, "resuming %s on %s\n", o->dir.c_str(), ranksAndThreads(s.threads).c_str());
+    if (!o->quiet && speaksForJob()) std::fprintf(stderr, "resuming %s on %s\n", o->dir.c_str(), ranksAndThreads(s.threads).c_str());
     return finish(resumeRun(s, to_strain), o->dir, o->quiet);
   };
 }

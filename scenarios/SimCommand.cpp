@@ -44,7 +44,7 @@ Runner addSimCommand(CLI::App& app) {
     ParticleFile input = readParticleCsv(o->particles, config.density);
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
     const bool speaks = speaksForJob();
-    Simulation sim = startSimulation(config.model, input.bodies, threads, kernel);
+    Simulation sim = startJob(config.model, input.bodies, jobLink(), threads, kernel);
     Progress progress(steps, o->quiet || !speaks);
     const std::int64_t chunk = 100;
     for (std::int64_t done = 0; done < steps;) {

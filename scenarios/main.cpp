@@ -24,16 +24,6 @@ parallel::MpiRankLink* jobLink() {
   return &link;
 }
 
-Simulation startSimulation(const Model& model, const BodyStore& bodies, int threads, PairKernel kernel) {
-  const parallel::Ranks& ranks = parallel::Ranks::current();
-  if (ranks.size() == 1) return Simulation(model, bodies, threads, kernel);
-  parallel::MpiRankLink& link = *jobLink();
-  const std::size_t n = bodies.size(), r = static_cast<std::size_t>(ranks.rank()), p = static_cast<std::size_t>(ranks.size());
-  BodyStore share;
-  for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(bodies.spec(i));
-  return Simulation(model, std::move(share), link, threads, kernel);
-}
-
 bool speaksForJob() { return parallel::Ranks::current().rank() == 0; }
 
 PairKernel parsePairKernel(const std::string& name) {
@@ -80,12 +70,12 @@ int main(int argc, char** argv) {
   }
   const bool several = ranks->size() > 1, speaks = ranks->rank() == 0;
   // The commands that run on several ranks (Decomposition.hpp); the others refuse, every rank, one saying why.
-  static const std::set<std::string> on_ranks{"sim", "bench"};
+  static const std::set<std::string> on_ranks{"sim", "bench", "prepare", "run", "resume"};
   for (const auto& [command, run] : runners)
     if (command->parsed() && several && !on_ranks.count(command->get_name())) {
       if (speaks)
         std::fprintf(stderr, "triax: error: started on %d MPI ranks; 'triax %s' runs on one rank (with --threads "
-                             "threads); on several ranks: sim, bench\n", ranks->size(), command->get_name().c_str());
+                             "threads); on several ranks: sim, bench, prepare, run, resume\n", ranks->size(), command->get_name().c_str());
       return 2;
     }
   try {

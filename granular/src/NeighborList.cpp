@@ -312,20 +312,28 @@ NeighborListState NeighborList::saved() const {
           candidate_partners_, listed_position_};
 }
 
-void NeighborList::restore(NeighborListState s, std::size_t bodies, double skin, double contact_skin) {
+void NeighborList::checkSaved(const NeighborListState& s, std::size_t bodies, double skin, double contact_skin) {
+  // Half rows: every partner above its row, within the bodies.
   auto rowsFit = [&](const std::vector<std::uint32_t>& offs, const std::vector<std::uint32_t>& parts) {
-    bool fit = offs.size() == bodies + 1 && offs.back() == parts.size();
+    bool fit = offs.size() == bodies + 1 && offs.front() == 0 && offs.back() == parts.size();
     for (std::size_t k = 0; fit && k < bodies; ++k) fit = offs[k] <= offs[k + 1];
-    for (std::size_t e = 0; fit && e < parts.size(); ++e) fit = parts[e] < bodies;
+    for (std::size_t k = 0; fit && k < bodies; ++k)
+      for (std::size_t e = offs[k]; fit && e < offs[k + 1]; ++e) fit = parts[e] > k && parts[e] < bodies;
     return fit;
   };
   const std::size_t entries = s.partners.size();
   bool ok = rowsFit(s.offsets, s.partners) && rowsFit(s.candidate_offsets, s.candidate_partners) &&
             s.owners.size() == entries && s.history_x.size() == entries && s.history_y.size() == entries &&
             s.history_z.size() == entries && s.build_position.size() == bodies && s.listed_position.size() == bodies &&
-            s.slab_begin.size() >= 2 && s.slab_begin.back() == bodies && contact_skin >= 0.0 && contact_skin <= skin;
-  for (std::size_t e = 0; ok && e < entries; ++e) ok = s.owners[e] < bodies;
+            s.slab_begin.size() >= 2 && s.slab_begin.front() == 0 && s.slab_begin.back() == bodies &&
+            std::is_sorted(s.slab_begin.begin(), s.slab_begin.end()) && contact_skin >= 0.0 && contact_skin <= skin;
+  for (std::size_t k = 0; ok && k < bodies; ++k)
+    for (std::size_t e = s.offsets[k]; ok && e < s.offsets[k + 1]; ++e) ok = s.owners[e] == k;
   if (!ok) throw InputError("saved neighbour list is not consistent with " + std::to_string(bodies) + " bodies");
+}
+
+void NeighborList::restore(NeighborListState s, std::size_t bodies, double skin, double contact_skin) {
+  checkSaved(s, bodies, skin, contact_skin);
   offsets = std::move(s.offsets);
   partners = std::move(s.partners);
   owners = std::move(s.owners);
@@ -339,6 +347,44 @@ void NeighborList::restore(NeighborListState s, std::size_t bodies, double skin,
   listed_position_ = std::move(s.listed_position);
   skin_ = skin;
   contact_skin_ = contact_skin;
+}
+
+NeighborListState NeighborList::windowOf(const NeighborListState& job, std::uint64_t begin, std::uint64_t end,
+                                         const ListWindow& w) {
+  NeighborListState s;
+  const std::size_t n = end - begin;
+  s.slab_begin.resize(static_cast<std::size_t>(w.slab_count) + 1);
+  for (std::size_t z = 0; z < s.slab_begin.size(); ++z)
+    s.slab_begin[z] = static_cast<std::uint32_t>(
+        std::max<std::uint64_t>(job.slab_begin.at(static_cast<std::size_t>(w.first_slab) + z), begin) - begin);
+  // The rows a rank runs (listCandidates), each with the pairs that include an owned body.
+  const std::size_t row_lo = s.slab_begin[static_cast<std::size_t>(w.row_slab_begin)];
+  const std::size_t row_hi = std::min<std::size_t>(s.slab_begin[static_cast<std::size_t>(w.row_slab_end)], w.owned_end);
+  s.offsets.assign(1, 0);
+  s.candidate_offsets.assign(1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i >= row_lo && i < row_hi) {
+      const std::size_t g = begin + i;
+      const std::uint64_t lowest = i < w.owned_begin ? begin + w.owned_begin : 0;
+      for (auto c = job.candidate_offsets[g]; c < job.candidate_offsets[g + 1]; ++c)
+        if (job.candidate_partners[c] >= lowest)
+          s.candidate_partners.push_back(static_cast<std::uint32_t>(job.candidate_partners[c] - begin));
+      for (auto e = job.offsets[g]; e < job.offsets[g + 1]; ++e)
+        if (job.partners[e] >= lowest) {
+          s.partners.push_back(static_cast<std::uint32_t>(job.partners[e] - begin));
+          s.owners.push_back(static_cast<std::uint32_t>(i));
+          s.history_x.push_back(job.history_x[e]);
+          s.history_y.push_back(job.history_y[e]);
+          s.history_z.push_back(job.history_z[e]);
+        }
+    }
+    s.offsets.push_back(static_cast<std::uint32_t>(s.partners.size()));
+    s.candidate_offsets.push_back(static_cast<std::uint32_t>(s.candidate_partners.size()));
+  }
+  const auto b = static_cast<std::ptrdiff_t>(begin), e = static_cast<std::ptrdiff_t>(end);
+  s.build_position.assign(job.build_position.begin() + b, job.build_position.begin() + e);
+  s.listed_position.assign(job.listed_position.begin() + b, job.listed_position.begin() + e);
+  return s;
 }
 
 }  // namespace triax

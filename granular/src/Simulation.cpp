@@ -62,13 +62,29 @@ Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel ke
 
 Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, PairKernel kernel)
     : model_(std::move(model)) {
+  restore(std::move(r), std::move(membrane), threads, kernel);
+}
+
+Simulation::Simulation(Model model, SimulationState r, Membrane membrane, RankLink& link, int threads, PairKernel kernel)
+    : model_(std::move(model)), link_(&link) {
+  restore(std::move(r), std::move(membrane), threads, kernel);
+}
+
+void Simulation::restore(SimulationState r, Membrane membrane, int threads, PairKernel kernel) {
   if (!restartFits(r, model_.planes.size(), membrane.nodeCount()))
     throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count), "
                      "or is not finite");
+  NeighborList::checkSaved(r.list, r.bodies.size(), model_.skin, model_.contact_skin);
+  if (link_) keepWindow(r);
   bodies_ = std::move(r.bodies);
   setThreads(threads);
   setPairKernel(kernel);
   allocate();
+  if (link_) {
+    const RankPart& part = parts_[static_cast<std::size_t>(link_->rank())];
+    owned_begin_ = part.owned_begin - part.window_begin;
+    owned_end_ = part.owned_end - part.window_begin;
+  }
   const std::size_t n = bodies_.size();
   list_.restore(std::move(r.list), n, model_.skin, model_.contact_skin);
   time_ = r.time;
@@ -107,7 +123,7 @@ void Simulation::allocate() {
 }
 
 SimulationState Simulation::state() const {
-  if (link_) throw std::logic_error("Simulation::state: a job of several ranks has no checkpoint yet");
+  if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
   SimulationState r{bodies(), time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
                     cylinder_load_, std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(),
                     carried_by_, carried_offset_};
@@ -475,11 +491,20 @@ std::size_t Simulation::pairContactCount() const {
 std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs() const {
   const BodyStore& b = bodies_;
   std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
-  for (std::size_t e = 0; e < list_.entryCount(); ++e) {
+  // Where there are ranks, the rows of the owned bodies: each pair is in one of them.
+  for (std::size_t e = list_.offsets[owned_begin_]; e < list_.offsets[owned_end_]; ++e) {
     const auto i = list_.owners[e], j = list_.partners[e];
     Touch t;
     if (touchSpheres(kinematicsOf(kin_[i], spin_[i]), kinematicsOf(kin_[j], spin_[j]), t))
       pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
+  }
+  if (link_) {  // ids are whole numbers far below 2^53: exact as doubles
+    std::vector<double> mine;
+    for (const auto& [low, high] : pairs) mine.insert(mine.end(), {static_cast<double>(low), static_cast<double>(high)});
+    const std::vector<double> all = link_->gatherAll(mine);
+    pairs.clear();
+    for (std::size_t k = 0; k + 1 < all.size(); k += 2)
+      pairs.emplace_back(static_cast<std::int64_t>(all[k]), static_cast<std::int64_t>(all[k + 1]));
   }
   std::sort(pairs.begin(), pairs.end());
   return pairs;
@@ -497,17 +522,16 @@ void Simulation::scaleVelocities(double factor) {
 }
 
 Simulation::MotionNorms Simulation::calcMassWeightedNorms() const {
-  MotionNorms n;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) {
-    if (bodies_.fixed[i]) continue;
+  const std::array<double, 2> n = sumByBlocks<2>([&](std::size_t i, std::array<double, 2>& sums) {
+    if (bodies_.fixed[i]) return;
     const detail::KinematicRecord& k = kin_[i];
     const detail::SpinRecord& s = spin_[i];
     const Wrench& w = bodies_.wrench[i];
-    n.velocity2 += bodies_.mass[i] * norm2(Vec3{k.vx, k.vy, k.vz});
-    n.force2 += bodies_.inv_mass[i] * norm2(w.force) + s.inv_inertia * norm2(w.torque);
-    if (s.inv_inertia > 0.0) n.velocity2 += norm2(Vec3{s.wx, s.wy, s.wz}) / s.inv_inertia;
-  }
-  return n;
+    sums[0] += bodies_.mass[i] * norm2(Vec3{k.vx, k.vy, k.vz});
+    sums[1] += bodies_.inv_mass[i] * norm2(w.force) + s.inv_inertia * norm2(w.torque);
+    if (s.inv_inertia > 0.0) sums[0] += norm2(Vec3{s.wx, s.wy, s.wz}) / s.inv_inertia;
+  });
+  return {n[0], n[1]};
 }
 
 void Simulation::steerVelocities(double keep, double toward) {
@@ -529,24 +553,32 @@ void Simulation::steerVelocities(double keep, double toward) {
   bodies_behind_ = true;
 }
 
-// The energies and momenta read the packed records, which are current whether or not the store is.
-// Summed block by block, then the blocks in order: the same sum for any rank count.
-double Simulation::calcKineticEnergy() const {
-  const BodyStore& b = bodies_;
+// Per-body values summed block by block over the owned bodies, then the job's blocks in order,
+// on every rank: the same sums for any rank count.
+template <std::size_t K, class PerBody>
+std::array<double, K> Simulation::sumByBlocks(const PerBody& add) const {
   std::vector<double> blocks;
   for (std::size_t begin = owned_begin_; begin < owned_end_; begin += kBlock) {
-    double e = 0.0;
-    for (std::size_t i = begin; i < std::min(owned_end_, begin + kBlock); ++i) {
-      const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
-      const Vec3 v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
-      e += 0.5 * b.mass[i] * norm2(v) + (b.rotates[i] ? 0.5 * inertia * norm2(w) : 0.0);
-    }
-    blocks.push_back(e);
+    std::array<double, K> sums{};
+    for (std::size_t i = begin; i < std::min(owned_end_, begin + kBlock); ++i) add(i, sums);
+    blocks.insert(blocks.end(), sums.begin(), sums.end());
   }
   if (link_) blocks = link_->gatherAll(blocks);
-  double e = 0.0;
-  for (const double block : blocks) e += block;
-  return e;
+  std::array<double, K> total{};
+  for (std::size_t b = 0; b + K <= blocks.size(); b += K)
+    for (std::size_t k = 0; k < K; ++k) total[k] += blocks[b + k];
+  return total;
+}
+
+// The energies, powers and momenta read the packed records, which are current whether or not the
+// store is.
+double Simulation::calcKineticEnergy() const {
+  const BodyStore& b = bodies_;
+  return sumByBlocks<1>([&](std::size_t i, std::array<double, 1>& e) {
+    const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
+    const Vec3 v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
+    e[0] += 0.5 * b.mass[i] * norm2(v) + (b.rotates[i] ? 0.5 * inertia * norm2(w) : 0.0);
+  })[0];
 }
 
 double Simulation::calcElasticEnergy() const {
@@ -574,14 +606,12 @@ double Simulation::calcElasticEnergy() const {
 }
 
 double Simulation::calcContactPower() const {
-  double p = 0.0;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+  return sumByBlocks<1>([&](std::size_t i, std::array<double, 1>& p) {
     const detail::KinematicRecord& k = kin_[i];
     const detail::SpinRecord& s = spin_[i];
     const Wrench& w = bodies_.wrench[i];
-    p += dot(w.force, {k.vx, k.vy, k.vz}) + dot(w.torque, {s.wx, s.wy, s.wz});
-  }
-  return p;
+    p[0] += dot(w.force, {k.vx, k.vy, k.vz}) + dot(w.torque, {s.wx, s.wy, s.wz});
+  })[0];
 }
 
 Vec3 Simulation::calcLinearMomentum() const {

@@ -43,6 +43,14 @@ Simulation::Simulation(Model model, BodyStore held, RankLink& link, int threads,
   bodyContactPass(false, 0.0);
 }
 
+Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads, PairKernel kernel) {
+  if (!link) return Simulation(model, bodies, threads, kernel);
+  const std::size_t n = bodies.size(), r = static_cast<std::size_t>(link->rank()), p = static_cast<std::size_t>(link->size());
+  BodyStore share;
+  for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(bodies.spec(i));
+  return Simulation(model, std::move(share), *link, threads, kernel);
+}
+
 Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& row_left) {
   syncBodies();
   const int ranks = link_->size(), me = link_->rank();
@@ -284,9 +292,9 @@ std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, 
   return loads;
 }
 
-BodyStore Simulation::gatherBodies() {
-  syncBodies();
-  if (!link_) return bodies_;
+BodyStore Simulation::gatherBodies() const {
+  if (!link_) return bodies();
+  bodies();  // throws while the store is behind
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(link_->size()));
   std::vector<std::uint32_t> rows;
   for (std::size_t i = owned_begin_; i < owned_end_; ++i) rows.push_back(static_cast<std::uint32_t>(i));

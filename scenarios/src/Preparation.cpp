@@ -1,6 +1,7 @@
 #include "triax/scenarios/Preparation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include <numeric>
 #include <optional>
 #include <random>
+#include <span>
 #include <string>
 
 #include "triax/granular/Error.hpp"
@@ -64,20 +66,26 @@ struct Fire {
   }
 };
 
-double grainVolume(const BodyStore& grains) {
+double grainVolume(std::span<const double> radii) {
   double v = 0.0;
-  for (const double r : grains.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  for (const double r : radii) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
   return v;
+}
+
+// The grains' radii in id order, the first draws of the placement's generator.
+std::vector<double> drawRadii(const TriaxialConfig& config, std::mt19937_64& rng) {
+  const std::vector<double> diameters =
+      drawDiameters(config.grains.count, config.grains.diameter_mean, config.grains.diameter_sd, rng);
+  std::vector<double> radii(diameters.size());
+  std::transform(diameters.begin(), diameters.end(), radii.begin(), [](double d) { return 0.5 * d; });
+  return radii;
 }
 
 // The grains at random places in the cylinder of height h, moving down at v0 z / h.
 BodyStore placeGrains(const TriaxialConfig& config, double h) {
   const PreparationParams& p = config.preparation;
   std::mt19937_64 rng(p.seed);
-  const std::vector<double> diameters =
-      drawDiameters(config.grains.count, config.grains.diameter_mean, config.grains.diameter_sd, rng);
-  std::vector<double> radii(diameters.size());
-  std::transform(diameters.begin(), diameters.end(), radii.begin(), [](double d) { return 0.5 * d; });
+  const std::vector<double> radii = drawRadii(config, rng);
   const std::vector<Vec3> x = placeInCylinder(radii, config.radius(), h, p.max_overlap, rng);
   BodyStore grains;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -147,32 +155,37 @@ Phase nextPhase(Phase phase, const PreparationParams& p, bool stabilising, doubl
   return phase == Phase::Relaxing ? Phase::Free : Phase::Relaxing;
 }
 
-// The prepared grains by id between the platens where they stand, and the packing's numbers.
-PreparedSample collectSample(Simulation& sim, const TriaxialConfig& config, PreparationReport& report) {
+// The prepared grains by id between the platens where they stand (on a job of several ranks, on
+// rank 0), and the packing's numbers (on every rank). Collective.
+PreparedSample collectSample(Simulation& sim, const TriaxialConfig& config, double grain_volume,
+                             PreparationReport& report) {
   const double R = config.radius(), n = static_cast<double>(config.grains.count);
   PreparedSample sample;
   sample.config = config;
   sim.syncBodies();
-  sample.grains = grainsById(sim.bodies());
+  const BodyStore all = sim.gatherBodies();
+  sample.grains = grainsById(all);
   sample.bottom_z = sim.planes()[kBottomPlaten].point.z;
   sample.top_z = sim.planes()[kTopPlaten].point.z;
   report.height = sample.top_z - sample.bottom_z;
-  report.solid_fraction = grainVolume(sample.grains) / (std::numbers::pi * R * R * report.height);
+  report.solid_fraction = grain_volume / (std::numbers::pi * R * R * report.height);
   report.mean_coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
-  std::size_t rattlers = 0;
-  for (std::size_t i = 0; i < sim.bodies().size(); ++i) rattlers += sim.bodies().contactCount(i) == 0;
-  report.rattler_fraction = static_cast<double>(rattlers) / n;
+  std::array<double, 1> rattlers{0.0};
+  for (std::size_t i = 0; i < all.size(); ++i) rattlers[0] += all.contactCount(i) == 0 ? 1.0 : 0.0;
+  if (RankLink* link = sim.rankLink()) link->broadcast(rattlers, 0);
+  report.rattler_fraction = rattlers[0] / n;
   return sample;
 }
 
 // One preparation with the grains' friction `friction` while they are compacted.
-PreparedSample compact(const TriaxialConfig& config, double friction, int threads, PreparationReport& report,
-                       const std::function<void(const PreparationProgress&)>& progress) {
+PreparedSample compact(const TriaxialConfig& config, double friction, int threads, RankLink* link,
+                       PreparationReport& report, const std::function<void(const PreparationProgress&)>& progress) {
   const PreparationParams& p = config.preparation;
   const double h = p.height_factor * config.sample.height;
   const Model model = compactionModel(config, friction, h);
-  Simulation sim(model, placeGrains(config, h), threads);
-  const double fire_dt_max = fireLargestStep(config, model, sim.bodies());
+  const BodyStore placed = placeGrains(config, h);  // every rank places them alike
+  const double fire_dt_max = fireLargestStep(config, model, placed), grain_volume = grainVolume(placed.radius);
+  Simulation sim = startJob(model, placed, link, threads);
 
   const double force_s = config.stabilisingForce();
   const double n = static_cast<double>(config.grains.count);
@@ -234,16 +247,17 @@ PreparedSample compact(const TriaxialConfig& config, double friction, int thread
     }
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return collectSample(sim, config, report);
+  return collectSample(sim, config, grain_volume, report);
 }
 
 }  // namespace
 
 PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
-                             const std::function<void(const PreparationProgress&)>& progress) {
+                             const std::function<void(const PreparationProgress&)>& progress, RankLink* link) {
   config.validate();
   const PreparationParams& p = config.preparation;
-  if (!p.target_height && !p.target_solid_fraction) return compact(config, p.compaction_friction, threads, report, progress);
+  if (!p.target_height && !p.target_solid_fraction)
+    return compact(config, p.compaction_friction, threads, link, report, progress);
   // Density control: the compaction friction that gives the target height, by a search over
   // whole preparations of the same placement (the height grows with the friction): from
   // compaction_friction, halved or doubled until the target is bracketed, then the bracket
@@ -251,18 +265,20 @@ PreparedSample prepareSample(const TriaxialConfig& config, int threads, Preparat
   struct Trial {
     double friction, miss;  // height - target [m]
   };
+  std::mt19937_64 rng(p.seed);
+  const double grain_volume = grainVolume(drawRadii(config, rng));  // of every trial's grains
   std::vector<Trial> trials;
   std::optional<Trial> low, high;  // the bracket: too dense (miss < 0) and too loose (miss > 0)
   int replaced = 0;                // the end the last trial replaced: -1 low, +1 high
   double friction = p.compaction_friction, steps = 0.0, seconds = 0.0;
   for (int trial = 1;; ++trial) {
     PreparationReport r;
-    PreparedSample sample = compact(config, friction, threads, r, progress);
+    PreparedSample sample = compact(config, friction, threads, link, r, progress);
     steps += static_cast<double>(r.steps);
     seconds += r.seconds;
     const double target = p.target_height ? *p.target_height
-                                          : grainVolume(sample.grains) / (std::numbers::pi * sample.radius() *
-                                                                          sample.radius() * *p.target_solid_fraction);
+                                          : grain_volume / (std::numbers::pi * sample.radius() * sample.radius() *
+                                                            *p.target_solid_fraction);
     const Trial t{friction, r.height - target};
     trials.push_back(t);
     if (std::abs(t.miss) <= p.target_tolerance) {

@@ -35,66 +35,67 @@ std::string seriesLine(const TestMeasures& m, double steps_per_second) {
 SnapshotEntry writeSnapshot(const std::string& run_dir, const std::string& file, const TriaxialTest& test,
                             const std::string& config_text, const std::string& version) {
   const Simulation& sim = test.granular();
-  const BodyStore& b = sim.bodies();
   const std::size_t n = static_cast<std::size_t>(test.grainCount());
-  std::vector<std::size_t> at(n);  // storage index of grain id k
-  for (std::size_t i = 0; i < b.size(); ++i)
-    if (b.id[i] < test.grainCount()) at[static_cast<std::size_t>(b.id[i])] = i;
-
-  std::vector<std::int64_t> ids(n);
-  std::vector<std::int32_t> contacts(n), grain_contacts(n, 0);
   // The engine's contacts among grains (membrane nodes have the ids above the grains').
-  for (const auto& [low, high] : sim.calcTouchingPairs())
-    if (high < test.grainCount()) ++grain_contacts[static_cast<std::size_t>(low)], ++grain_contacts[static_cast<std::size_t>(high)];
-  std::vector<double> position, velocity, spin, radius(n), orientation;
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = at[k];
-    ids[k] = b.id[i];
-    put(position, b.position[i]);
-    put(velocity, b.velocity[i]);
-    put(spin, b.angular_velocity[i]);
-    radius[k] = b.radius[i];
-    const Quaternion& q = b.orientation[i];
-    orientation.insert(orientation.end(), {q.w, q.x, q.y, q.z});
-    contacts[k] = b.contactCount(i);
-  }
-  std::vector<std::int64_t> node_ids;
-  std::vector<double> nodes;
-  for (std::size_t k = 0; k < sim.membraneNodeIndex().size(); ++k) {
-    node_ids.push_back(b.id[sim.membraneNodeIndex()[k]]);
-    put(nodes, b.position[sim.membraneNodeIndex()[k]]);
-  }
-  std::vector<std::int32_t> triangles;
-  for (const auto& t : sim.membrane().triangles())
-    for (const auto corner : t) triangles.push_back(static_cast<std::int32_t>(corner));
-  const rigid::PlatenState& p = test.platen();
-
+  const auto touching = sim.calcTouchingPairs();
   const TestMeasures m = test.measure();
-  Hdf5Writer h5(run_dir + "/" + file, true);
-  h5.write("grains/id", ids);
-  h5.write("grains/position", position, 3);
-  h5.write("grains/radius", radius);
-  h5.write("grains/velocity", velocity, 3);
-  h5.write("grains/angular_velocity", spin, 3);
-  h5.write("grains/orientation", orientation, 4);
-  h5.write("grains/contacts", contacts);
-  h5.write("grains/grain_contacts", grain_contacts);
-  h5.write("membrane/id", node_ids);
-  h5.write("membrane/position", nodes, 3);
-  h5.write("membrane/triangles", triangles, 3);
-  h5.write("platen/position", std::vector<double>{p.position.x(), p.position.y(), p.position.z()});
-  h5.write("platen/orientation",
-           std::vector<double>{p.orientation.w(), p.orientation.x(), p.orientation.y(), p.orientation.z()});
-  h5.write("platen/tilt", std::vector<double>{p.tilt.x(), p.tilt.y()});
-  h5.attribute("/", "time_s", m.time);
-  h5.attribute("/", "step", static_cast<std::int64_t>(m.step));
-  h5.attribute("/", "axial_strain", m.axial_strain);
-  h5.attribute("/", "sigma_Pa", m.stress);
-  h5.attribute("/", "sigma_over_sigma0", m.stress_ratio);
-  h5.attribute("/", "config", config_text);
-  h5.attribute("/", "program_version", version);
-  h5.commit();
-  return {file, m.time, m.axial_strain, n, node_ids.size(), triangles.size() / 3};
+  const std::size_t triangle_count = sim.membrane().triangles().size();
+  test.visitJobBodies([&](const BodyStore& b, std::span<const std::size_t> node_index) {
+    std::vector<std::size_t> at(n);  // storage index of grain id k
+    for (std::size_t i = 0; i < b.size(); ++i)
+      if (b.id[i] < test.grainCount()) at[static_cast<std::size_t>(b.id[i])] = i;
+    std::vector<std::int64_t> ids(n);
+    std::vector<std::int32_t> contacts(n), grain_contacts(n, 0);
+    for (const auto& [low, high] : touching)
+      if (high < test.grainCount()) ++grain_contacts[static_cast<std::size_t>(low)], ++grain_contacts[static_cast<std::size_t>(high)];
+    std::vector<double> position, velocity, spin, radius(n), orientation;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = at[k];
+      ids[k] = b.id[i];
+      put(position, b.position[i]);
+      put(velocity, b.velocity[i]);
+      put(spin, b.angular_velocity[i]);
+      radius[k] = b.radius[i];
+      const Quaternion& q = b.orientation[i];
+      orientation.insert(orientation.end(), {q.w, q.x, q.y, q.z});
+      contacts[k] = b.contactCount(i);
+    }
+    std::vector<std::int64_t> node_ids;
+    std::vector<double> nodes;
+    for (const std::size_t i : node_index) {
+      node_ids.push_back(b.id[i]);
+      put(nodes, b.position[i]);
+    }
+    std::vector<std::int32_t> triangles;
+    for (const auto& t : sim.membrane().triangles())
+      for (const auto corner : t) triangles.push_back(static_cast<std::int32_t>(corner));
+    const rigid::PlatenState& p = test.platen();
+    Hdf5Writer h5(run_dir + "/" + file, true);
+    h5.write("grains/id", ids);
+    h5.write("grains/position", position, 3);
+    h5.write("grains/radius", radius);
+    h5.write("grains/velocity", velocity, 3);
+    h5.write("grains/angular_velocity", spin, 3);
+    h5.write("grains/orientation", orientation, 4);
+    h5.write("grains/contacts", contacts);
+    h5.write("grains/grain_contacts", grain_contacts);
+    h5.write("membrane/id", node_ids);
+    h5.write("membrane/position", nodes, 3);
+    h5.write("membrane/triangles", triangles, 3);
+    h5.write("platen/position", std::vector<double>{p.position.x(), p.position.y(), p.position.z()});
+    h5.write("platen/orientation",
+             std::vector<double>{p.orientation.w(), p.orientation.x(), p.orientation.y(), p.orientation.z()});
+    h5.write("platen/tilt", std::vector<double>{p.tilt.x(), p.tilt.y()});
+    h5.attribute("/", "time_s", m.time);
+    h5.attribute("/", "step", static_cast<std::int64_t>(m.step));
+    h5.attribute("/", "axial_strain", m.axial_strain);
+    h5.attribute("/", "sigma_Pa", m.stress);
+    h5.attribute("/", "sigma_over_sigma0", m.stress_ratio);
+    h5.attribute("/", "config", config_text);
+    h5.attribute("/", "program_version", version);
+    h5.commit();
+  });
+  return {file, m.time, m.axial_strain, n, sim.membrane().nodeCount(), triangle_count};
 }
 
 void writeXdmf(const std::string& path, const std::vector<SnapshotEntry>& snapshots) {

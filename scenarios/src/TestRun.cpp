@@ -1,5 +1,6 @@
 #include "triax/scenarios/TestRun.hpp"
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -58,11 +59,15 @@ class DilatancyWindow {
   std::deque<std::pair<double, double>> lines_;  // (axial strain, volumetric strain)
 };
 
+// Rank 0 of a job (or its only rank) writes the run folder.
+bool writesRunFolder(const RunSettings& s) { return !s.link || s.link->rank() == 0; }
+
 // The run loop shared by a new and a resumed run.
 class Runner {
  public:
   Runner(TriaxialTest& test, const TriaxialConfig& config, RunBookkeeping& run, const RunSettings& settings)
       : test_(test), config_(config), run_(run), settings_(settings), config_text_(writeTriaxialConfigText(config)) {
+    if (!writes_) return;
     // The lines written so far (a resumed run's) feed the dilatancy window.
     const Series written = readSeries(settings.dir + "/series.csv");
     if (written.size() > 0)
@@ -74,11 +79,13 @@ class Runner {
 
   void writeSeriesLine(double steps_per_second) {
     TestMeasures m = test_.measure();
-    m.dilatancy_angle_deg = dilatancy_.add(m.axial_strain, m.volumetric_strain);
-    const std::string line = seriesLine(m, steps_per_second);
-    series_ << line << std::flush;  // one whole line at a time
-    run_.series_bytes += line.size();
-    if (settings_.progress) settings_.progress(m, steps_per_second, end_step_);
+    if (writes_) {
+      m.dilatancy_angle_deg = dilatancy_.add(m.axial_strain, m.volumetric_strain);
+      const std::string line = seriesLine(m, steps_per_second);
+      series_ << line << std::flush;  // one whole line at a time
+      run_.series_bytes += line.size();
+      if (settings_.progress) settings_.progress(m, steps_per_second, end_step_);
+    }
     if (m.grains_outside > 0) {
       checkpoint();
       throw std::runtime_error(std::to_string(m.grains_outside) + " grain(s) left the membrane by step " +
@@ -90,13 +97,23 @@ class Runner {
   void snapshot() {
     run_.snapshots.push_back(
         writeSnapshot(settings_.dir, snapshotName(run_.snapshots.size()), test_, config_text_, settings_.version));
-    writeXdmf(settings_.dir + "/snapshots.xdmf", run_.snapshots);
+    if (writes_) writeXdmf(settings_.dir + "/snapshots.xdmf", run_.snapshots);
   }
 
   void checkpoint() {
     run_.axial_strain = test_.axialStrain();
-    writeCheckpoint(settings_.dir + "/checkpoint.h5", test_.save(), run_, config_text_);
+    const TestState state = test_.save();
+    if (writes_) writeCheckpoint(settings_.dir + "/checkpoint.h5", state, run_, config_text_);
     last_checkpoint_ = Clock::now();
+  }
+
+  // Whether a checkpoint is due by the clock, and whether a stop is asked for: rank 0's answer.
+  std::pair<bool, bool> clockAndStop() const {
+    const double since = std::chrono::duration<double>(Clock::now() - last_checkpoint_).count();
+    std::array<double, 2> v{since >= settings_.checkpoint_seconds ? 1.0 : 0.0,
+                            settings_.stop_requested && settings_.stop_requested() ? 1.0 : 0.0};
+    if (settings_.link) settings_.link->broadcast(v, 0);
+    return {v[0] != 0.0, v[1] != 0.0};
   }
 
   RunOutcome run(double to_strain) {
@@ -121,16 +138,17 @@ class Runner {
         last_line_step = now;
       }
       if (now >= nextSnapshotStep()) snapshot();
-      const double since = std::chrono::duration<double>(Clock::now() - last_checkpoint_).count();
-      if (now % p.checkpoint_every == 0 || since >= settings_.checkpoint_seconds) checkpoint();
-      if (settings_.stop_requested && settings_.stop_requested()) {
+      const auto [clock_due, stop] = clockAndStop();
+      if (now % p.checkpoint_every == 0 || clock_due) checkpoint();
+      if (stop) {
         checkpoint();
         return RunOutcome::Stopped;
       }
     }
     if (run_.snapshots.back().axial_strain < test_.axialStrain() - 1e-12) snapshot();  // the end
     checkpoint();
-    writeText(settings_.dir + "/report.txt", report(to_strain));
+    const std::string text = report(to_strain);
+    if (writes_) writeText(settings_.dir + "/report.txt", text);
     return RunOutcome::Finished;
   }
 
@@ -155,6 +173,7 @@ class Runner {
   const TriaxialConfig& config_;
   RunBookkeeping& run_;
   const RunSettings& settings_;
+  const bool writes_ = writesRunFolder(settings_);
   std::string config_text_;
   std::ofstream series_;
   std::int64_t end_step_ = 0;
@@ -193,18 +212,19 @@ TriaxialConfig runConfig(const TriaxialConfig& sample_config, const TriaxialConf
 RunOutcome startRun(const SampleFolder& folder, const TriaxialConfig& run_config, const RunSettings& settings,
                     bool overwrite) {
   const TriaxialConfig config = runConfig(folder.sample.config, run_config);
+  const bool writes = writesRunFolder(settings);
   if (fs::exists(settings.dir)) {
     if (!overwrite) throw InputError("'" + settings.dir + "' exists; pass --force to overwrite it");
-    fs::remove_all(settings.dir);
+    if (writes) fs::remove_all(settings.dir);
   }
   PreparedSample sample = folder.sample;
   sample.config = config;
-  TriaxialTest test(sample, settings.threads, settings.kernel);
+  TriaxialTest test(sample, settings.threads, settings.kernel, settings.link);
   checkReachable(test, config.test.to_strain, config.grains.diameter_mean);
-  fs::create_directories(settings.dir + "/snapshots");
-  writeSampleFolder(settings.dir + "/sample", folder.sample, folder.report, false);
-  writeText(settings.dir + "/run.toml", "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(config));
-  {
+  if (writes) {
+    fs::create_directories(settings.dir + "/snapshots");
+    writeSampleFolder(settings.dir + "/sample", folder.sample, folder.report, false);
+    writeText(settings.dir + "/run.toml", "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(config));
     std::ofstream series(settings.dir + "/series.csv");
     series << seriesHeader();
   }
@@ -234,18 +254,20 @@ RunOutcome resumeRun(const RunSettings& settings, std::optional<double> to_strai
   TestState state;
   RunBookkeeping run;
   readCheckpoint(dir + "/checkpoint.h5", withMembrane(sample.sample).model, state, run);
-  TriaxialTest test(sample.sample, state, settings.threads, settings.kernel);
-  const double target = to_strain.value_or(config.test.to_strain);
-  checkReachable(test, target, sample.sample.config.grains.diameter_mean);
-  if (target != config.test.to_strain) {  // the new end is the run's from now on
-    sample.sample.config.test.to_strain = target;
-    writeText(dir + "/run.toml",
-              "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(sample.sample.config));
-  }
-  // series.csv back to where the checkpoint was: lines after it are written again.
   if (fs::file_size(dir + "/series.csv") < run.series_bytes)
     throw InputError(dir + "/series.csv is shorter than at the checkpoint");
-  fs::resize_file(dir + "/series.csv", run.series_bytes);
+  // Every rank has read the folder once the test stands (its construction is collective).
+  TriaxialTest test(sample.sample, state, settings.threads, settings.kernel, settings.link);
+  const double target = to_strain.value_or(config.test.to_strain);
+  checkReachable(test, target, sample.sample.config.grains.diameter_mean);
+  if (target != config.test.to_strain) sample.sample.config.test.to_strain = target;  // the run's end from now on
+  if (writesRunFolder(settings)) {
+    if (target != config.test.to_strain)
+      writeText(dir + "/run.toml",
+                "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(sample.sample.config));
+    // series.csv back to where the checkpoint was: lines after it are written again.
+    fs::resize_file(dir + "/series.csv", run.series_bytes);
+  }
   Runner runner(test, sample.sample.config, run, settings);
   return runner.run(target);
 }

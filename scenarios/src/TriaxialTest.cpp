@@ -1,7 +1,11 @@
 #include "triax/scenarios/TriaxialTest.hpp"
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <type_traits>
+#include <unordered_map>
 
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/RunSummary.hpp"
@@ -51,24 +55,26 @@ double enclosedVolume(const Membrane& membrane, std::span<const Vec3> nodes, int
 }
 
 coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, const TestParams& params,
-                                                  const TestState* saved, int threads, PairKernel kernel) {
+                                                  const TestState* saved, int threads, PairKernel kernel,
+                                                  RankLink* link) {
   if (!saved) {
-    Simulation sim(system.model, system.bodies, threads, kernel);
+    Simulation sim = startJob(system.model, system.bodies, link, threads, kernel);
     sim.setMembrane(system.membrane, system.carried_by);
     sim.advance(params.settle_steps);  // the platens are still planes that do not move
     rigid::PlatenSystem platen(platenSpec(system, params, sim.time()));
     return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
   }
-  Simulation sim(system.model, saved->granular, system.membrane, threads, kernel);
+  Simulation sim = link ? Simulation(system.model, saved->granular, system.membrane, *link, threads, kernel)
+                        : Simulation(system.model, saved->granular, system.membrane, threads, kernel);
   rigid::PlatenSystem platen(platenSpec(system, params, static_cast<double>(saved->first_step) * system.model.dt));
   platen.restore(saved->platen);
   return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
 }
 
-TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel)
+TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel, RankLink* link)
     : params_(sample.config.test),
       layout_(withMembrane(sample)),
-      coupler_(makeCoupler(layout_, params_, nullptr, threads, kernel)),
+      coupler_(makeCoupler(layout_, params_, nullptr, threads, kernel, link)),
       grain_count_(static_cast<std::int64_t>(sample.grains.size())),
       bottom_z_(sample.bottom_z),
       initial_height_(sample.top_z - sample.bottom_z),
@@ -79,10 +85,11 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel
   initial_volume_ = enclosedVolume();
 }
 
-TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel)
+TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel,
+                           RankLink* link)
     : params_(sample.config.test),
       layout_(withMembrane(sample)),
-      coupler_(makeCoupler(layout_, params_, &saved, threads, kernel)),
+      coupler_(makeCoupler(layout_, params_, &saved, threads, kernel, link)),
       grain_count_(static_cast<std::int64_t>(sample.grains.size())),
       bottom_z_(sample.bottom_z),
       initial_height_(sample.top_z - sample.bottom_z),
@@ -96,7 +103,19 @@ void TriaxialTest::advance(std::int64_t steps) { coupler_.advance(steps); }
 
 TestState TriaxialTest::save() const {
   const Simulation& sim = coupler_.granular();
-  return {sim.state(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
+  return {sim.gatherState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
+}
+
+void TriaxialTest::visitJobBodies(const std::function<void(const BodyStore&, std::span<const std::size_t>)>& f) const {
+  const Simulation& sim = coupler_.granular();
+  if (!sim.rankLink()) return f(sim.bodies(), sim.membraneNodeIndex());
+  const BodyStore all = sim.gatherBodies();
+  if (sim.rankLink()->rank() != 0) return;
+  std::unordered_map<std::int64_t, std::size_t> index_of_id;
+  for (std::size_t i = 0; i < all.size(); ++i) index_of_id[all.id[i]] = i;
+  std::vector<std::size_t> nodes;
+  for (const std::int64_t id : sim.membrane().nodeIds()) nodes.push_back(index_of_id.at(id));
+  f(all, nodes);
 }
 
 double TriaxialTest::height() const { return coupler_.granular().planes()[kTopPlaten].point.z - bottom_z_; }
@@ -105,12 +124,18 @@ double TriaxialTest::axialStress() const {
   return coupler_.granular().planeContactLoads()[kTopPlaten].force.z / cross_section_;
 }
 
-double TriaxialTest::enclosedVolume() const {
-  const Simulation& sim = coupler_.granular();
+double TriaxialTest::volumeOf(const BodyStore& b, std::span<const std::size_t> node_index) const {
   std::vector<Vec3> nodes;
-  nodes.reserve(sim.membraneNodeIndex().size());
-  for (const std::size_t i : sim.membraneNodeIndex()) nodes.push_back(sim.bodies().position[i]);
-  return triax::enclosedVolume(sim.membrane(), nodes, layout_.rings, layout_.nodes_per_ring);
+  nodes.reserve(node_index.size());
+  for (const std::size_t i : node_index) nodes.push_back(b.position[i]);
+  return triax::enclosedVolume(coupler_.granular().membrane(), nodes, layout_.rings, layout_.nodes_per_ring);
+}
+
+double TriaxialTest::enclosedVolume() const {
+  std::array<double, 1> volume{0.0};
+  visitJobBodies([&](const BodyStore& b, std::span<const std::size_t> nodes) { volume[0] = volumeOf(b, nodes); });
+  if (RankLink* link = coupler_.granular().rankLink()) link->broadcast(volume, 0);
+  return volume[0];
 }
 
 std::int64_t TriaxialTest::stepAtStrain(double strain) const {
@@ -119,8 +144,20 @@ std::int64_t TriaxialTest::stepAtStrain(double strain) const {
 }
 
 TestMeasures TriaxialTest::measure() const {
+  TestMeasures m;
+  visitJobBodies([&](const BodyStore& b, std::span<const std::size_t> nodes) { m = measureBodies(b, nodes); });
+  if (RankLink* link = coupler_.granular().rankLink()) {  // rank 0's, bit for bit
+    static_assert(std::is_trivially_copyable_v<TestMeasures>);
+    std::array<double, (sizeof(TestMeasures) + sizeof(double) - 1) / sizeof(double)> bits{};
+    std::memcpy(bits.data(), &m, sizeof m);
+    link->broadcast(bits, 0);
+    std::memcpy(static_cast<void*>(&m), bits.data(), sizeof m);
+  }
+  return m;
+}
+
+TestMeasures TriaxialTest::measureBodies(const BodyStore& b, std::span<const std::size_t> node_index) const {
   const Simulation& sim = coupler_.granular();
-  const BodyStore& b = sim.bodies();
   TestMeasures m;
   m.step = sim.stepCount();
   m.time = platen().time - coupler_.platen().spec().start_time;
@@ -128,7 +165,7 @@ TestMeasures TriaxialTest::measure() const {
   m.stress = axialStress();
   m.platen_load = sim.planeLoads()[kTopPlaten].force.z;
   m.stress_ratio = m.stress / initial_stress_;
-  m.volume = enclosedVolume();
+  m.volume = volumeOf(b, node_index);
   m.volumetric_strain = (initial_volume_ - m.volume) / initial_volume_;
   m.stress_area = m.stress * cross_section_ * height() / m.volume;
   m.friction_angle_deg = frictionAngleDeg(m.stress, confining_pressure_);
@@ -145,7 +182,7 @@ TestMeasures TriaxialTest::measure() const {
     contacts += b.wrench[i].contacts;
   }
   m.coordination = contacts / static_cast<double>(grains.size());
-  m.grains_outside = countGrainsOutside(sim.membrane(), b, grains, sim.membraneNodeIndex(), 0.0, 0.0, sim.threads());
+  m.grains_outside = countGrainsOutside(sim.membrane(), b, grains, node_index, 0.0, 0.0, sim.threads());
   return m;
 }
 

@@ -2,9 +2,12 @@
 # triax on its own and under an MPI launcher (docs/architecture.md, "Ranks"): `sim` gives the same
 # result bit for bit on 1, 2 and 3 ranks of 1 or 2 threads, while bodies and their contact
 # histories move between ranks at every rebuild; one rank under mpiexec equals a process on its
-# own; the commands not yet distributed, and more ranks than the sample can be cut into, are
-# refused with one message; a test step with the membrane and test A's Simbody platen gives the
-# same state on 1, 2 and 3 ranks; a rank killed mid-run ends the job. Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
+# own; a test step with the membrane and test A's Simbody platen gives the same state on 1, 2
+# and 3 ranks; `prepare` makes the same sample, `run` writes the same files, and a checkpoint
+# resumes on another rank count as on one; a rank killed mid-run ends the job, leaving the last
+# checkpoint whole; more ranks than the sample can be cut into, and the commands that run on one
+# rank, are refused with one message.
+# Run by ctest as: bash tests/cli/test_ranks.sh <triax binary> <tests/data>
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
@@ -65,6 +68,14 @@ done
 # each of its three runs with the state in full (contacts, kinetic energy, the platen's load).
 run prepare-1600.log prepare --grains 1600 --out sample-1600 --threads 2
 expect_ok "prepare a 1600-grain sample" prepare-1600.log
+# The preparation (compaction, FIRE, free windows) on ranks: the same sample, bit for bit.
+for ranks in 2 3; do
+  run_ranks "$ranks" "prepare-r$ranks.log" prepare --grains 1600 --out "sample-1600-r$ranks" --threads 1
+  expect_ok "prepare on $ranks ranks" "prepare-r$ranks.log"
+  check "  the same grains and report as one rank (but its seconds)" bash -c "
+    cmp -s sample-1600/grains.csv sample-1600-r$ranks/grains.csv &&
+    cmp -s <(grep -v '^seconds' sample-1600/sample.toml) <(grep -v '^seconds' sample-1600-r$ranks/sample.toml)"
+done
 bench_args=(bench --sample sample-1600 --steps 300 --warm-up 100)
 run bench-alone.log "${bench_args[@]}" --threads 1
 expect_ok "bench --sample on its own" bench-alone.log
@@ -78,41 +89,105 @@ for job in "2 1" "2 2" "3 1"; do
     cmp -s <(grep '  end: ' bench-alone.log) <(grep '  end: ' "bench-r$ranks-t$threads.log")
 done
 
+# Test A on the sample (the membrane, the tilting platen): a run on ranks writes what one rank
+# writes, series, snapshots and checkpoint, bit for bit (but the steps/s column and the series
+# length it sets); a checkpoint resumes on any rank count, continuing as one rank continues.
+python=${TRIAX_PYTHON:-/usr/bin/python3}
+cat >short-a.toml <<'TOML'
+[test]
+velocity = 0.02
+tilt = true
+tilt_inertia = 1e-7
+settle_steps = 300
+to_strain = 0.0012
+snapshot_every = 0.0005
+series_every = 100
+checkpoint_every = 1000
+TOML
+run_args=(run --sample sample-1600 --config short-a.toml --quiet)
+# same_run A B: the run folders hold the same results.
+same_run() {
+  cmp -s <(cut -d, -f1-16 "$1/series.csv") <(cut -d, -f1-16 "$2/series.csv") &&
+    "$python" "$here/h5_same.py" "$1/checkpoint.h5" "$2/checkpoint.h5" @@series_bytes &&
+    for k in 0 1 2 3; do "$python" "$here/h5_same.py" "$1/snapshots/snapshot-000$k.h5" "$2/snapshots/snapshot-000$k.h5" || return 1; done
+}
+run run-alone.log "${run_args[@]}" --out run-alone --threads 1
+expect_ok "test A on its own" run-alone.log
+for job in "2 1" "2 2" "3 1"; do
+  read -r ranks threads <<<"$job"
+  run_ranks "$ranks" "run-r$ranks-t$threads.log" "${run_args[@]}" --out "run-r$ranks-t$threads" --threads "$threads"
+  expect_ok "test A on $ranks ranks x $threads threads" "run-r$ranks-t$threads.log"
+  check "  the same series, snapshots and checkpoint as one rank" same_run run-alone "run-r$ranks-t$threads"
+done
+run half-alone.log "${run_args[@]}" --to-strain 0.0006 --out half-alone --threads 1
+run_ranks 2 half-r2.log "${run_args[@]}" --to-strain 0.0006 --out half-r2 --threads 1
+check "test A to half its strain on 1 rank and on 2" bash -c "[[ -s half-alone/checkpoint.h5 && -s half-r2/checkpoint.h5 ]]"
+cp -r half-alone half-alone-on-2
+cp -r half-r2 half-r2-on-1
+cp -r half-r2 half-r2-on-3
+run resume-alone.log resume half-alone --to-strain 0.0012 --threads 1 --quiet
+run_ranks 2 resume-1-on-2.log resume half-alone-on-2 --to-strain 0.0012 --threads 2 --quiet
+run resume-2-on-1.log resume half-r2-on-1 --to-strain 0.0012 --threads 1 --quiet
+run_ranks 3 resume-2-on-3.log resume half-r2-on-3 --to-strain 0.0012 --threads 1 --quiet
+check "a checkpoint of 1 rank resumed on 2 continues as on 1, bit for bit" same_run half-alone half-alone-on-2
+check "a checkpoint of 2 ranks resumed on 1 continues as on 1" same_run half-alone half-r2-on-1
+check "a checkpoint of 2 ranks resumed on 3 continues as on 1" same_run half-alone half-r2-on-3
+
+# kill_rank_1 WORD: kill -9 rank 1 of the job whose command line holds WORD, once it is found
+# (victim: its pid, or empty).
+kill_rank_1() {
+  victim=""
+  for _ in $(seq 300); do
+    for environ in /proc/[0-9]*/environ; do  # the launcher's variables name the rank
+      p=${environ#/proc/}
+      p=${p%/environ}
+      if tr '\0' '\n' <"/proc/$p/cmdline" 2>/dev/null | grep -qx "$1" &&
+        tr '\0' '\n' <"$environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1"; then victim=$p; fi
+    done
+    [[ -n $victim ]] && break
+    sleep 0.1
+  done
+  sleep 1
+  if [[ -n $victim ]]; then kill -9 "$victim" || victim=""; fi
+}
+
 # A rank that dies mid-run (kill -9) ends the job with the launcher's message: no rank is left
 # waiting for it, and nothing is written.
 rc=0
 timeout 120 "${launcher[@]}" -n 2 "$triax" sim --particles grains.csv --config compression.toml --steps 10000000 \
-  --out killed.csv --threads 1 --quiet \
-  >killed.log 2>&1 &
+  --out killed.csv --threads 1 --quiet >killed.log 2>&1 &
 job=$!
-victim=""
-for _ in $(seq 300); do
-  for environ in /proc/[0-9]*/environ; do  # rank 1 of this job: its launcher's variables say so
-    p=${environ#/proc/}
-    p=${p%/environ}
-    if tr '\0' '\n' <"/proc/$p/cmdline" 2>/dev/null | grep -qx "killed.csv" &&
-      tr '\0' '\n' <"$environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1"; then victim=$p; fi
-  done
-  [[ -n $victim ]] && break
-  sleep 0.1
-done
-sleep 1
-if [[ -n $victim ]]; then kill -9 "$victim" || victim=""; fi
+kill_rank_1 killed.csv
 wait "$job" || rc=$?
 check "a rank of the job was found and killed" test -n "$victim"
 check "  the job ends at once (not a hang, not a success)" bash -c "[[ $rc -ne 0 && $rc -ne 124 ]]"
 check "  the launcher says which rank died" grep -q "rank 1 .*exited on signal 9" killed.log
 check "  nothing was written" test ! -e killed.csv
 
+# A rank that dies in a test leaves the last checkpoint whole: the run resumes from it.
+sed 's/^to_strain = .*/to_strain = 0.05/; s/^checkpoint_every = .*/checkpoint_every = 200/' short-a.toml >long-a.toml
+rc=0
+timeout 120 "${launcher[@]}" -n 2 "$triax" run --sample sample-1600 --config long-a.toml --out killed-run --threads 1 \
+  --quiet >killed-run.log 2>&1 &
+job=$!
+for _ in $(seq 600); do [[ -s killed-run/checkpoint.h5 ]] && break; sleep 0.1; done
+kill_rank_1 killed-run
+wait "$job" || rc=$?
+check "a rank of a test was killed after its first checkpoint" bash -c "[[ -n '$victim' && $rc -ne 0 && $rc -ne 124 ]]"
+resume_to=$("$python" -c "import h5py; print(h5py.File('killed-run/checkpoint.h5').attrs['axial_strain'] + 1e-4)" 2>/dev/null ||
+  echo none)
+run resume-killed.log resume killed-run --to-strain "$resume_to" --threads 1 --quiet
+expect_ok "  its last checkpoint resumes (to 0.01 % further)" resume-killed.log
+
 run_ranks 8 eight.log "${sim_args[@]}" --out eight.csv --threads 1
 check "8 ranks for 7 blocks of bodies are refused" test "$rc" -ne 0
 check "  the refusal says why, once" test "$(grep -c "cannot be cut among 8 ranks" eight.log)" -eq 1
 check "  nothing was written" test ! -e eight.csv
 
-run_ranks 2 prepare.log prepare --grains 400 --out sample
-check "prepare on 2 ranks is refused" test "$rc" -ne 0
-check "  the refusal says why, once" test "$(grep -c "runs on one rank" prepare.log)" -eq 1
-check "  nothing was written" test ! -e sample
+run_ranks 2 study.log study small.toml --out study
+check "study on 2 ranks is refused" test "$rc" -ne 0
+check "  the refusal says why, once" test "$(grep -c "runs on one rank" study.log)" -eq 1
+check "  nothing was written" test ! -e study
 
 echo "$passed passed, $failed failed"
 if [[ $failed -ne 0 ]]; then exit 1; fi

@@ -154,6 +154,12 @@ class NeighborList {
   // The list exactly as saved, for `bodies` bodies and the skins it was made with [m]; throws
   // InputError if it is not consistent.
   void restore(NeighborListState state, std::size_t bodies, double skin, double contact_skin);
+  // Throws InputError unless `state` is a list of `bodies` bodies as saved() gives it.
+  static void checkSaved(const NeighborListState& state, std::size_t bodies, double skin, double contact_skin);
+  // One rank's part (ListWindow, local indices) of the job's list `job` (checkSaved), for the
+  // job's bodies [begin, end): the list a rank's build on the job's grid makes (buildWindow).
+  static NeighborListState windowOf(const NeighborListState& job, std::uint64_t begin, std::uint64_t end,
+                                    const ListWindow& window);
 
  private:
   // Keeps the candidates closer than r_i + r_j + contact_skin_ as the contact list; histories

@@ -25,6 +25,7 @@
 // even slabs, then those of odd slabs (a pair only reaches into the next slab), then the
 // membrane's forces. Every sum is taken in an order fixed by the state alone: results are
 // bitwise identical for any thread count (which thread takes a slab or a block changes nothing).
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -81,11 +82,19 @@ class Simulation {
   // bit, for any rank and thread counts. Collective: every rank constructs at once, and then
   // calls advance() alike.
   Simulation(Model model, BodyStore held, RankLink& link, int threads = 1, PairKernel kernel = PairKernel::Auto);
-  // The whole state now; like bodies(), throws std::logic_error while the store is behind.
+  // One rank of a job continuing from a saved state (every rank passes the whole of it): the
+  // job goes on as one rank's restored simulation, bit for bit, for any rank count. Collective.
+  Simulation(Model model, SimulationState state, Membrane membrane, RankLink& link, int threads = 1,
+             PairKernel kernel = PairKernel::Auto);
+  // The whole state now; like bodies(), throws std::logic_error while the store is behind. One
+  // rank alone (a job of several: gatherState).
   SimulationState state() const;
+  // The job's whole state on rank 0, as one rank's state() gives it (the others get an empty
+  // one). Collective.
+  SimulationState gatherState() const;
   // Every body of the job in its storage order, as one rank's bodies(), on rank 0 (the others
-  // get an empty store). Collective.
-  BodyStore gatherBodies();
+  // get an empty store). Collective; like bodies(), throws while the store is behind.
+  BodyStore gatherBodies() const;
 
   // Advances `steps` steps. `between`, if given, runs after each step but the last, as soon as
   // the step's wall loads are complete (planeLoads), on one thread while the others add the
@@ -168,11 +177,14 @@ class Simulation {
   // Touching body pairs at the last force pass (of the job: collective where there are ranks).
   std::size_t pairContactCount() const;
   // Overlapping body pairs at the current positions, from the neighbour list, as
-  // (lower id, higher id), sorted.
+  // (lower id, higher id), sorted (of the job, on every rank: collective where there are ranks).
   std::vector<std::pair<std::int64_t, std::int64_t>> calcTouchingPairs() const;
   std::vector<PairHistory> pairHistories() const { return list_.exportHistories(bodies_.id); }
   const NeighborList& neighborList() const { return list_; }
 
+  // The kinetic energy, the contact power and the mass-weighted norms are sums over the bodies in
+  // blocks (sumByBlocks): of the job, on every rank, the same for any rank count (collective
+  // where there are ranks). The elastic energy and the momenta are one rank's.
   double calcKineticEnergy() const;   // translational + rotational [J]
   double calcElasticEnergy() const;   // stored in contacts, walls included [J]
   double calcContactPower() const;    // rate of work of the contact forces and torques [W]
@@ -186,6 +198,14 @@ class Simulation {
   static constexpr std::size_t kBlock = 512;  // bodies per block of the body pass
 
   void allocate();
+  // Per-body values (add(i, sums) for each owned body i) summed block by block, then the job's
+  // blocks in order, on every rank (collective where there are ranks).
+  template <std::size_t K, class PerBody>
+  std::array<double, K> sumByBlocks(const PerBody& add) const;
+  void restore(SimulationState state, Membrane membrane, int threads, PairKernel kernel);
+  // Where there are ranks: `state` (the job's) cut to this rank's window, parts_ and first_index_
+  // set, as the distributed rebuild that made the saved list left them.
+  void keepWindow(SimulationState& state);
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
   void applyWallContacts(detail::WallContactBatch& batch, detail::WallContact* contacts, const Vec3& reference,
@@ -281,5 +301,10 @@ class Simulation {
   std::vector<Vec3> node_x_, node_v_, node_f_;  // gathered positions, velocities, membrane forces, membrane order
   PhaseTimes times_;
 };
+
+// The job's simulation of `bodies` (every rank passes all of them): on a job of several ranks
+// (link), each starts from its share of them (the constructor for ranks); on one, as they are.
+Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads = 1,
+                    PairKernel kernel = PairKernel::Auto);
 
 }  // namespace triax

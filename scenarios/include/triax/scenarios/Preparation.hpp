@@ -27,6 +27,7 @@
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Membrane.hpp"
 #include "triax/granular/Model.hpp"
+#include "triax/granular/RankLink.hpp"
 #include "triax/scenarios/TriaxialConfig.hpp"
 
 namespace triax {
@@ -69,8 +70,11 @@ struct PreparationProgress {
 };
 
 // Throws InputError if the grains do not fit or the sample does not settle in max_steps.
+// On a job of several ranks (link) every rank calls it alike; the grains come back on rank 0, the
+// report on every rank.
 PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
-                             const std::function<void(const PreparationProgress&)>& progress = {});
+                             const std::function<void(const PreparationProgress&)>& progress = {},
+                             RankLink* link = nullptr);
 
 // The test system: the prepared grains inside the membrane (node centres at R + d_m/2, first
 // ring on the bottom platen's plane, last ring on the upper platen's), friction of the config,

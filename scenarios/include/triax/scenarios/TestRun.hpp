@@ -18,10 +18,13 @@
 
 namespace triax {
 
+// On a job of several ranks (link), every rank runs alike; rank 0 alone writes the run folder,
+// and its clock and stop request decide for all.
 struct RunSettings {
   std::string dir;
   int threads = 1;
   PairKernel kernel = PairKernel::Auto;
+  RankLink* link = nullptr;               // the job's other ranks; null: one rank
   std::string version;                   // of the program, into every snapshot
   std::function<bool()> stop_requested;  // polled between steps: true writes a checkpoint and stops
   double checkpoint_seconds = 600.0;     // a checkpoint at least this often in wall-clock time too

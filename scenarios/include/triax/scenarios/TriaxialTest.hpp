@@ -5,6 +5,8 @@
 // for settle_steps with both platens held; the test's time, strain and stress start there (t0).
 // And what the test measures.
 #include <cstdint>
+#include <functional>
+#include <span>
 #include <vector>
 
 #include "triax/coupling/PlatenCoupler.hpp"
@@ -59,17 +61,25 @@ struct TestMeasures {
   std::size_t grains_outside = 0;     // grains that left the membrane (must stay 0)
 };
 
+// On a job of several ranks (link given) every rank constructs the test alike and calls each
+// member alike; those that measure are collective, and give every rank the job's figures.
 class TriaxialTest {
  public:
   // A fresh test on the sample (the test's parameters are sample.config.test).
-  TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel = PairKernel::Auto);
-  // A test resumed from a state save() gave.
-  TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel = PairKernel::Auto);
+  TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel = PairKernel::Auto,
+               RankLink* link = nullptr);
+  // A test resumed from a state save() gave (on any rank count).
+  TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel = PairKernel::Auto,
+               RankLink* link = nullptr);
 
   void advance(std::int64_t steps);
 
-  // The whole state: a test resumed from it goes on bit for bit as this one.
+  // The whole state: a test resumed from it goes on bit for bit as this one (on a job of several
+  // ranks, on rank 0; the others get an empty one).
   TestState save() const;
+  // Calls f with the job's bodies in storage order and the membrane nodes' indices among them:
+  // on one rank the simulation's own; on several, gathered on rank 0, which alone calls f.
+  void visitJobBodies(const std::function<void(const BodyStore&, std::span<const std::size_t>)>& f) const;
 
   const TestParams& params() const { return params_; }
   const Simulation& granular() const { return coupler_.granular(); }
@@ -94,7 +104,9 @@ class TriaxialTest {
 
  private:
   static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
-                                             const TestState* saved, int threads, PairKernel kernel);
+                                             const TestState* saved, int threads, PairKernel kernel, RankLink* link);
+  TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
+  double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
 
   TestParams params_;
   MembraneSystem layout_;  // the model, membrane and rings (its bodies are the initial ones)
