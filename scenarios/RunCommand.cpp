@@ -126,15 +126,16 @@ SampleFolder prepareFirst(TriaxialConfig config, const RunOptions& o, int thread
   }
   config.validate();
   SampleFolder sample;
-  Progress preparing(0, o.quiet);
-  if (!o.quiet) std::fprintf(stderr, "preparing a sample of %lld grains first\n", static_cast<long long>(config.grains.count));
+  const bool speaks = !o.quiet && speaksForJob();
+  Progress preparing(0, !speaks);
+  if (speaks) std::fprintf(stderr, "preparing a sample of %lld grains first\n", static_cast<long long>(config.grains.count));
   sample.sample = prepareSample(config, threads, sample.report, [&](const PreparationProgress& p) {
     char extra[120];
     std::snprintf(extra, sizeof extra, "preparing: height %.3f mm  %.2f contacts/grain", 1e3 * p.height, p.coordination);
     preparing.update(p.step, extra);
-  });
+  }, jobLink());
   preparing.finish(sample.report.steps);
-  if (!o.quiet) std::fprintf(stderr, "%s", formatReport(sample.sample, sample.report).c_str());
+  if (speaks) std::fprintf(stderr, "%s", formatReport(sample.sample, sample.report).c_str());
   return sample;
 }
 
@@ -162,8 +163,6 @@ int runTest(RunOptions o) {
     applyTestOptions(o, wanted.test);
     run = runConfig(sample.sample.config, wanted);
   } else {
-    if (jobLink())
-      throw InputError("on several ranks, 'triax run' takes a prepared --sample (prepare it with 'triax prepare' first)");
     sample = prepareFirst(config, o, threads);
     run = sample.sample.config;
   }

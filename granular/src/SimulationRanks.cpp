@@ -51,6 +51,24 @@ Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link,
   return Simulation(model, std::move(share), *link, threads, kernel);
 }
 
+void broadcastBodies(RankLink& link, BodyStore& bodies) {
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(link.size()));
+  if (link.rank() == 0) {
+    std::vector<std::uint32_t> rows(bodies.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) rows[i] = static_cast<std::uint32_t>(i);
+    for (std::size_t q = 1; q < out.size(); ++q) {
+      ByteWriter w(out[q]);
+      w.put(static_cast<std::uint64_t>(rows.size()));
+      detail::putRows(bodies, rows, w);
+    }
+  }
+  const std::vector<std::vector<std::byte>> in = link.exchange(out);
+  if (link.rank() == 0) return;
+  ByteReader r(in[0]);
+  bodies = BodyStore{};
+  detail::getRows(bodies, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
+}
+
 Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& row_left) {
   syncBodies();
   const int ranks = link_->size(), me = link_->rank();

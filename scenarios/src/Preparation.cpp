@@ -155,8 +155,8 @@ Phase nextPhase(Phase phase, const PreparationParams& p, bool stabilising, doubl
   return phase == Phase::Relaxing ? Phase::Free : Phase::Relaxing;
 }
 
-// The prepared grains by id between the platens where they stand (on a job of several ranks, on
-// rank 0), and the packing's numbers (on every rank). Collective.
+// The prepared grains by id between the platens where they stand, and the packing's numbers
+// (on a job of several ranks, rank 0's, on every rank). Collective.
 PreparedSample collectSample(Simulation& sim, const TriaxialConfig& config, double grain_volume,
                              PreparationReport& report) {
   const double R = config.radius(), n = static_cast<double>(config.grains.count);
@@ -172,7 +172,10 @@ PreparedSample collectSample(Simulation& sim, const TriaxialConfig& config, doub
   report.mean_coordination = 2.0 * static_cast<double>(sim.pairContactCount()) / n;
   std::array<double, 1> rattlers{0.0};
   for (std::size_t i = 0; i < all.size(); ++i) rattlers[0] += all.contactCount(i) == 0 ? 1.0 : 0.0;
-  if (RankLink* link = sim.rankLink()) link->broadcast(rattlers, 0);
+  if (RankLink* link = sim.rankLink()) {
+    link->broadcast(rattlers, 0);
+    broadcastBodies(*link, sample.grains);
+  }
   report.rattler_fraction = rattlers[0] / n;
   return sample;
 }

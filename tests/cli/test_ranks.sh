@@ -119,6 +119,11 @@ for job in "2 1" "2 2" "3 1"; do
   expect_ok "test A on $ranks ranks x $threads threads" "run-r$ranks-t$threads.log"
   check "  the same series, snapshots and checkpoint as one rank" same_run run-alone "run-r$ranks-t$threads"
 done
+# Without --sample, run prepares one first: on ranks, the same sample and the same test.
+run_ranks 2 prepared-first.log run --grains 1600 --config short-a.toml --out prepared-first --threads 1 --quiet
+expect_ok "run on 2 ranks with a sample prepared first" prepared-first.log
+same_prepared_first() { cmp -s sample-1600/grains.csv prepared-first/sample/grains.csv && same_run run-alone prepared-first; }
+check "  the same sample, series, snapshots and checkpoint as one rank's" same_prepared_first
 run half-alone.log "${run_args[@]}" --to-strain 0.0006 --out half-alone --threads 1
 run_ranks 2 half-r2.log "${run_args[@]}" --to-strain 0.0006 --out half-r2 --threads 1
 check "test A to half its strain on 1 rank and on 2" bash -c "[[ -s half-alone/checkpoint.h5 && -s half-r2/checkpoint.h5 ]]"

@@ -306,5 +306,7 @@ class Simulation {
 // (link), each starts from its share of them (the constructor for ranks); on one, as they are.
 Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads = 1,
                     PairKernel kernel = PairKernel::Auto);
+// Rank 0's `bodies` to every rank of the job (collective).
+void broadcastBodies(RankLink& link, BodyStore& bodies);
 
 }  // namespace triax

@@ -70,8 +70,7 @@ struct PreparationProgress {
 };
 
 // Throws InputError if the grains do not fit or the sample does not settle in max_steps.
-// On a job of several ranks (link) every rank calls it alike; the grains come back on rank 0, the
-// report on every rank.
+// On a job of several ranks (link) every rank calls it alike and gets the same sample.
 PreparedSample prepareSample(const TriaxialConfig& config, int threads, PreparationReport& report,
                              const std::function<void(const PreparationProgress&)>& progress = {},
                              RankLink* link = nullptr);
