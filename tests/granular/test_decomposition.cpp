@@ -1,12 +1,17 @@
 // How a job's bodies are cut among ranks (Decomposition.hpp): the parts tile the storage order
-// in whole blocks, and each window holds what its rows reach.
+// in whole blocks, each window holds what its rows reach, and a rank's part of a saved list (a
+// checkpoint resumed on ranks) is the list that rank builds.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <numeric>
+#include <random>
 #include <vector>
 
 #include "triax/granular/Decomposition.hpp"
 #include "triax/granular/Error.hpp"
+#include "triax/granular/NeighborList.hpp"
 
 using namespace triax;
 
@@ -85,4 +90,55 @@ TEST_CASE("More ranks than blocks are refused", "[ranks]") {
   const std::vector<std::uint64_t> slabs{600, 600};  // 1200 bodies: 3 blocks
   CHECK_NOTHROW(planRanks(slabs, 3, 512));
   CHECK_THROWS_AS(planRanks(slabs, 4, 512), InputError);
+}
+
+TEST_CASE("A rank's part of a saved list is the list its own build makes", "[ranks]") {
+  // 2880 spheres on a jittered lattice, close enough that most neighbours are candidates and many
+  // touch; histories made up for every listed pair.
+  BodyStore bodies;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> jitter(-1e-4, 1e-4), size(4.5e-4, 5.5e-4);
+  std::int64_t id = 0;
+  for (int z = 0; z < 20; ++z)
+    for (int y = 0; y < 12; ++y)
+      for (int x = 0; x < 12; ++x) {
+        SphereSpec s;
+        s.id = id++;
+        s.position = {1.05e-3 * x + jitter(rng), 1.05e-3 * y + jitter(rng), 1.05e-3 * z + jitter(rng)};
+        s.radius = size(rng);
+        s.density = 2500.0;
+        bodies.add(s);
+      }
+  const double skin = 2e-4, contact_skin = 5e-5;
+  NeighborList job;
+  job.build(bodies, skin, contact_skin);
+  for (std::size_t e = 0; e < job.entryCount(); ++e)
+    job.setHistory(e, {1e-9 * static_cast<double>(e + 1), -2e-9, 3e-9 * static_cast<double>(e % 7)});
+  PairHistoryTable histories;
+  for (const PairHistory& h : job.exportHistories(bodies.id)) histories.insert(h);
+  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const Vec3& p = bodies.position[i];
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    r_max = std::max(r_max, bodies.radius[i]);
+  }
+  const CellGrid grid = CellGrid::spanning(lo, hi, r_max, bodies.size(), skin);
+  std::vector<std::uint64_t> slabs;
+  for (std::size_t k = 0; k < job.slabCount(); ++k) slabs.push_back(job.slabEnd(k) - job.slabBegin(k));
+  REQUIRE(job.slabCount() >= 6);
+  for (const int ranks : {2, 3, 5}) {
+    for (const RankPart& part : planRanks(slabs, ranks, 512)) {
+      BodyStore window;
+      for (std::uint64_t g = part.window_begin; g < part.window_end; ++g) window.add(bodies.spec(g));
+      const ListWindow w{part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end,
+                         part.owned_begin - part.window_begin, part.owned_end - part.window_begin};
+      NeighborList built;
+      built.buildWindow(window, grid, w, histories, skin, contact_skin);
+      const NeighborListState cut = NeighborList::windowOf(job.saved(), part.window_begin, part.window_end, w);
+      CHECK(cut.partners.size() > 0);
+      CHECK(cut == built.saved());
+    }
+  }
 }
