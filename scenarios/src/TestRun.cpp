@@ -213,15 +213,14 @@ RunOutcome startRun(const SampleFolder& folder, const TriaxialConfig& run_config
                     bool overwrite) {
   const TriaxialConfig config = runConfig(folder.sample.config, run_config);
   const bool writes = writesRunFolder(settings);
-  if (fs::exists(settings.dir)) {
-    if (!overwrite) throw InputError("'" + settings.dir + "' exists; pass --force to overwrite it");
-    if (writes) fs::remove_all(settings.dir);
-  }
+  if (!overwrite && fs::exists(settings.dir))
+    throw InputError("'" + settings.dir + "' exists; pass --force to overwrite it");
   PreparedSample sample = folder.sample;
   sample.config = config;
   TriaxialTest test(sample, settings.threads, settings.kernel, settings.link);
   checkReachable(test, config.test.to_strain, config.grains.diameter_mean);
-  if (writes) {
+  if (writes) {  // an old folder goes once the test stands (a refusal leaves it as it was)
+    fs::remove_all(settings.dir);
     fs::create_directories(settings.dir + "/snapshots");
     writeSampleFolder(settings.dir + "/sample", folder.sample, folder.report, false);
     writeText(settings.dir + "/run.toml", "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(config));

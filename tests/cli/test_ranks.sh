@@ -189,6 +189,12 @@ check "8 ranks for 7 blocks of bodies are refused" test "$rc" -ne 0
 check "  the refusal says why, once" test "$(grep -c "cannot be cut among 8 ranks" eight.log)" -eq 1
 check "  nothing was written" test ! -e eight.csv
 
+before=$(md5sum <run-alone/checkpoint.h5)
+run_ranks 9 nine.log "${run_args[@]}" --out run-alone --threads 1 --force
+check "9 ranks for the test's 8 blocks are refused" test "$rc" -ne 0
+check "  the refusal says why, once" test "$(grep -c "cannot be cut among 9 ranks" nine.log)" -eq 1
+check "  the run folder it was to overwrite is kept" test "$(md5sum <run-alone/checkpoint.h5)" = "$before"
+
 run_ranks 2 study.log study small.toml --out study
 check "study on 2 ranks is refused" test "$rc" -ne 0
 check "  the refusal says why, once" test "$(grep -c "runs on one rank" study.log)" -eq 1
