@@ -33,18 +33,6 @@ std::vector<PairHistory> toIdFrame(const NeighborList& list, std::span<const std
 // at most kCellsPerBody cells a body (plus kSpareCells, for tiny systems).
 constexpr double kCellsPerBody = 4.0, kSpareCells = 64.0, kCellGrowth = 1.5;
 
-CellGrid makeGrid(const BodyStore& b, double skin) {
-  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  double r_max = 0.0;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    const Vec3& p = b.position[i];
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-    r_max = std::max(r_max, b.radius[i]);
-  }
-  return CellGrid::spanning(lo, hi, r_max, b.size(), skin);
-}
-
 // Candidate rows made slab by slab (rows[k] holds the partners of slab k's bodies, one body
 // after the other; offsets[i + 1] the length of row i) joined into compressed rows.
 void joinRows(const std::vector<std::vector<std::uint32_t>>& rows, const std::vector<std::uint32_t>& slab_begin,
@@ -92,6 +80,18 @@ CellGrid CellGrid::spanning(const Vec3& lo, const Vec3& hi, double r_max, std::s
   return g;
 }
 
+CellGrid CellGrid::over(const BodyStore& b, double skin) {
+  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const Vec3& p = b.position[i];
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    r_max = std::max(r_max, b.radius[i]);
+  }
+  return spanning(lo, hi, r_max, b.size(), skin);
+}
+
 std::int64_t CellGrid::cellOf(const Vec3& p) const {
   auto clampIndex = [](double u, std::int64_t n) { return std::clamp(static_cast<std::int64_t>(u), std::int64_t{0}, n - 1); };
   const auto ix = clampIndex((p.x - origin.x) / edge, nx);
@@ -123,7 +123,7 @@ void NeighborList::setSkins(double skin, double contact_skin) {
 std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double contact_skin, int threads) {
   setSkins(skin, contact_skin);
   // Sort into cell order (z slowest), ties by id: the order depends on the state alone.
-  const CellGrid grid = makeGrid(b, skin);
+  const CellGrid grid = CellGrid::over(b, skin);
   std::vector<std::uint32_t> order = cellOrder(b, grid);
   b.permute(order);
   listCandidates(b, grid, {0, grid.nz, 0, grid.nz, 0, b.size()}, threads);

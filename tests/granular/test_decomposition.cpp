@@ -3,8 +3,6 @@
 // checkpoint resumed on ranks) is the list that rank builds.
 #include <catch2/catch.hpp>
 
-#include <algorithm>
-#include <cmath>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -116,15 +114,7 @@ TEST_CASE("A rank's part of a saved list is the list its own build makes", "[ran
     job.setHistory(e, {1e-9 * static_cast<double>(e + 1), -2e-9, 3e-9 * static_cast<double>(e % 7)});
   PairHistoryTable histories;
   for (const PairHistory& h : job.exportHistories(bodies.id)) histories.insert(h);
-  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  double r_max = 0.0;
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    const Vec3& p = bodies.position[i];
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-    r_max = std::max(r_max, bodies.radius[i]);
-  }
-  const CellGrid grid = CellGrid::spanning(lo, hi, r_max, bodies.size(), skin);
+  const CellGrid grid = CellGrid::over(bodies, skin);  // the job's, as the build made it
   std::vector<std::uint64_t> slabs;
   for (std::size_t k = 0; k < job.slabCount(); ++k) slabs.push_back(job.slabEnd(k) - job.slabBegin(k));
   REQUIRE(job.slabCount() >= 6);

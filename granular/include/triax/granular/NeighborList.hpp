@@ -71,6 +71,8 @@ struct CellGrid {
 
   // The grid over bodies within [lo, hi] of largest radius r_max [m], `count` of them.
   static CellGrid spanning(const Vec3& lo, const Vec3& hi, double r_max, std::size_t count, double skin);
+  // The grid a one-rank build makes over `bodies` (their box and largest radius).
+  static CellGrid over(const BodyStore& bodies, double skin);
   std::int64_t cellOf(const Vec3& p) const;  // positions outside go to the nearest cell
   std::int64_t layerOf(const Vec3& p) const { return cellOf(p) / (nx * ny); }
 };
