@@ -23,6 +23,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(MPI REQUIRED COMPONENTS C)
+find_package(hwy REQUIRED)  # Highway: the vector loops, one source for every instruction set
 
 add_subdirectory(granular)
 add_subdirectory(formats)

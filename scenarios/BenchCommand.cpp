@@ -51,7 +51,7 @@ void reportRanks(const Simulation& sim, std::int64_t steps, double seconds) {
                 100.0 * all[r + 5] / (seconds * per_step));
 }
 
-void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel kernel) {
+void runOnce(const Packing& packing, std::int64_t steps, int threads, KernelTarget kernel) {
   PackedSystem sys = makePackedSystem(packing, Model{}, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
   // On several ranks rank 0 reports (its own split and lists).
@@ -59,7 +59,7 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, PairKernel
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
   report("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts\n",
-              ranksAndThreads(threads).c_str(), sim.pairKernel() == PairKernel::Avx512 ? "AVX-512" : "portable", n, sim.pairContactCount(),
+              ranksAndThreads(threads).c_str(), kernelTargetName(sim.kernel()), n, sim.pairContactCount(),
               wall_contacts);
   sim.resetPhaseTimes();
   const std::size_t builds_before = sim.neighborList().builds(), refreshes_before = sim.neighborList().refreshes();
@@ -95,7 +95,7 @@ double peakResidentBytes() {
 // platen moving down at 10 mm/s, against the same grains held by the preparation's rigid cylinder;
 // then the test's step with the platen a Simbody body. One simulation at a time, so the peak
 // memory is that of the largest.
-void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up, int threads, PairKernel kernel) {
+void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up, int threads, KernelTarget kernel) {
   const SampleFolder folder = readSampleFolder(dir);
   const PreparedSample& sample = folder.sample;
   const Vec3 platen_velocity{0.0, 0.0, -0.01};
@@ -129,8 +129,8 @@ void runSample(const std::string& dir, std::int64_t steps, std::int64_t warm_up,
            top.torque.y, top.torque.z);
     return seconds;
   };
-  report("%s, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
-              ranksAndThreads(threads).c_str(), dir.c_str(), sample.grains.size(), static_cast<long long>(steps),
+  report("%s, %s loops, sample %s: %zu grains, %lld steps after %lld untimed, top platen at -10 mm/s\n",
+              ranksAndThreads(threads).c_str(), kernelTargetName(resolveKernelTarget(kernel)), dir.c_str(), sample.grains.size(), static_cast<long long>(steps),
               static_cast<long long>(warm_up));
 
   const MembraneSystem m = withMembrane(sample);
@@ -194,12 +194,12 @@ Runner addBenchCommand(CLI::App& app) {
   auto* warm_up_option =
       cmd->add_option("--warm-up", o->warm_up, "With --sample: untimed steps before each timing (default 2000)");
   cmd->add_flag("--contact-loop", o->contact_loop,
-                "Instead: the contact loop alone over the packing's list, portable and AVX-512 alternating, "
+                "Instead: the contact loop alone over the packing's list, every instruction set this CPU runs in turn, "
                 "one thread; --steps passes each (default 300)");
   auto* threads_option =
       cmd->add_option("--threads", o->threads, "Thread counts to run, e.g. --threads 1 2 (default: 1 and all cores)");
   auto* kernel_option =
-      cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
+      cmd->add_option("--kernel", o->kernel, kKernelOptionHelp);
   return [o, steps_option, warm_up_option, threads_option, kernel_option]() {
     if (o->steps < 1) throw InputError("--steps must be at least 1");
     if (o->warm_up < 0) throw InputError("--warm-up must be zero or positive");
@@ -207,7 +207,7 @@ Runner addBenchCommand(CLI::App& app) {
     if (o->contact_loop) {
       if (!o->sample.empty() || o->packing.empty()) throw InputError("--contact-loop needs --packing FILE");
       if (threads_option->count() > 0 || kernel_option->count() > 0)
-        throw InputError("--contact-loop runs both loops on one thread: it takes no --threads or --kernel");
+        throw InputError("--contact-loop runs every kernel on one thread: it takes no --threads or --kernel");
       runContactLoop(readPacking(o->packing), steps_option->count() > 0 ? o->steps : 300);
       return 0;
     }
@@ -216,7 +216,7 @@ Runner addBenchCommand(CLI::App& app) {
     threads.erase(std::unique(threads.begin(), threads.end()), threads.end());
     for (int t : threads)
       if (t < 1) throw InputError("--threads must be at least 1");
-    const PairKernel kernel = parsePairKernel(o->kernel);
+    const KernelTarget kernel = parseKernelTarget(o->kernel);
     if (!o->sample.empty()) {
       for (int t : threads) runSample(o->sample, o->steps, o->warm_up, t, kernel);
       return 0;

@@ -19,8 +19,10 @@ parallel::MpiRankLink* jobLink();
 // Whether this process is the job's rank 0, which reports and writes.
 bool speaksForJob();
 
-// "auto", "portable" or "avx512"; throws InputError otherwise.
-PairKernel parsePairKernel(const std::string& name);
+// The help of every command's --kernel option.
+inline constexpr const char* kKernelOptionHelp =
+    "Instruction set of the loops: auto (TRIAX_KERNEL where set, else the best this CPU runs), scalar, sse4, avx2, "
+    "avx512, neon, sve or sve2";
 
 Runner addSimCommand(CLI::App& app);
 Runner addBenchCommand(CLI::App& app);

@@ -1,6 +1,7 @@
-// triax bench --contact-loop: the grain-grain contact loop alone, portable and AVX-512, over the
-// contact list of a packing at rest (its grains given fixed pseudo-random velocities and spins),
-// one thread, the two loops alternating; best and median times of many passes. This is how the
+// triax bench --contact-loop: the grain-grain contact loop alone, compiled for each instruction
+// set this CPU runs (KernelTarget.hpp), over the contact list of a packing at rest (its grains
+// given fixed pseudo-random velocities and spins), one thread, the targets alternating; best and
+// median times of many passes. This is how the
 // "loop alone" figures of docs/performance.md are taken: run it with two builds to compare them.
 #include <algorithm>
 #include <chrono>
@@ -11,7 +12,7 @@
 #include "ContactLoopBench.hpp"
 #include "triax/granular/NeighborList.hpp"
 #include "triax/granular/detail/Integration.hpp"
-#include "triax/granular/detail/PairKernels.hpp"
+#include "triax/granular/detail/KernelSet.hpp"
 
 namespace triax::cli {
 namespace {
@@ -38,42 +39,39 @@ void runContactLoop(const Packing& packing, std::int64_t passes) {
     detail::packRecords(b, i, 2.0 * b.inv_mass[i], kin[i], spin[i]);
   }
   kin[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record
-  const bool vector_loop = detail::avx512Available();
-  std::vector<LoopState> state(2, {std::vector<Wrench>(n + 1), std::vector<double>(entries), std::vector<double>(entries),
-                                   std::vector<double>(entries)});
-  std::vector<std::vector<double>> seconds(2);
+  const std::vector<KernelTarget> targets = supportedKernelTargets();
+  const std::size_t count = targets.size();
+  std::vector<LoopState> state(count, {std::vector<Wrench>(n + 1), std::vector<double>(entries),
+                                       std::vector<double>(entries), std::vector<double>(entries)});
+  std::vector<std::vector<double>> seconds(count);
   for (std::int64_t pass = 0; pass < passes; ++pass)
-    for (int k = 0; k < (vector_loop ? 2 : 1); ++k) {
+    for (std::size_t k = 0; k < count; ++k) {
       LoopState& s = state[k];
       const detail::PairContext context{sys.model.contact, sys.model.dt, sys.model.dt,   kin.data(),
                                         spin.data(),       s.wrench.data(), static_cast<std::uint32_t>(n)};
       const detail::PairRange range{list.owners.data(), list.partners.data(), s.sx.data(), s.sy.data(), s.sz.data(),
                                     0, entries};
+      const auto pair_forces = detail::kernelSet(targets[k]).pair_forces;
       const auto t0 = std::chrono::steady_clock::now();
-      (k == 0 ? detail::pairForcesPortable : detail::pairForcesAvx512)(context, range);
+      pair_forces(context, range);
       seconds[k].push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
   std::printf("contact loop alone: %zu grains, %zu list entries, %lld passes each, one thread\n", n, entries,
               static_cast<long long>(passes));
-  const char* names[2] = {"portable", "AVX-512 "};
-  for (int k = 0; k < (vector_loop ? 2 : 1); ++k) {
+  // Every target did the same passes from the same state: their wrenches agree with the scalar
+  // target's (the last) to round-off.
+  const std::vector<Wrench>& scalar = state.back().wrench;
+  double largest = 0.0;
+  for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, norm(scalar[i].force));
+  for (std::size_t k = 0; k < count; ++k) {
     std::vector<double>& t = seconds[k];
     std::sort(t.begin(), t.end());
     const double per = 1e9 / static_cast<double>(entries);
-    std::printf("  %s: best %.2f ns an entry, median %.2f ns\n", names[k], per * t.front(), per * t[t.size() / 2]);
+    double gap = 0.0;
+    for (std::size_t i = 0; i < n; ++i) gap = std::max(gap, norm(state[k].wrench[i].force - scalar[i].force));
+    std::printf("  %-7s best %.2f ns an entry, median %.2f ns; forces differ from scalar's by %.1e of the largest\n",
+                kernelTargetName(targets[k]), per * t.front(), per * t[t.size() / 2], gap / std::max(largest, 1e-300));
   }
-  if (!vector_loop) {
-    std::printf("  (no AVX-512 on this CPU, or TRIAX_NO_AVX512 set)\n");
-    return;
-  }
-  // Both loops did the same passes from the same state: their wrenches agree to round-off.
-  double largest = 0.0, gap = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Wrench &p = state[0].wrench[i], &v = state[1].wrench[i];
-    largest = std::max(largest, norm(p.force));
-    gap = std::max(gap, norm(p.force - v.force));
-  }
-  std::printf("  forces of the two loops after the passes differ by %.1e of the largest\n", gap / std::max(largest, 1e-300));
 }
 
 }  // namespace triax::cli

@@ -41,7 +41,7 @@ TriaxialConfig presetConfig(const std::string& name) {
   throw InputError("--preset must be paper or small, got '" + name + "'");
 }
 
-RunSettings settings(const std::string& dir, int threads, PairKernel kernel, double checkpoint_minutes, bool quiet,
+RunSettings settings(const std::string& dir, int threads, KernelTarget kernel, double checkpoint_minutes, bool quiet,
                      Progress& progress, std::int64_t& first_step) {
   if (!(checkpoint_minutes > 0.0)) throw InputError("--checkpoint-minutes must be positive");
   RunSettings s;
@@ -147,7 +147,7 @@ int runTest(RunOptions o) {
                                               : TriaxialConfig{};
   // The test: the config's [test] (a sample's own when no config is given), then the options.
   applyTestOptions(o, config.test);
-  const PairKernel kernel = parsePairKernel(o.kernel);
+  const KernelTarget kernel = parseKernelTarget(o.kernel);
   const int threads = o.threads > 0 ? o.threads : omp_get_num_procs();
 
   SampleFolder sample;
@@ -194,7 +194,7 @@ Runner addRunCommand(CLI::App& app) {
   CLI::Option* grains = cmd->add_option("--grains", o->grains, "Without --sample: grains of the sample to prepare");
   CLI::Option* seed = cmd->add_option("--seed", o->seed, "Without --sample: seed of the placement");
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
-  cmd->add_option("--kernel", o->kernel, "Vector loops: auto, portable or avx512");
+  cmd->add_option("--kernel", o->kernel, kKernelOptionHelp);
   cmd->add_option("--out", o->out, "Run folder to write (docs/formats.md)")->required();
   cmd->add_option("--checkpoint-minutes", o->checkpoint_minutes,
                   "A checkpoint at least this often in wall-clock time (default 10; also every [test] checkpoint_every steps)");
@@ -221,7 +221,7 @@ Runner addResumeCommand(CLI::App& app) {
   cmd->add_option("RUNDIR", o->dir, "Run folder of triax run")->required();
   cmd->add_option("--to-strain", o->to_strain, "A new end: axial strain 0.1 or 10% (default: the run's)");
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
-  cmd->add_option("--kernel", o->kernel, "Vector loops: auto, portable or avx512");
+  cmd->add_option("--kernel", o->kernel, kKernelOptionHelp);
   cmd->add_option("--checkpoint-minutes", o->checkpoint_minutes, "A checkpoint at least this often in wall-clock time (default 10)");
   cmd->add_flag("--quiet", o->quiet, "No progress line and no report");
   return [o]() {
@@ -231,7 +231,7 @@ Runner addResumeCommand(CLI::App& app) {
     std::int64_t first_step = -1;
     catchStops();
     const RunSettings s =
-        settings(o->dir, o->threads, parsePairKernel(o->kernel), o->checkpoint_minutes, o->quiet, progress, first_step);
+        settings(o->dir, o->threads, parseKernelTarget(o->kernel), o->checkpoint_minutes, o->quiet, progress, first_step);
     if (!o->quiet && speaksForJob()) std::fprintf(stderr, "resuming %s on %s\n", o->dir.c_str(), ranksAndThreads(s.threads).c_str());
     return finish(resumeRun(s, to_strain), o->dir, o->quiet);
   };

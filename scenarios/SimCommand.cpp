@@ -29,7 +29,7 @@ Runner addSimCommand(CLI::App& app) {
   cmd->add_option("--config", o->config, "TOML file: contact law, time step, walls (docs/config.md); paper defaults");
   cmd->add_option("--steps", o->steps, "Number of time steps (default: [time] steps of the config)");
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
-  cmd->add_option("--kernel", o->kernel, "Vector loops: auto (AVX-512 where the CPU has it), portable or avx512");
+  cmd->add_option("--kernel", o->kernel, kKernelOptionHelp);
   cmd->add_option("--out", o->out, "Output CSV: the input columns plus fx,fy,fz,tx,ty,tz,contacts")->required();
   cmd->add_flag("--force", o->force, "Overwrite an existing output file");
   cmd->add_flag("--quiet", o->quiet, "No progress line");
@@ -40,7 +40,7 @@ Runner addSimCommand(CLI::App& app) {
     const RunConfig config = o->config.empty() ? RunConfig{} : readConfigFile(o->config);
     const std::int64_t steps = o->steps >= 0 ? o->steps : config.steps;
     if (o->steps < -1) throw InputError("--steps must be zero or positive");
-    const PairKernel kernel = parsePairKernel(o->kernel);
+    const KernelTarget kernel = parseKernelTarget(o->kernel);
     ParticleFile input = readParticleCsv(o->particles, config.density);
     const int threads = o->threads > 0 ? o->threads : omp_get_num_procs();
     const bool speaks = speaksForJob();

@@ -37,7 +37,7 @@ Runner addStudyCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "Study folder (made if new; an existing one is continued)")->required();
   cmd->add_option("--parallel", o->parallel, "Runs at once, sharing the threads (default 1)");
   cmd->add_option("--threads", o->threads, "OpenMP threads in all (default: all cores)");
-  cmd->add_option("--kernel", o->kernel, "Vector loops: auto, portable or avx512");
+  cmd->add_option("--kernel", o->kernel, kKernelOptionHelp);
   cmd->add_option("--checkpoint-minutes", o->checkpoint_minutes,
                   "A run's checkpoint at least this often in wall-clock time (default 10)");
   cmd->add_flag("--no-figures", o->no_figures, "No figures (no Python needed)");
@@ -53,7 +53,7 @@ Runner addStudyCommand(CLI::App& app) {
     StudySettings s;
     s.threads = o->threads > 0 ? o->threads : omp_get_num_procs();
     s.parallel = o->parallel;
-    s.kernel = parsePairKernel(o->kernel);
+    s.kernel = parseKernelTarget(o->kernel);
     s.version = TRIAX_VERSION;
     s.checkpoint_seconds = 60.0 * o->checkpoint_minutes;
     s.figures = !o->no_figures;

@@ -9,6 +9,7 @@
 #include "Commands.hpp"
 #include "TriaxVersion.hpp"
 #include "triax/granular/Error.hpp"
+#include "triax/granular/KernelTarget.hpp"
 #include "triax/parallel/MpiRankLink.hpp"
 #include "triax/parallel/Ranks.hpp"
 
@@ -26,11 +27,17 @@ parallel::MpiRankLink* jobLink() {
 
 bool speaksForJob() { return parallel::Ranks::current().rank() == 0; }
 
-PairKernel parsePairKernel(const std::string& name) {
-  if (name == "auto") return PairKernel::Auto;
-  if (name == "portable") return PairKernel::Portable;
-  if (name == "avx512") return PairKernel::Avx512;
-  throw InputError("--kernel must be auto, portable or avx512, got '" + name + "'");
+// The version, and the kernels: the one a run takes by default and every one this CPU runs.
+std::string versionText() {
+  std::string text = "triax " TRIAX_VERSION "\nkernel: ";
+  try {
+    text += kernelTargetName(resolveKernelTarget(KernelTarget::Auto));
+  } catch (const InputError& e) {
+    text += e.what();
+  }
+  text += " (this CPU runs:";
+  for (KernelTarget t : supportedKernelTargets()) text += std::string(" ") + kernelTargetName(t);
+  return text + ")";
 }
 
 }  // namespace triax::cli
@@ -45,7 +52,7 @@ int main(int argc, char** argv) {
   }
   CLI::App app{"triax " TRIAX_VERSION ": DEM simulation of triaxial shear tests on granular media"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "triax " TRIAX_VERSION);
+  app.set_version_flag("--version", triax::cli::versionText());
   std::map<const CLI::App*, triax::cli::Runner> runners;
   auto add = [&](triax::cli::Runner (*make)(CLI::App&)) {
     const auto before = app.get_subcommands({}).size();

@@ -5,7 +5,7 @@ set -euo pipefail
 TRIAX_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 TRIAX_BUILD=${TRIAX_BUILD:-$TRIAX_ROOT/build}
 TRIAX_PACKAGES=(build-essential cmake libsimbody-dev libeigen3-dev libcgal-dev libhdf5-dev catch2
-                libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libopenmpi-dev openmpi-bin python3-matplotlib python3-h5py python3-numpy)
+                libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libopenmpi-dev openmpi-bin libhwy-dev python3-matplotlib python3-h5py python3-numpy)
 
 triax_install_packages() {
   local missing=()

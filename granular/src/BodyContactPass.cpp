@@ -28,10 +28,6 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
-#include <thread>
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-#endif
 
 #include "Stopwatch.hpp"
 #include "triax/granular/Simulation.hpp"
@@ -43,12 +39,15 @@ namespace {
 using detail::Clock;
 using detail::secondsSince;
 
-// Spins a while, then yields: the thread waited for may have lost its core.
-void pauseBriefly(int spins) {
-#if defined(__x86_64__) || defined(__i386__)
-  if (spins < 4096) return _mm_pause();
-#endif
-  std::this_thread::yield();
+// How long a thread spins on a flag before it sleeps on it [s]: the other thread is usually
+// microseconds from setting it, unless it has lost its core to another process (then the core is
+// better given back to it).
+constexpr double kSpinSeconds = 20e-6;
+
+// Sets a flag and wakes the threads asleep on it.
+void raise(std::atomic<std::uint32_t>& flag, std::uint32_t value) {
+  flag.store(value, std::memory_order_release);
+  flag.notify_all();
 }
 
 // What the threads of one pass share: the step's flags, and what the sweeps and the slabs'
@@ -57,7 +56,7 @@ struct PassShared {
   std::size_t bodies, blocks, slabs, block_size;
   NeighborList& list;
   // Per step: blocks free (0), being swept (1) or swept (2); pairs claimed; even slabs' contacts done.
-  std::vector<std::atomic<std::uint8_t>> block_state, pair_claimed, even_done;
+  std::vector<std::atomic<std::uint32_t>> block_state, pair_claimed, even_done;
   std::vector<double>& block_moved2;    // per block [m^2]
   std::vector<std::uint8_t>& slab_left;  // per slab
   double limit2;                         // (contact_skin / 2)^2 [m^2]
@@ -116,16 +115,21 @@ class PassThread {
   }
 
  private:
-  void waitFor(const std::atomic<std::uint8_t>& flag, std::uint8_t value) {
+  // Spins a while (kSpinSeconds), then sleeps on the flag until it holds `value`.
+  void waitFor(const std::atomic<std::uint32_t>& flag, std::uint32_t value) {
     if (flag.load(std::memory_order_acquire) == value) return;
     const auto w0 = Clock::now();
-    for (int spins = 0; flag.load(std::memory_order_acquire) != value; ++spins) pauseBriefly(spins);
+    for (int spins = 1;; ++spins) {
+      const std::uint32_t seen = flag.load(std::memory_order_acquire);
+      if (seen == value) break;
+      if (spins % 64 == 0 && secondsSince(w0) > kSpinSeconds) flag.wait(seen, std::memory_order_acquire);
+    }
     waited_ += secondsSince(w0);
   }
 
   // Block blk swept, by this thread if no other has claimed it.
   void sweep(std::size_t blk) {
-    std::uint8_t expected = 0;
+    std::uint32_t expected = 0;
     if (!s_.block_state[blk].compare_exchange_strong(expected, 1, std::memory_order_acq_rel))
       return waitFor(s_.block_state[blk], 2);
     const auto s0 = Clock::now();
@@ -135,7 +139,7 @@ class PassThread {
     found_.speed2 = std::max(found_.speed2, done.speed2);
     if (done.first_bad != SIZE_MAX) found_.bad = std::max(found_.bad, static_cast<std::int64_t>(done.first_bad));
     found_.sweeping += secondsSince(s0);
-    s_.block_state[blk].store(2, std::memory_order_release);
+    raise(s_.block_state[blk], 2);
   }
 
   // The blocks holding bodies [begin, end) swept, upwards or downwards.
@@ -167,7 +171,7 @@ class PassThread {
       s_.pair_forces(s_.pair_context, {l.owners.data(), l.partners.data(), l.history_x.data(), l.history_y.data(),
                                        l.history_z.data(), l.slabEntryBegin(k), l.slabEntryEnd(k)});
     }
-    if (k % 2 == 0) s_.even_done[k].store(1, std::memory_order_release);
+    if (k % 2 == 0) raise(s_.even_done[k], 1);
   }
 
   // Odd slab k's contacts, once the even slabs on either side are done.
@@ -261,14 +265,14 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                     slabs,
                     kBlock,
                     list_,
-                    std::vector<std::atomic<std::uint8_t>>(blocks),
-                    std::vector<std::atomic<std::uint8_t>>((slabs + 1) / 2),  // pair u: slabs 2u and 2u + 1
-                    std::vector<std::atomic<std::uint8_t>>(slabs),
+                    std::vector<std::atomic<std::uint32_t>>(blocks),
+                    std::vector<std::atomic<std::uint32_t>>((slabs + 1) / 2),  // pair u: slabs 2u and 2u + 1
+                    std::vector<std::atomic<std::uint32_t>>(slabs),
                     block_moved2_,
                     slab_left_,
                     half_skin * half_skin,
                     sweep_block,
-                    kernels_.pair_forces,
+                    kernels_->pair_forces,
                     pair_context};
   for (auto* flags : {&shared.block_state, &shared.pair_claimed, &shared.even_done})
     for (auto& f : *flags) f.store(0, std::memory_order_relaxed);
@@ -346,7 +350,7 @@ detail::IntegrationSweep Simulation::sweepBlock(std::size_t block, const detail:
                                                 double dt_history) {
   const std::size_t n = bodies_.size(), per_block = planes_.size() + 1;
   const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock);
-  const auto sweep = kernels_.integrate;
+  const auto sweep = kernels_->integrate;
   const detail::IntegrationSweep done = sweep(bodies_, begin, end, context);
   WallLoad* loads = &block_loads_[block * per_block];
   addWallForces(block, dt_history, loads, loads[per_block - 1]);
@@ -372,7 +376,7 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
   if (link_) link_->maxOver(moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
-  const auto kernel = kernels_.pair_forces;
+  const auto kernel = kernels_->pair_forces;
   if (list_.refresh(bodies_, moved2[0], threads_)) {
     displacement_bound_ = 0.0;
     // The same bodies and slabs: a left slab's pairs are its entries.

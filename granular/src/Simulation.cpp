@@ -13,7 +13,6 @@
 #include <unordered_map>
 
 #include "Stopwatch.hpp"
-#include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/WallContacts.hpp"
@@ -24,7 +23,6 @@ namespace {
 using detail::Clock;
 using detail::secondsSince;
 
-using detail::kinematicsOf;
 
 Vec3 positionOf(const detail::KinematicRecord& k) { return {k.x, k.y, k.z}; }
 
@@ -51,26 +49,26 @@ bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes
 
 }  // namespace
 
-Simulation::Simulation(Model model, BodyStore bodies, int threads, PairKernel kernel)
+Simulation::Simulation(Model model, BodyStore bodies, int threads, KernelTarget kernel)
     : model_(std::move(model)), bodies_(std::move(bodies)) {
   setThreads(threads);
-  setPairKernel(kernel);
+  setKernel(kernel);
   allocate();
   rebuildNeighbors();
   bodyContactPass(false, 0.0);
 }
 
-Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, PairKernel kernel)
+Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, KernelTarget kernel)
     : model_(std::move(model)) {
   restore(std::move(r), std::move(membrane), threads, kernel);
 }
 
-Simulation::Simulation(Model model, SimulationState r, Membrane membrane, RankLink& link, int threads, PairKernel kernel)
+Simulation::Simulation(Model model, SimulationState r, Membrane membrane, RankLink& link, int threads, KernelTarget kernel)
     : model_(std::move(model)), link_(&link) {
   restore(std::move(r), std::move(membrane), threads, kernel);
 }
 
-void Simulation::restore(SimulationState r, Membrane membrane, int threads, PairKernel kernel) {
+void Simulation::restore(SimulationState r, Membrane membrane, int threads, KernelTarget kernel) {
   if (!restartFits(r, model_.planes.size(), membrane.nodeCount()))
     throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count), "
                      "or is not finite");
@@ -78,7 +76,7 @@ void Simulation::restore(SimulationState r, Membrane membrane, int threads, Pair
   if (link_) keepWindow(r);
   bodies_ = std::move(r.bodies);
   setThreads(threads);
-  setPairKernel(kernel);
+  setKernel(kernel);
   allocate();
   if (link_) {
     const RankPart& part = parts_[static_cast<std::size_t>(link_->rank())];
@@ -136,12 +134,9 @@ void Simulation::setThreads(int threads) {
   threads_ = threads;
 }
 
-PairKernel Simulation::setPairKernel(PairKernel kernel) {
-  if (kernel == PairKernel::Avx512 && !detail::avx512Available())
-    throw InputError("the AVX-512 contact loop needs a CPU with AVX-512 F, DQ and VL");
-  if (kernel == PairKernel::Auto) kernel = detail::avx512Available() ? PairKernel::Avx512 : PairKernel::Portable;
-  kernel_ = kernel;
-  kernels_ = detail::kernelSet(kernel_ == PairKernel::Avx512);
+KernelTarget Simulation::setKernel(KernelTarget kernel) {
+  kernels_ = &detail::kernelSet(kernel);
+  kernel_ = kernels_->target;
   return kernel_;
 }
 
@@ -427,19 +422,19 @@ const BodyStore& Simulation::bodies() const {
 
 void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load) {
   const std::size_t begin = block * kBlock, end = std::min(bodies_.size(), begin + kBlock);
-  const detail::WallCollector& collector = *kernels_.wall_collector;
+  const detail::KernelSet& kernels = *kernels_;
   // The bodies the sweep found on some wall (near_); the rest are passed over.
-  std::array<std::uint32_t, kBlock + 8> body, near;
+  std::array<std::uint32_t, kBlock + 1> body, near;
   const detail::WallCandidates candidates{
       kin_.data(), spin_.data(), body.data(), near.data(),
-      collector.findCandidates(near_.data(), bodies_.touches_walls.data(), begin, end, body.data(), near.data())};
+      detail::findWallCandidates(near_.data(), bodies_.touches_walls.data(), begin, end, body.data(), near.data())};
   // The block's contacts of the last step, in wall and body order, read alongside the new ones;
   // a contact not found again is dropped, and with it its history.
   const std::vector<detail::WallContact>& last = wall_contacts_.last(block);
   std::vector<detail::WallContact>& next = wall_contacts_.next(block);
   next.clear();
   std::size_t old = 0;
-  detail::WallContactBatch batch;
+  detail::ContactBatch batch;
   // One wall at a time, in wall order: a body's wrench gets its walls' forces in wall order and
   // a wall's load its bodies' in body order, whatever the batches.
   const auto contactsWith = [&](std::uint32_t w, const auto& collect, const Vec3& reference, WallLoad& load) {
@@ -458,12 +453,12 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
   };
   for (std::uint32_t w = 0; w < planes_.size(); ++w)
     contactsWith(
-        w, [&](std::size_t first) { return collector.collectPlane(candidates, first, planes_[w], 1u << w, batch); },
+        w, [&](std::size_t first) { return kernels.collect_plane(candidates, first, planes_[w], 1u << w, batch); },
         planes_[w].point, plane_loads[w]);
   if (model_.cylinder)
     contactsWith(
         static_cast<std::uint32_t>(planes_.size()),
-        [&](std::size_t first) { return collector.collectCylinder(candidates, first, *model_.cylinder, batch); },
+        [&](std::size_t first) { return kernels.collect_cylinder(candidates, first, *model_.cylinder, batch); },
         model_.cylinder->center, cylinder_load);
   wall_contacts_.commit(block);
 }
@@ -471,10 +466,10 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
 // The law over the batch (one wall's contacts), then each contact's force, torque and count into
 // its body's wrench and the wall's load, in the order they were collected; their displacements
 // into `contacts`, one per batch entry.
-void Simulation::applyWallContacts(detail::WallContactBatch& batch, detail::WallContact* contacts,
+void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts,
                                    const Vec3& reference, WallLoad& load, double dt_history) {
-  kernels_.wall_law(model_.contact, model_.dt, dt_history, batch);
-  kernels_.wall_collector->applyForces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
+  kernels_->contact_law(model_.contact, model_.dt, dt_history, batch);
+  kernels_->apply_wall_forces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
   for (std::size_t k = 0; k < batch.size; ++k) contacts[k].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
   batch.size = 0;
 }
@@ -492,11 +487,11 @@ std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs
   const BodyStore& b = bodies_;
   std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
   // Where there are ranks, the rows of the owned bodies: each pair is in one of them.
-  for (std::size_t e = list_.offsets[owned_begin_]; e < list_.offsets[owned_end_]; ++e) {
+  const std::size_t begin = list_.offsets[owned_begin_], end = list_.offsets[owned_end_];
+  const std::vector<double> overlap = pairOverlaps(begin, end);
+  for (std::size_t e = begin; e < end; ++e) {
     const auto i = list_.owners[e], j = list_.partners[e];
-    Touch t;
-    if (touchSpheres(kinematicsOf(kin_[i], spin_[i]), kinematicsOf(kin_[j], spin_[j]), t))
-      pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
+    if (overlap[e - begin] > 0.0) pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
   }
   if (link_) {  // ids are whole numbers far below 2^53: exact as doubles
     std::vector<double> mine;
@@ -585,24 +580,41 @@ double Simulation::calcElasticEnergy() const {
   const BodyStore& b = bodies_;
   const ContactParams& law = model_.contact;
   double e = 0.0;
-  for (std::size_t k = 0; k < list_.entryCount(); ++k) {
-    Touch t;
-    const std::size_t i = list_.owners[k], j = list_.partners[k];
-    if (touchSpheres(kinematicsOf(kin_[i], spin_[i]), kinematicsOf(kin_[j], spin_[j]), t))
-      e += contactElasticEnergy(law, t.input.overlap, list_.history(k));
-  }
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    if (!b.touches_walls[i]) continue;
-    const SphereKinematics ki = kinematicsOf(kin_[i], spin_[i]);
-    for (std::size_t w = 0; w < planes_.size(); ++w) {
-      Touch t;
-      if (touchPlane(ki, planes_[w], t)) e += contactElasticEnergy(law, t.input.overlap, wall_contacts_.history(i, w));
+  const std::vector<double> overlap = pairOverlaps(0, list_.entryCount());
+  for (std::size_t k = 0; k < list_.entryCount(); ++k)
+    if (overlap[k] > 0.0) e += contactElasticEnergy(law, overlap[k], list_.history(k));
+  // The walls' contacts, found by the wall pass's collection with every body a candidate.
+  std::vector<std::uint32_t> body, near;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    if (b.touches_walls[i]) body.push_back(static_cast<std::uint32_t>(i)), near.push_back(0xffffu);
+  const detail::WallCandidates candidates{kin_.data(), spin_.data(), body.data(), near.data(), body.size()};
+  detail::ContactBatch batch;
+  const auto add = [&](std::size_t wall, const auto& collect) {
+    for (std::size_t first = 0; first < candidates.count; batch.size = 0) {
+      first = collect(first);
+      for (std::size_t k = 0; k < batch.size; ++k)
+        e += contactElasticEnergy(law, batch.overlap[k], wall_contacts_.history(batch.body[k], wall));
     }
-    Touch t;
-    if (model_.cylinder && touchCylinder(ki, *model_.cylinder, t))
-      e += contactElasticEnergy(law, t.input.overlap, wall_contacts_.history(i, planes_.size()));
-  }
+  };
+  for (std::size_t w = 0; w < planes_.size(); ++w)
+    add(w, [&](std::size_t first) {
+      return kernels_->collect_plane(candidates, first, planes_[w], 1u << w, batch);
+    });
+  if (model_.cylinder)
+    add(planes_.size(), [&](std::size_t first) {
+      return kernels_->collect_cylinder(candidates, first, *model_.cylinder, batch);
+    });
   return e;
+}
+
+// The overlap of the pairs of list entries [begin, end), 0 where a pair does not touch [m].
+std::vector<double> Simulation::pairOverlaps(std::size_t begin, std::size_t end) const {
+  std::vector<double> overlap(end - begin);
+  const detail::PairContext context{model_.contact, model_.dt, 0.0, kin_.data(), spin_.data(),
+                                    const_cast<Wrench*>(bodies_.wrench.data()), static_cast<std::uint32_t>(bodies_.size())};
+  kernels_->pair_overlaps(context, {list_.owners.data(), list_.partners.data(), nullptr, nullptr, nullptr, begin, end},
+                          overlap.data());
+  return overlap;
 }
 
 double Simulation::calcContactPower() const {

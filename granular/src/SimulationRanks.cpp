@@ -34,16 +34,16 @@ std::vector<std::uint64_t> slabStarts(std::span<const std::uint64_t> slab_bodies
 
 }  // namespace
 
-Simulation::Simulation(Model model, BodyStore held, RankLink& link, int threads, PairKernel kernel)
+Simulation::Simulation(Model model, BodyStore held, RankLink& link, int threads, KernelTarget kernel)
     : model_(std::move(model)), link_(&link), bodies_(std::move(held)) {
   setThreads(threads);
-  setPairKernel(kernel);
+  setKernel(kernel);
   allocate();
   redistribute({});
   bodyContactPass(false, 0.0);
 }
 
-Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads, PairKernel kernel) {
+Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads, KernelTarget kernel) {
   if (!link) return Simulation(model, bodies, threads, kernel);
   const std::size_t n = bodies.size(), r = static_cast<std::size_t>(link->rank()), p = static_cast<std::size_t>(link->size());
   BodyStore share;

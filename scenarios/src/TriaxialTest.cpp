@@ -55,7 +55,7 @@ double enclosedVolume(const Membrane& membrane, std::span<const Vec3> nodes, int
 }
 
 coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, const TestParams& params,
-                                                  const TestState* saved, int threads, PairKernel kernel,
+                                                  const TestState* saved, int threads, KernelTarget kernel,
                                                   RankLink* link) {
   if (!saved) {
     Simulation sim = startJob(system.model, system.bodies, link, threads, kernel);
@@ -71,7 +71,7 @@ coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, 
   return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
 }
 
-TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel, RankLink* link)
+TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, KernelTarget kernel, RankLink* link)
     : params_(sample.config.test),
       layout_(withMembrane(sample)),
       coupler_(makeCoupler(layout_, params_, nullptr, threads, kernel, link)),
@@ -85,7 +85,7 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, PairKernel
   initial_volume_ = enclosedVolume();
 }
 
-TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel,
+TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, KernelTarget kernel,
                            RankLink* link)
     : params_(sample.config.test),
       layout_(withMembrane(sample)),

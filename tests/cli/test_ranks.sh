@@ -189,10 +189,15 @@ check "8 ranks for 7 blocks of bodies are refused" test "$rc" -ne 0
 check "  the refusal says why, once" test "$(grep -c "cannot be cut among 8 ranks" eight.log)" -eq 1
 check "  nothing was written" test ! -e eight.csv
 
+# One rank more than the test has blocks of 512 bodies (grains and membrane nodes: the node count
+# follows the prepared sample's height).
+bodies=$("$triax" bench --sample sample-1600 --steps 1 --warm-up 0 --threads 1 |
+  awk '/ bodies, / { for (k = 1; k < NF; ++k) if ($(k + 1) == "bodies,") n = $k > n ? $k : n } END { print n + 0 }')
+too_many=$(( (bodies + 511) / 512 + 1 ))
 before=$(md5sum <run-alone/checkpoint.h5)
-run_ranks 9 nine.log "${run_args[@]}" --out run-alone --threads 1 --force
-check "9 ranks for the test's 8 blocks are refused" test "$rc" -ne 0
-check "  the refusal says why, once" test "$(grep -c "cannot be cut among 9 ranks" nine.log)" -eq 1
+run_ranks "$too_many" too-many.log "${run_args[@]}" --out run-alone --threads 1 --force
+check "$too_many ranks for the test's $bodies bodies ($((too_many - 1)) blocks) are refused" test "$rc" -ne 0
+check "  the refusal says why, once" test "$(grep -c "cannot be cut among $too_many ranks" too-many.log)" -eq 1
 check "  the run folder it was to overwrite is kept" test "$(md5sum <run-alone/checkpoint.h5)" = "$before"
 
 run_ranks 2 study.log study small.toml --out study

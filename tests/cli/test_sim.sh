@@ -21,14 +21,32 @@ check "triax sim --help lists its options" bash -c "grep -qF -- '--particles' si
 run bench-help.log bench --help
 expect_ok "triax bench --help exits 0" bench-help.log
 check "triax bench --help prints usage" grep -q 'Usage' bench-help.log
-# The contact loop alone (a timing tool): both loops run and agree (their timings are not checked).
+# The contact loop alone (a timing tool): every kernel runs and agrees with the scalar one (the
+# timings are not checked).
 run loop.log bench --packing "$data/packing-27000.txt" --contact-loop --steps 2
 expect_ok "triax bench --contact-loop runs" loop.log
-check "triax bench --contact-loop times the portable loop" grep -q 'portable: best' loop.log
-if grep -q 'AVX-512 : best' loop.log; then
-  check "the two contact loops' forces agree to 1e-12" \
-    awk '/differ by/ { found = 1; bad = ($(NF-3) + 0 > 1e-12) } END { exit (!found || bad) }' loop.log
-fi
+check "triax bench --contact-loop times the scalar loop" grep -q '^  scalar  best' loop.log
+check "it times every kernel this CPU runs" \
+  bash -c "[ \$(grep -c ' best ' loop.log) -eq \$(\"$triax\" --version | sed -n 's/.*runs: *\(.*\))/\1/p' | wc -w) ]"
+check "every kernel's forces agree with the scalar one's to 1e-12" \
+  awk '/differ from scalar/ { found = 1; if ($(NF-3) + 0 > 1e-12) bad = 1 } END { exit (!found || bad) }' loop.log
+# The kernel: named on the command line or by TRIAX_KERNEL, refused where unknown or not run here.
+run version.log --version
+check "triax --version names the kernel a run takes and those this CPU runs" \
+  bash -c "grep -q '^kernel: [a-z0-9]* (this CPU runs: .*scalar)' version.log"
+run kernel-bad.log bench --packing "$data/packing-27000.txt" --steps 1 --threads 1 --kernel mmx
+expect_error "an unknown --kernel is refused, naming the valid ones" kernel-bad.log none "unknown kernel 'mmx' (valid: auto, scalar"
+TRIAX_KERNEL=mmx run kernel-env.log bench --packing "$data/packing-27000.txt" --steps 1 --threads 1
+expect_error "an unknown TRIAX_KERNEL is refused" kernel-env.log none "TRIAX_KERNEL: unknown kernel 'mmx'"
+run kernel-scalar.log bench --packing "$data/packing-27000.txt" --steps 2 --threads 1 --kernel scalar
+expect_ok "triax bench --kernel scalar runs" kernel-scalar.log
+check "it reports the kernel it ran" grep -q 'scalar loops' kernel-scalar.log
+for k in avx512 neon; do
+  if ! grep -q " $k" version.log; then
+    run "kernel-$k.log" bench --packing "$data/packing-27000.txt" --steps 1 --threads 1 --kernel "$k"
+    expect_error "--kernel $k, which this CPU does not run, is refused" "kernel-$k.log" none "the kernel '$k' is not built in or not supported by this CPU"
+  fi
+done
 run loop-bad.log bench --contact-loop
 expect_error "triax bench --contact-loop without a packing is refused" loop-bad.log none '--contact-loop needs --packing'
 run sample-bench.log bench --sample "$data/sample-400" --steps 20 --warm-up 10 --threads 1

@@ -9,7 +9,9 @@
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Membrane.hpp"
 #include "triax/formats/PackingFile.hpp"
+#include "OracleContacts.hpp"
 #include "triax/granular/Simulation.hpp"
+#include "triax/granular/detail/KernelSet.hpp"
 
 namespace triax::test {
 
@@ -38,13 +40,23 @@ inline PackedSystem lowerPacking(double top_z, double top_speed, const Model& ba
   return makePackedSystem(benchmarkPacking(), base, kDensity, top_speed, top_z);
 }
 
-// The contact loops this CPU can run (the AVX-512 one where it has AVX-512).
-inline std::vector<PairKernel> availableKernels() {
-  std::vector<PairKernel> k{PairKernel::Portable};
-  if (detail::avx512Available()) k.push_back(PairKernel::Avx512);
-  return k;
+// The instruction sets this build and CPU run the loops with (KernelTarget.hpp).
+inline std::vector<KernelTarget> availableKernels() { return supportedKernelTargets(); }
+inline const char* kernelName(KernelTarget k) { return kernelTargetName(k); }
+
+// The law of the loops for `target` on one contact (a batch of one).
+inline oracle::ContactForce kernelLaw(KernelTarget target, const ContactParams& p, double dt, double dt_history,
+                                      const oracle::ContactInput& in, Vec3& s) {
+  detail::ContactBatch b;
+  b.size = 1;
+  b.nx[0] = in.normal.x, b.ny[0] = in.normal.y, b.nz[0] = in.normal.z, b.overlap[0] = in.overlap;
+  b.vx[0] = in.velocity.x, b.vy[0] = in.velocity.y, b.vz[0] = in.velocity.z, b.mobility[0] = in.mobility;
+  b.sx[0] = s.x, b.sy[0] = s.y, b.sz[0] = s.z;
+  detail::kernelSet(target).contact_law(p, dt, dt_history, b);
+  s = {b.sx[0], b.sy[0], b.sz[0]};
+  const Vec3 ft{b.ftx[0], b.fty[0], b.ftz[0]};
+  return {b.fn[0] * in.normal + ft, ft, b.fn[0]};
 }
-inline const char* kernelName(PairKernel k) { return k == PairKernel::Avx512 ? "AVX-512" : "portable"; }
 
 // A membrane (R = 4 mm, `height` high, from z = 0) whose end rings are fixed nodes carried by
 // plane 0 (bottom) and plane 1 (top), as bodies with their carrier per node.

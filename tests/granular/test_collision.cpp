@@ -37,7 +37,7 @@ Impact integrateImpact(const ContactParams& p, double reduced_mass, double speed
 }
 
 // The engine: spheres on the x axis approaching at `speed`, first touching after a few steps.
-Impact simulateImpact(const Model& model, double r1, double r2, double speed, PairKernel kernel = PairKernel::Auto) {
+Impact simulateImpact(const Model& model, double r1, double r2, double speed, KernelTarget kernel = KernelTarget::Auto) {
   BodyStore b;
   const double gap = 3.5 * speed * model.dt;
   b.add(sphere(1, {0, 0, 0}, r1, {0.5 * speed, 0, 0}));
@@ -72,7 +72,7 @@ TEST_CASE("Head-on collision: restitution and contact duration match the 1D equa
   Model model;
   const auto radii = GENERATE(std::make_pair(0.45e-3, 0.45e-3), std::make_pair(0.45e-3, 0.38e-3));
   const double speed = GENERATE(0.001, 0.01, 0.1, 1.0);
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   const double m1 = sphereMass(radii.first), m2 = sphereMass(radii.second);
   const Impact ref = integrateImpact(model.contact, m1 * m2 / (m1 + m2), speed);

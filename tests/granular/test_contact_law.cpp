@@ -1,15 +1,17 @@
-// The contact law alone and one pair in the engine: the battery every law runs
-// (no force without overlap, Newton's third law, the Coulomb cap, objectivity).
+// The contact law alone (the loops' law on every instruction set) and one pair in the engine:
+// no force without overlap, Newton's third law, the Coulomb cap, objectivity, and agreement
+// with the tests' own scalar law (OracleContacts.hpp).
 #include <catch2/catch.hpp>
 #include <random>
 
 #include "TestSystems.hpp"
-#include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/WallContacts.hpp"
 
 using namespace triax;
 using namespace triax::test;
+using oracle::ContactForce;
+using oracle::ContactInput;
 
 namespace {
 
@@ -26,10 +28,12 @@ Vec3 rotateAbout(const Vec3& v, const Vec3& axis, double angle) {
 }  // namespace
 
 TEST_CASE("Hertz normal force at rest is k_n d^1.5, and spheres apart feel nothing", "[contact]") {
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
   const ContactParams p;
   Vec3 s;
   const double d = 1e-5;
-  const ContactForce f = evaluateContact(p, 1e-6, 1e-6, {{0, 0, 1}, d, {}, 0.0}, s);
+  const ContactForce f = kernelLaw(kernel, p, 1e-6, 1e-6, {{0, 0, 1}, d, {}, 0.0}, s);
   CHECK(f.normal == Approx(p.kn * d * std::sqrt(d)).epsilon(1e-15));
   CHECK(f.force_on_i.z == Approx(f.normal).epsilon(1e-15));
 
@@ -45,16 +49,20 @@ TEST_CASE("Hertz normal force at rest is k_n d^1.5, and spheres apart feel nothi
 }
 
 TEST_CASE("The normal force is never attractive", "[contact]") {
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
   const ContactParams p;
   Vec3 s{1e-7, 0, 0};
   // Separating fast at a small overlap: k_n d < g_n v_n.
-  const ContactForce f = evaluateContact(p, 1e-6, 1e-6, {{0, 0, 1}, 1e-8, {0.3, 0, 10.0}, 0.0}, s);
+  const ContactForce f = kernelLaw(kernel, p, 1e-6, 1e-6, {{0, 0, 1}, 1e-8, {0.3, 0, 10.0}, 0.0}, s);
   CHECK(f.normal == 0.0);
   CHECK(f.force_on_i == Vec3{});
   CHECK(s == Vec3{});  // no friction without load: |s| <= mu F_n / k_t = 0
 }
 
 TEST_CASE("Coulomb: |F_t| <= mu F_n and |s| <= mu F_n / k_t for any contact", "[contact]") {
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
   const ContactParams p;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -64,7 +72,7 @@ TEST_CASE("Coulomb: |F_t| <= mu F_n and |s| <= mu F_n / k_t for any contact", "[
     Vec3 s = randomVec(rng, 3e-6);
     const double d = 2e-5 * u(rng);
     const double mobility = 1e6 * u(rng);
-    const ContactForce f = evaluateContact(p, 1e-6, 1e-6, {n, d, randomVec(rng, 0.05), mobility}, s);
+    const ContactForce f = kernelLaw(kernel, p, 1e-6, 1e-6, {n, d, randomVec(rng, 0.05), mobility}, s);
     REQUIRE(norm(f.tangential) <= p.mu * f.normal * (1 + 1e-14));
     REQUIRE(norm(s) <= p.mu * f.normal / p.kt * (1 + 1e-14));
     REQUIRE(std::abs(dot(f.tangential, n)) <= 1e-12 * (norm(f.tangential) + 1e-30));
@@ -74,7 +82,7 @@ TEST_CASE("Coulomb: |F_t| <= mu F_n and |s| <= mu F_n / k_t for any contact", "[
 }
 
 TEST_CASE("Newton's third law and the torque balance of one pair", "[contact]") {
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   std::mt19937_64 rng(11);
   for (int k = 0; k < 100; ++k) {
@@ -120,39 +128,39 @@ TEST_CASE("Frame objectivity: rotating the whole pair rotates the forces", "[con
   }
 }
 
-TEST_CASE("The batched wall law (portable and AVX-512) equals evaluateContact", "[contact]") {
+TEST_CASE("The batched law of every instruction set equals the scalar law of one contact", "[contact]") {
   // Random contacts: overlaps over three decades, sticking and sliding (s near or beyond its
   // cap), implicit and explicit dashpots; a batch size that leaves a partial vector.
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const ContactParams p;
   const double dt = 1e-6;
-  detail::WallContactBatch batch;
+  detail::ContactBatch start;
   std::vector<ContactInput> inputs;
   std::vector<Vec3> histories;
-  for (std::size_t k = 0; k < detail::WallContactBatch::kCapacity - 3; ++k) {
+  for (std::size_t k = 0; k < detail::ContactBatch::kCapacity - 3; ++k) {
     const double overlap = 1e-8 * std::pow(1e3, u(rng));
     const double cap = p.mu * p.kn * std::pow(overlap, 1.5) / p.kt;
     const Vec3 direction = randomVec(rng, 1.0);
-    ContactInput in{(1.0 / norm(direction)) * direction, overlap, randomVec(rng, 0.05), k % 4 == 0 ? 0.0 : 1e4 * u(rng)};
+    const ContactInput in{(1.0 / norm(direction)) * direction, overlap, randomVec(rng, 0.05), k % 4 == 0 ? 0.0 : 1e4 * u(rng)};
     inputs.push_back(in);
     histories.push_back(randomVec(rng, 2.0 * cap));
-    batch.add(in, histories.back());
+    start.nx[k] = in.normal.x, start.ny[k] = in.normal.y, start.nz[k] = in.normal.z, start.overlap[k] = in.overlap;
+    start.vx[k] = in.velocity.x, start.vy[k] = in.velocity.y, start.vz[k] = in.velocity.z, start.mobility[k] = in.mobility;
+    start.sx[k] = histories.back().x, start.sy[k] = histories.back().y, start.sz[k] = histories.back().z;
+    start.size = k + 1;
   }
-  const detail::WallContactBatch start = batch;
-  auto check = [&](void (*law)(const ContactParams&, double, double, detail::WallContactBatch&), const char* name) {
-    INFO(name);
-    detail::WallContactBatch b = start;
-    law(p, dt, dt, b);
+  for (const KernelTarget kernel : availableKernels()) {
+    INFO(kernelName(kernel) << " loops");
+    detail::ContactBatch b = start;
+    detail::kernelSet(kernel).contact_law(p, dt, dt, b);
     for (std::size_t k = 0; k < inputs.size(); ++k) {
       Vec3 s = histories[k];
-      const ContactForce f = evaluateContact(p, dt, dt, inputs[k], s);
+      const ContactForce f = oracle::evaluateContact(p, dt, dt, inputs[k], s);
       const double scale = norm(f.force_on_i);
       CHECK(std::abs(b.fn[k] - f.normal) <= 1e-13 * scale);
       CHECK(norm(Vec3{b.ftx[k], b.fty[k], b.ftz[k]} - f.tangential) <= 1e-13 * scale);
       CHECK(norm(Vec3{b.sx[k], b.sy[k], b.sz[k]} - s) <= 1e-13 * norm(s) + 1e-30);
     }
-  };
-  check(detail::wallLawPortable, "portable");
-  if (detail::avx512Available()) check(detail::wallLawAvx512, "AVX-512");
+  }
 }

@@ -1,12 +1,11 @@
-// The time integration: the leap-frog and quaternion steps against their formulas, and the
-// body sweeps (which advance the packed records) against them and each other, bit for bit.
+// The time integration: the body sweep of every instruction set (which advances the packed
+// records) against the formulas and the tests' own step (OracleContacts.hpp), to round-off.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <random>
 
 #include "TestSystems.hpp"
-#include "triax/granular/Integrator.hpp"
 #include "triax/granular/detail/Integration.hpp"
 
 using namespace triax;
@@ -30,16 +29,42 @@ BodyStore randomBodies(std::size_t n, std::mt19937_64& rng) {
   return b;
 }
 
+// One step of bodies [0, n) by the sweep of `kernel`, on the store (packed, swept, unpacked).
+void sweepStore(KernelTarget kernel, BodyStore& b, double dt, const Vec3& g) {
+  const std::size_t n = b.size();
+  std::vector<std::uint16_t> near(n);
+  std::vector<detail::KinematicRecord> kin(n);
+  std::vector<detail::SpinRecord> spin(n);
+  detail::OrientationArrays orient;
+  orient.resize(n);
+  for (std::size_t k = 0; k < n; ++k) detail::packRecords(b, k, 0.0, kin[k], spin[k]), orient.set(k, b.orientation[k]);
+  const std::vector<Vec3> built = b.position;
+  const std::vector<Wrench> wrench = b.wrench;
+  detail::kernelSet(kernel).integrate(
+      b, 0, n, {true, dt, g, built.data(), {}, TangentialDamping::ImplicitNetwork, near.data(), kin.data(), spin.data(), &orient});
+  for (std::size_t k = 0; k < n; ++k) {
+    b.position[k] = {kin[k].x, kin[k].y, kin[k].z};
+    b.velocity[k] = {kin[k].vx, kin[k].vy, kin[k].vz};
+    b.angular_velocity[k] = {spin[k].wx, spin[k].wy, spin[k].wz};
+    b.orientation[k] = orient.get(k);
+  }
+  b.wrench = wrench;  // the sweep clears them; the next step's forces are the same
+}
+
+bool close(const Vec3& a, const Vec3& b, double tolerance) { return norm(a - b) <= tolerance * (norm(b) + 1e-300); }
+
 }  // namespace
 
 TEST_CASE("One leap-frog step is the formula", "[integration]") {
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
   BodyStore b;
   b.add(sphere(1, {1e-3, 2e-3, 3e-3}, kRadius, {0.1, -0.2, 0.3}, {10, 20, 30}));
   b.wrench[0].force = {1e-3, 2e-3, -3e-3};
   b.wrench[0].torque = {1e-7, 0, 0};
   const Vec3 g{0, 0, -9.81};
   const double dt = 1e-6, m = b.mass[0], inertia = 0.4 * m * kRadius * kRadius;
-  integrateBody(b, 0, dt, g);
+  sweepStore(kernel, b, dt, g);
   CHECK(b.velocity[0].x == Approx(0.1 + dt * 1e-3 / m).epsilon(1e-15));
   CHECK(b.velocity[0].z == Approx(0.3 + dt * (-3e-3 / m - 9.81)).epsilon(1e-15));
   CHECK(b.angular_velocity[0].x == Approx(10 + dt * 1e-7 / inertia).epsilon(1e-15));
@@ -51,10 +76,12 @@ TEST_CASE("One leap-frog step is the formula", "[integration]") {
 }
 
 TEST_CASE("A body spinning at a constant rate turns by the right angle", "[integration]") {
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
   BodyStore b;
   const double omega = 500.0, dt = 1e-6;
   b.add(sphere(1, {}, kRadius, {}, {0, 0, omega}));
-  for (int k = 0; k < 2000; ++k) integrateBody(b, 0, dt, {});
+  for (int k = 0; k < 2000; ++k) sweepStore(kernel, b, dt, {});
   const Vec3 x_axis = rotate(b.orientation[0], {1, 0, 0});
   // Explicit Euler on the quaternion turns by atan(omega dt / 2) * 2 per step: 1 rad to 1e-7.
   CHECK(std::atan2(x_axis.y, x_axis.x) == Approx(omega * dt * 2000).epsilon(1e-7));
@@ -71,94 +98,84 @@ TEST_CASE("A simulation's free bodies move and turn by the integrator's steps, a
     start.add(sphere(k + 1, {4e-3 * (k % 4), 4e-3 * (k / 4 % 4), 4e-3 * (k / 16)}, 4e-4, {u(rng), u(rng), u(rng)},
                      {300 * u(rng), 300 * u(rng), 300 * u(rng)}));
   const Model model;  // no walls, no gravity
-  Simulation first(model, start, 1);
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
+  Simulation first(model, start, 1, kernel);
   first.advance(150);
   CHECK(first.bodies().id != start.id);  // re-sorted
-  Simulation resumed(model, first.state(), Membrane{}, 1);
+  Simulation resumed(model, first.state(), Membrane{}, 1, kernel);
   resumed.advance(150);
 
   BodyStore expected = start;
   for (int step = 0; step < 300; ++step)
-    for (std::size_t k = 0; k < expected.size(); ++k) integrateBody(expected, k, model.dt, {});
+    for (std::size_t k = 0; k < expected.size(); ++k) oracle::stepBody(expected, k, model.dt, {});
   const BodyStore& got = resumed.bodies();
   REQUIRE(got.size() == expected.size());
   for (std::size_t i = 0; i < got.size(); ++i) {
     const std::size_t k = static_cast<std::size_t>(std::find(expected.id.begin(), expected.id.end(), got.id[i]) - expected.id.begin());
     INFO("body " << got.id[i]);
     REQUIRE(k < expected.size());
-    CHECK(got.position[i] == expected.position[k]);
+    CHECK(norm(got.position[i] - expected.position[k]) <= 1e-15);  // [m], positions of order 1e-2 m
     CHECK(got.velocity[i] == expected.velocity[k]);
     const Quaternion &q = got.orientation[i], &e = expected.orientation[k], &q0 = start.orientation[k];
-    CHECK(std::memcmp(&q, &e, sizeof q) == 0);
+    CHECK(std::abs(q.w - e.w) + std::abs(q.x - e.x) + std::abs(q.y - e.y) + std::abs(q.z - e.z) <= 1e-13);
     CHECK(std::abs(q.w - q0.w) > 1e-4);  // it did turn
   }
 }
 
-TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integration]") {
-  if (!detail::avx512Available()) {
-    WARN("no AVX-512 on this CPU");
-    return;
-  }
+TEST_CASE("The body sweep of every instruction set is the step, the mobility and the walls' screen", "[integration]") {
   std::mt19937_64 rng(9);
-  // With gravity, and without (then the sweeps leave out the mass term).
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
+  INFO(kernelName(kernel) << " loops");
+  // With gravity, and without (then the sweep leaves out the mass term); body counts that leave
+  // partial vectors.
   for (const auto& [n, g] : std::vector<std::pair<std::size_t, Vec3>>{
            {8, {0.1, -0.2, -9.81}}, {29, {0.1, -0.2, -9.81}}, {1000, {0.1, -0.2, -9.81}}, {29, {}}, {1000, {}}}) {
+    INFO(n << " bodies");
     BodyStore a = randomBodies(n, rng);
-    BodyStore c = a;
     std::vector<Vec3> built = a.position;
     for (auto& p : built) p.x += 1e-5;
     // Walls that some bodies touch: two planes and a cylinder.
     const std::vector<PlaneWall> planes{{"low", {0, 0, -8e-3}, {0, 0, 1}, {}}, {"side", {5e-3, 0, 0}, {-0.6, 0.8, 0}, {}}};
     const CylinderWall cylinder{{1e-4, 0, 0}, {0, 0.6, 0.8}, 9e-3};
-    std::vector<std::uint16_t> near_a(n), near_c(n);
-    std::vector<detail::KinematicRecord> kin_a(n), kin_c(n);
-    std::vector<detail::SpinRecord> spin_a(n), spin_c(n);
-    detail::OrientationArrays orient_a, orient_c;
-    orient_a.resize(n), orient_c.resize(n);
-    for (std::size_t k = 0; k < n; ++k) a.wrench[k].contacts = c.wrench[k].contacts = static_cast<double>(k % 9);
-    // The records hold the state the sweeps advance (packed from the store, as Simulation does).
-    for (std::size_t k = 0; k < n; ++k) {
-      detail::packRecords(a, k, 0.0, kin_a[k], spin_a[k]);
-      detail::packRecords(c, k, 0.0, kin_c[k], spin_c[k]);
-      orient_a.set(k, a.orientation[k]), orient_c.set(k, c.orientation[k]);
-    }
-    BodyStore formula = a;  // integrateBody on the store, for the expected state
-    for (std::size_t k = 0; k < n; ++k) integrateBody(formula, k, 1e-6, g);
-    auto context = [&](std::vector<std::uint16_t>& near, std::vector<detail::KinematicRecord>& kin,
-                       std::vector<detail::SpinRecord>& spin, detail::OrientationArrays& orient) {
-      return detail::SweepContext{true,       1e-6,       g,          built.data(), {planes.data(), planes.size(), &cylinder},
-                                  TangentialDamping::ImplicitNetwork, near.data(), kin.data(), spin.data(), &orient};
-    };
-    const auto ra = detail::integratePortable(a, 0, n, context(near_a, kin_a, spin_a, orient_a));
-    const auto rc = detail::integrateAvx512(c, 0, n, context(near_c, kin_c, spin_c, orient_c));
-    CHECK(near_a == near_c);
-    CHECK(std::memcmp(kin_a.data(), kin_c.data(), n * sizeof(detail::KinematicRecord)) == 0);
-    CHECK(std::memcmp(spin_a.data(), spin_c.data(), n * sizeof(detail::SpinRecord)) == 0);
-    CHECK(std::memcmp(a.wrench.data(), c.wrench.data(), n * sizeof(Wrench)) == 0);
+    const detail::WallScreen screen{planes.data(), planes.size(), &cylinder};
+    std::vector<std::uint16_t> near(n);
+    std::vector<detail::KinematicRecord> kin(n);
+    std::vector<detail::SpinRecord> spin(n);
+    detail::OrientationArrays orient;
+    orient.resize(n);
+    for (std::size_t k = 0; k < n; ++k) a.wrench[k].contacts = static_cast<double>(k % 9);
+    // The records hold the state the sweep advances (packed from the store, as Simulation does).
+    for (std::size_t k = 0; k < n; ++k) detail::packRecords(a, k, 0.0, kin[k], spin[k]), orient.set(k, a.orientation[k]);
+    BodyStore formula = a;  // the tests' own step on the store, for the expected state
+    for (std::size_t k = 0; k < n; ++k) oracle::stepBody(formula, k, 1e-6, g);
+    const detail::SweepContext context{true, 1e-6, g, built.data(), screen, TangentialDamping::ImplicitNetwork,
+                                       near.data(), kin.data(), spin.data(), &orient};
+    const detail::IntegrationSweep out = detail::kernelSet(kernel).integrate(a, 0, n, context);
     std::size_t flagged = 0;
-    for (auto v : near_a) flagged += v != 0;
-    CHECK(flagged > 0);
-    INFO(n << " bodies");
+    double moved2 = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
       INFO("body " << k);
-      const Quaternion qa = orient_a.get(k), qc = orient_c.get(k), qf = formula.orientation[k];
-      REQUIRE(std::memcmp(&qa, &qc, sizeof qa) == 0);
-      REQUIRE(std::memcmp(&qa, &qf, sizeof qa) == 0);
-    }
-    for (std::size_t k = 0; k < n; ++k) {
-      const detail::KinematicRecord& r = kin_a[k];
-      REQUIRE(Vec3{r.x, r.y, r.z} == formula.position[k]);
-      REQUIRE(Vec3{r.vx, r.vy, r.vz} == formula.velocity[k]);
-      REQUIRE(Vec3{spin_a[k].wx, spin_a[k].wy, spin_a[k].wz} == formula.angular_velocity[k]);
+      const detail::KinematicRecord& r = kin[k];
+      const Vec3 x{r.x, r.y, r.z};
+      REQUIRE(close(x, formula.position[k], 1e-15));
+      REQUIRE(close(Vec3{r.vx, r.vy, r.vz}, formula.velocity[k], 1e-15));
+      REQUIRE(close(Vec3{spin[k].wx, spin[k].wy, spin[k].wz}, formula.angular_velocity[k], 1e-15));
+      const Quaternion q = orient.get(k), e = formula.orientation[k];
+      REQUIRE(std::abs(q.w - e.w) + std::abs(q.x - e.x) + std::abs(q.y - e.y) + std::abs(q.z - e.z) <= 1e-15);
       REQUIRE(r.radius == a.radius[k]);
       // The mobility from this pass's contact count, the inverse inertia kept in the spin record.
-      REQUIRE(r.mobility == dampingMobility(TangentialDamping::ImplicitNetwork, a.inv_mass[k], a.inv_inertia[k],
-                                            a.radius[k], static_cast<double>(k % 9)));
-      REQUIRE(spin_a[k].inv_inertia == a.inv_inertia[k]);
+      const double own = a.inv_mass[k] + a.radius[k] * a.radius[k] * a.inv_inertia[k];
+      REQUIRE(r.mobility == Approx(own * std::max(1.0, static_cast<double>(k % 9))).epsilon(1e-15));
+      REQUIRE(spin[k].inv_inertia == a.inv_inertia[k]);
+      REQUIRE(near[k] == oracle::screenWalls(screen, x, r.radius));
+      REQUIRE(a.wrench[k] == Wrench{});
+      flagged += near[k] != 0;
+      moved2 = std::max(moved2, norm2(x - built[k]));
     }
-    CHECK(ra.moved2 == rc.moved2);
-    CHECK(ra.first_bad == SIZE_MAX);
-    CHECK(rc.first_bad == SIZE_MAX);
+    CHECK(flagged > 0);
+    CHECK(out.moved2 == Approx(moved2).epsilon(1e-14));
+    CHECK(out.first_bad == SIZE_MAX);
   }
   // A non-finite state is reported at its body.
   BodyStore bad = randomBodies(16, rng);
@@ -172,7 +189,7 @@ TEST_CASE("The AVX-512 body sweep equals the portable one bit for bit", "[integr
   for (std::size_t k = 0; k < 16; ++k) detail::packRecords(bad, k, 0.0, kin[k], spin[k]);
   const detail::SweepContext context{true,        1e-6,       {},         built.data(), {}, TangentialDamping::ImplicitNetwork,
                                      near.data(), kin.data(), spin.data(), &orient};
-  CHECK(detail::integrateAvx512(bad, 0, 16, context).first_bad == 11);
+  CHECK(detail::kernelSet(kernel).integrate(bad, 0, 16, context).first_bad == 11);
 }
 
 TEST_CASE("The sweeps leave out the displacement of bodies slower than the caller's bound, and nothing else",
@@ -190,7 +207,7 @@ TEST_CASE("The sweeps leave out the displacement of bodies slower than the calle
     std::vector<detail::SpinRecord> spin;
     std::vector<std::uint16_t> near;
   };
-  const auto sweep = [&](bool vector, double unchecked_speed2) {
+  const auto sweep = [&](KernelTarget kernel, double unchecked_speed2) {
     BodyStore b = start;
     Swept s{{}, std::vector<detail::KinematicRecord>(n), std::vector<detail::SpinRecord>(n), std::vector<std::uint16_t>(n)};
     detail::OrientationArrays orient;
@@ -199,14 +216,13 @@ TEST_CASE("The sweeps leave out the displacement of bodies slower than the calle
     detail::SweepContext c{true,          1e-6,          {},         built.data(), {}, TangentialDamping::ImplicitNetwork,
                            s.near.data(), s.kin.data(), s.spin.data(), &orient};
     c.unchecked_speed2 = unchecked_speed2;
-    s.out = (vector ? detail::integrateAvx512 : detail::integratePortable)(b, 0, n, c);
+    s.out = detail::kernelSet(kernel).integrate(b, 0, n, c);
     return s;
   };
   const double threshold = 0.1 * 0.1;  // about half the bodies are faster (speeds up to 0.17 m/s)
-  for (const bool vector : {false, true}) {
-    if (vector && !detail::avx512Available()) continue;
-    INFO((vector ? "AVX-512" : "portable") << " sweep");
-    const Swept all = sweep(vector, -1.0), some = sweep(vector, threshold);
+  for (const KernelTarget kernel : availableKernels()) {
+    INFO(kernelName(kernel) << " loops");
+    const Swept all = sweep(kernel, -1.0), some = sweep(kernel, threshold);
     CHECK(std::memcmp(all.kin.data(), some.kin.data(), n * sizeof(detail::KinematicRecord)) == 0);
     CHECK(std::memcmp(all.spin.data(), some.spin.data(), n * sizeof(detail::SpinRecord)) == 0);
     CHECK(all.near == some.near);
@@ -222,7 +238,7 @@ TEST_CASE("The sweeps leave out the displacement of bodies slower than the calle
     }
     CHECK(fast > n / 10);
     CHECK(fast < n - n / 10);
-    CHECK(all.out.speed2 == speed2);
+    CHECK(all.out.speed2 == Approx(speed2).epsilon(1e-15));  // summed in the kernel's order
     CHECK(some.out.moved2 >= fast_moved2);
     CHECK(some.out.moved2 <= all.out.moved2);
     CHECK(fast_moved2 > 0.0);

@@ -9,7 +9,7 @@ using namespace triax;
 using namespace triax::test;
 
 TEST_CASE("Momentum and angular momentum are conserved in a frictional cluster", "[momentum]") {
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   // A dense piece of the benchmark packing, set moving and spinning at random, in free space.
   std::mt19937_64 rng(3);

@@ -6,7 +6,6 @@
 #include <random>
 
 #include "TestSystems.hpp"
-#include "triax/granular/ContactGeometry.hpp"
 #include "triax/granular/ReferenceSimulation.hpp"
 
 using namespace triax;
@@ -135,7 +134,7 @@ void checkPlaneLoads(const Simulation& fast, const ReferenceSimulation& plain) {
 }  // namespace
 
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
   Simulation fast(sys.model, sys.bodies, 2, kernel);
@@ -157,7 +156,7 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   // (moving on with its velocity), every fifth without rotation (keeping its spin), some spinning
   // grains, the bottom plane tilted and its surface turning about its point (a moving belt), the
   // top plane coming down.
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
   sys.model.gravity = {0.8, -0.5, -9.81};
@@ -200,7 +199,7 @@ TEST_CASE("The engine's forces equal the reference loop's at every step while a 
   // is remade every few steps, by refreshes and by rebuilds that re-sort the bodies, and the
   // contacts of the slabs around the fast grains wait for the remade list (BodyContactPass.cpp);
   // those, and only those, must run on it.
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   Model model;
   model.skin = 2e-5;

@@ -17,7 +17,7 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
 }  // namespace
 
 TEST_CASE("1, 2, 3 and 4 threads give bitwise identical states after 1000 steps", "[threads]") {
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(3.8e-3, 0.01);  // about 2000 grains, dense, confined
   REQUIRE(sys.bodies.size() > 1900);
@@ -47,7 +47,7 @@ TEST_CASE("On more threads than cores every contact waits for the bodies it reac
   // Threads that lose their core leave the others to run ahead: where a wait between threads is
   // missing, some slab's contacts run before the blocks they read are integrated, and the pass
   // throws (BodyContactPass.cpp checks the order of every slab, every step).
-  const PairKernel kernel = GENERATE(from_range(availableKernels()));
+  const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(9.5e-3, 0.01);  // 8 slabs or more: four teams of two at work
   Simulation one(sys.model, sys.bodies, 1, kernel);

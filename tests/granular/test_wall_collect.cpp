@@ -1,15 +1,15 @@
-// The grain-wall contacts' collection and force sums (WallContacts.hpp): the AVX-512 collection
-// against the portable one and against ContactGeometry.hpp's touchPlane and touchCylinder, bit
-// for bit.
+// The grain-wall contacts' collection and force sums (KernelSet.hpp) on every instruction set:
+// the contacts of the tests' own touchPlane and touchCylinder (OracleContacts.hpp), to round-off,
+// and the same sums as the scalar target's.
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <random>
 #include <vector>
 
-#include "triax/granular/ContactGeometry.hpp"
+#include "OracleContacts.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
-#include "triax/granular/detail/WallContacts.hpp"
+#include "triax/granular/detail/KernelSet.hpp"
 
 using namespace triax;
 
@@ -19,7 +19,14 @@ namespace {
 struct Collected {
   std::uint32_t body, wall;
   double nx, ny, nz, overlap, vx, vy, vz, mobility, lever;
-  bool operator==(const Collected& o) const { return std::memcmp(this, &o, sizeof o) == 0; }
+  // The same contact, its values to round-off.
+  bool near(const Collected& o) const {
+    const double scale = 1e-13;
+    auto close = [&](double a, double b, double unit) { return std::abs(a - b) <= scale * unit; };
+    return body == o.body && wall == o.wall && close(nx, o.nx, 1) && close(ny, o.ny, 1) && close(nz, o.nz, 1) &&
+           close(overlap, o.overlap, 1e-3) && close(vx, o.vx, 1) && close(vy, o.vy, 1) && close(vz, o.vz, 1) &&
+           mobility == o.mobility && close(lever, o.lever, 1e-3);
+  }
 };
 
 struct Scene {
@@ -44,13 +51,13 @@ Scene makeScene(std::size_t n, std::mt19937_64& rng) {
     s.spin.push_back({50 * u(rng), 50 * u(rng), 50 * u(rng), 0.0});
     s.touches_walls.push_back(i % 7 != 3);
     const detail::WallScreen screen{s.planes.data(), s.planes.size(), &s.cylinder};
-    s.near.push_back(detail::screenWalls(screen, {s.kin[i].x, s.kin[i].y, s.kin[i].z}, radius));
+    s.near.push_back(oracle::screenWalls(screen, {s.kin[i].x, s.kin[i].y, s.kin[i].z}, radius));
   }
   return s;
 }
 
-Collected fromBatch(const detail::WallContactBatch& b, std::size_t k, std::uint32_t wall) {
-  return {b.body[k], wall, b.nx[k], b.ny[k], b.nz[k], b.overlap[k], b.vx[k], b.vy[k], b.vz[k], b.mobility[k], b.lever[k]};
+Collected fromBatch(const detail::ContactBatch& b, std::size_t k, std::uint32_t wall) {
+  return {b.body[k], wall, b.nx[k], b.ny[k], b.nz[k], b.overlap[k], b.vx[k], b.vy[k], b.vz[k], b.mobility[k], b.lever_i[k]};
 }
 
 // Every contact of a block of bodies, wall by wall, through the collector; each batch's forces
@@ -61,74 +68,89 @@ struct Outcome {
   std::vector<WallLoad> loads;
 };
 
-Outcome collectAll(const detail::WallCollector& collector, const Scene& s, std::size_t begin, std::size_t end) {
-  std::vector<std::uint32_t> body(end - begin + 8), near(end - begin + 8);
+Outcome collectAll(const detail::KernelSet& kernels, const Scene& s, std::size_t begin, std::size_t end) {
+  std::vector<std::uint32_t> body(end - begin + 1), near(end - begin + 1);
   const detail::WallCandidates c{
       s.kin.data(), s.spin.data(), body.data(), near.data(),
-      collector.findCandidates(s.near.data(), s.touches_walls.data(), begin, end, body.data(), near.data())};
+      detail::findWallCandidates(s.near.data(), s.touches_walls.data(), begin, end, body.data(), near.data())};
   Outcome out{{}, std::vector<Wrench>(s.kin.size()), std::vector<WallLoad>(s.planes.size() + 1)};
-  detail::WallContactBatch batch;
+  detail::ContactBatch batch;
   const auto drain = [&](std::uint32_t wall, const Vec3& reference, const auto& collect) {
     for (std::size_t first = 0; first < c.count;) {
       first = collect(first);
-      REQUIRE(batch.size <= detail::WallContactBatch::kCapacity);
+      REQUIRE(batch.size <= detail::ContactBatch::kCapacity);
       for (std::size_t k = 0; k < batch.size; ++k) {
         out.contacts.push_back(fromBatch(batch, k, wall));
         const double phase = 0.37 * static_cast<double>(out.contacts.size());
         batch.fn[k] = 1.0 + std::sin(phase), batch.ftx[k] = 0.3 * std::cos(phase);
         batch.fty[k] = -0.2 * std::sin(2 * phase), batch.ftz[k] = 0.1;
       }
-      collector.applyForces(batch, s.kin.data(), out.wrench.data(), reference, out.loads[wall]);
+      kernels.apply_wall_forces(batch, s.kin.data(), out.wrench.data(), reference, out.loads[wall]);
       batch.size = 0;
     }
   };
   for (std::uint32_t w = 0; w < s.planes.size(); ++w)
-    drain(w, s.planes[w].point, [&](std::size_t first) { return collector.collectPlane(c, first, s.planes[w], 1u << w, batch); });
+    drain(w, s.planes[w].point, [&](std::size_t first) { return kernels.collect_plane(c, first, s.planes[w], 1u << w, batch); });
   const auto cyl = static_cast<std::uint32_t>(s.planes.size());
-  drain(cyl, s.cylinder.center, [&](std::size_t first) { return collector.collectCylinder(c, first, s.cylinder, batch); });
+  drain(cyl, s.cylinder.center, [&](std::size_t first) { return kernels.collect_cylinder(c, first, s.cylinder, batch); });
   return out;
 }
 
 }  // namespace
 
-TEST_CASE("The wall collection finds exactly the contacts of touchPlane and touchCylinder, portable and AVX-512 bit for bit",
+// Each contact of `got` is the one of `expected` at its place.
+bool sameContacts(const std::vector<Collected>& got, const std::vector<Collected>& expected) {
+  if (got.size() != expected.size()) return false;
+  for (std::size_t k = 0; k < got.size(); ++k)
+    if (!got[k].near(expected[k])) return false;
+  return true;
+}
+
+TEST_CASE("The wall collection of every instruction set finds exactly the contacts of touchPlane and touchCylinder",
           "[contact][walls]") {
   std::mt19937_64 rng(11);
   const Scene s = makeScene(1100, rng);
   // Blocks of several sizes and offsets: tails of 0-7 candidates, batches that fill up.
   for (const auto& [begin, end] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 1100}, {13, 540}, {600, 607}, {5, 5}}) {
     INFO("bodies " << begin << " to " << end);
-    // The expected contacts, wall by wall in body order, from ContactGeometry.hpp.
+    // The expected contacts, wall by wall in body order, from the tests' own geometry.
     std::vector<Collected> expected;
     for (std::uint32_t w = 0; w <= s.planes.size(); ++w)
       for (auto i = static_cast<std::uint32_t>(begin); i < end; ++i) {
         if (!s.touches_walls[i]) continue;
-        const SphereKinematics k = detail::kinematicsOf(s.kin[i], s.spin[i]);
-        Touch t;
+        const oracle::SphereKinematics k = oracle::kinematicsOf(s.kin[i], s.spin[i]);
+        oracle::Touch t;
         const bool touch = w < s.planes.size() ? touchPlane(k, s.planes[w], t) : touchCylinder(k, s.cylinder, t);
         if (!touch) continue;
-        const ContactInput& in = t.input;
+        const oracle::ContactInput& in = t.input;
         expected.push_back({i, w, in.normal.x, in.normal.y, in.normal.z, in.overlap, in.velocity.x, in.velocity.y,
                             in.velocity.z, s.kin[i].mobility, t.lever_i});
       }
-    const Outcome portable = collectAll(detail::portableWallCollector(), s, begin, end);
-    CHECK(portable.contacts == expected);
     if (end - begin > 500) {
       std::size_t on[3] = {0, 0, 0};
       for (const Collected& c : expected) ++on[c.wall];
       CHECK(on[0] > 8);   // the tilted plane and the cylinder have contacts, batches fill up
       CHECK(on[1] == 0);  // no body reaches the far plane
-      CHECK(on[2] > 2 * detail::WallContactBatch::kCapacity);
+      CHECK(on[2] > 2 * detail::ContactBatch::kCapacity);
     }
-    if (!detail::avx512Available()) continue;
-    const Outcome vector = collectAll(detail::avx512WallCollector(), s, begin, end);
-    CHECK(vector.contacts == expected);
-    CHECK(std::memcmp(vector.wrench.data(), portable.wrench.data(), s.kin.size() * sizeof(Wrench)) == 0);
-    for (std::size_t w = 0; w < portable.loads.size(); ++w) {
-      INFO("wall " << w);
-      CHECK(vector.loads[w].force == portable.loads[w].force);
-      CHECK(vector.loads[w].torque == portable.loads[w].torque);
-      CHECK(vector.loads[w].contacts == portable.loads[w].contacts);
+    const Outcome scalar = collectAll(detail::kernelSet(KernelTarget::Scalar), s, begin, end);
+    for (const KernelTarget kernel : supportedKernelTargets()) {
+      INFO(kernelTargetName(kernel) << " loops");
+      const Outcome got = collectAll(detail::kernelSet(kernel), s, begin, end);
+      CHECK(sameContacts(got.contacts, expected));
+      double scale = 1e-300;
+      for (const Wrench& w : scalar.wrench) scale = std::max(scale, norm(w.force));
+      for (std::size_t i = 0; i < s.kin.size(); ++i) {
+        CHECK(norm(got.wrench[i].force - scalar.wrench[i].force) <= 1e-13 * scale);
+        CHECK(norm(got.wrench[i].torque - scalar.wrench[i].torque) <= 1e-13 * scale * 1e-3);
+        CHECK(got.wrench[i].contacts == scalar.wrench[i].contacts);
+      }
+      for (std::size_t w = 0; w < scalar.loads.size(); ++w) {
+        INFO("wall " << w);
+        CHECK(norm(got.loads[w].force - scalar.loads[w].force) <= 1e-13 * (norm(scalar.loads[w].force) + 1.0));
+        CHECK(norm(got.loads[w].torque - scalar.loads[w].torque) <= 1e-13 * (norm(scalar.loads[w].torque) + 1e-2));
+        CHECK(got.loads[w].contacts == scalar.loads[w].contacts);
+      }
     }
   }
 }
@@ -138,10 +160,9 @@ TEST_CASE("The walls' loads balance the forces and torques they put on the bodie
   // bodies and walls, forces and torques about any point cancel to round-off.
   std::mt19937_64 rng(12);
   const Scene s = makeScene(700, rng);
-  for (const detail::WallCollector* collector : {&detail::portableWallCollector(), &detail::avx512WallCollector()}) {
-    if (collector != &detail::portableWallCollector() && !detail::avx512Available()) continue;
-    const Outcome out = collectAll(*collector, s, 0, s.kin.size());
-    const Vec3 origin{1e-3, 2e-3, -3e-3};
+  for (const KernelTarget kernel : supportedKernelTargets()) {
+    INFO(kernelTargetName(kernel) << " loops");
+    const Outcome out = collectAll(detail::kernelSet(kernel), s, 0, s.kin.size());    const Vec3 origin{1e-3, 2e-3, -3e-3};
     Vec3 force, torque;
     double scale = 0.0;
     for (std::size_t i = 0; i < s.kin.size(); ++i) {

@@ -42,10 +42,11 @@
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
+#include "triax/granular/KernelTarget.hpp"
 #include "triax/granular/detail/WallContactList.hpp"
 
 namespace triax::detail {
-struct WallContactBatch;
+struct ContactBatch;
 }
 
 namespace triax {
@@ -61,10 +62,6 @@ struct PhaseTimes {
   double total() const { return bodies + neighbor + pairs + membrane; }
 };
 
-// Which grain-grain contact loop runs: the AVX-512 one where the CPU has it (Auto), or the
-// portable scalar one. Both follow the same entry order; they agree to round-off.
-enum class PairKernel { Auto, Portable, Avx512 };
-
 // What advance() leaves in the body store: the state at its end (Now), or the store behind the
 // contact loop's packed records until syncBodies() (Deferred: a minimiser's loop of single steps
 // that reads loads and norms alone, and saves the copy every step).
@@ -72,20 +69,20 @@ enum class BodySync { Now, Deferred };
 
 class Simulation {
  public:
-  Simulation(Model model, BodyStore bodies, int threads = 1, PairKernel kernel = PairKernel::Auto);
+  Simulation(Model model, BodyStore bodies, int threads = 1, KernelTarget kernel = KernelTarget::Auto);
   // Continues exactly from a saved state(), with the same membrane lattice (or none). Throws
   // InputError if they do not fit together.
   Simulation(Model model, SimulationState state, Membrane membrane, int threads = 1,
-             PairKernel kernel = PairKernel::Auto);
+             KernelTarget kernel = KernelTarget::Auto);
   // One rank of a job of link.size() ranks (Decomposition.hpp): `held` is this rank's share of
   // the job's bodies (any share; each body on one rank). The job runs as one rank would, bit for
   // bit, for any rank and thread counts. Collective: every rank constructs at once, and then
   // calls advance() alike.
-  Simulation(Model model, BodyStore held, RankLink& link, int threads = 1, PairKernel kernel = PairKernel::Auto);
+  Simulation(Model model, BodyStore held, RankLink& link, int threads = 1, KernelTarget kernel = KernelTarget::Auto);
   // One rank of a job continuing from a saved state (every rank passes the whole of it): the
   // job goes on as one rank's restored simulation, bit for bit, for any rank count. Collective.
   Simulation(Model model, SimulationState state, Membrane membrane, RankLink& link, int threads = 1,
-             PairKernel kernel = PairKernel::Auto);
+             KernelTarget kernel = KernelTarget::Auto);
   // The whole state now; like bodies(), throws std::logic_error while the store is behind. One
   // rank alone (a job of several: gatherState).
   SimulationState state() const;
@@ -121,9 +118,10 @@ class Simulation {
 
   int threads() const { return threads_; }
   void setThreads(int threads);
-  // Throws InputError for Avx512 on a CPU without it. Returns the loop in use.
-  PairKernel setPairKernel(PairKernel kernel);
-  PairKernel pairKernel() const { return kernel_; }
+  // The instruction set the loops run with (KernelTarget.hpp: Auto is TRIAX_KERNEL or the best
+  // this CPU has); throws InputError for one this build or CPU cannot run. Returns the one in use.
+  KernelTarget setKernel(KernelTarget kernel);
+  KernelTarget kernel() const { return kernel_; }
 
   // Multiplies the velocity and spin of every body that is not fixed by `factor` (a background
   // drag applied between steps, as the sample preparation uses to come to rest).
@@ -202,13 +200,14 @@ class Simulation {
   // blocks in order, on every rank (collective where there are ranks).
   template <std::size_t K, class PerBody>
   std::array<double, K> sumByBlocks(const PerBody& add) const;
-  void restore(SimulationState state, Membrane membrane, int threads, PairKernel kernel);
+  void restore(SimulationState state, Membrane membrane, int threads, KernelTarget kernel);
   // Where there are ranks: `state` (the job's) cut to this rank's window, parts_ and first_index_
   // set, as the distributed rebuild that made the saved list left them.
   void keepWindow(SimulationState& state);
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
-  void applyWallContacts(detail::WallContactBatch& batch, detail::WallContact* contacts, const Vec3& reference,
+  std::vector<double> pairOverlaps(std::size_t begin, std::size_t end) const;
+  void applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const Vec3& reference,
                          WallLoad& load, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
@@ -276,8 +275,8 @@ class Simulation {
   std::vector<detail::KinematicRecord> kin_;
   std::vector<detail::SpinRecord> spin_;
   detail::OrientationArrays orientation_;  // likewise the orientations
-  PairKernel kernel_ = PairKernel::Portable;
-  detail::KernelSet kernels_ = detail::kernelSet(false);  // the loops of kernel_
+  KernelTarget kernel_ = KernelTarget::Scalar;
+  const detail::KernelSet* kernels_ = &detail::kernelSet(KernelTarget::Scalar);  // the loops of kernel_
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   // No body has moved more than this since the contact list was made [m] (infinite: unknown).
@@ -305,7 +304,7 @@ class Simulation {
 // The job's simulation of `bodies` (every rank passes all of them): on a job of several ranks
 // (link), each starts from its share of them (the constructor for ranks); on one, as they are.
 Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads = 1,
-                    PairKernel kernel = PairKernel::Auto);
+                    KernelTarget kernel = KernelTarget::Auto);
 // Rank 0's `bodies` to every rank of the job (collective).
 void broadcastBodies(RankLink& link, BodyStore& bodies);
 

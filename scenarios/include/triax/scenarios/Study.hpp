@@ -20,7 +20,7 @@ namespace triax {
 struct StudySettings {
   int threads = 1;                     // in all
   int parallel = 1;                    // runs at once, threads / parallel threads each
-  PairKernel kernel = PairKernel::Auto;
+  KernelTarget kernel = KernelTarget::Auto;
   std::string version;                 // of the program, into every snapshot
   double checkpoint_seconds = 600.0;   // a run's checkpoint at least this often in wall-clock time
   bool figures = true;                 // draw the figures (Python with matplotlib)

@@ -23,7 +23,7 @@ namespace triax {
 struct RunSettings {
   std::string dir;
   int threads = 1;
-  PairKernel kernel = PairKernel::Auto;
+  KernelTarget kernel = KernelTarget::Auto;
   RankLink* link = nullptr;               // the job's other ranks; null: one rank
   std::string version;                   // of the program, into every snapshot
   std::function<bool()> stop_requested;  // polled between steps: true writes a checkpoint and stops

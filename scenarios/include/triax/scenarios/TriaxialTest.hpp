@@ -66,10 +66,10 @@ struct TestMeasures {
 class TriaxialTest {
  public:
   // A fresh test on the sample (the test's parameters are sample.config.test).
-  TriaxialTest(const PreparedSample& sample, int threads, PairKernel kernel = PairKernel::Auto,
+  TriaxialTest(const PreparedSample& sample, int threads, KernelTarget kernel = KernelTarget::Auto,
                RankLink* link = nullptr);
   // A test resumed from a state save() gave (on any rank count).
-  TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, PairKernel kernel = PairKernel::Auto,
+  TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, KernelTarget kernel = KernelTarget::Auto,
                RankLink* link = nullptr);
 
   void advance(std::int64_t steps);
@@ -104,7 +104,7 @@ class TriaxialTest {
 
  private:
   static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
-                                             const TestState* saved, int threads, PairKernel kernel, RankLink* link);
+                                             const TestState* saved, int threads, KernelTarget kernel, RankLink* link);
   TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
   double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
 

@@ -1,13 +1,13 @@
 #pragma once
 // The sweep of the body pass over a range of bodies: per body, the damping mobility from the
-// contact count of the pass that is ending, one step of Integrator.hpp, the displacement since
+// contact count of the pass that is ending, one step of docs/model.md's "Time integration"
+// (leap-frog translation and spin, an Euler step of the orientation), the displacement since
 // the contact list was last made, a cleared wrench and the walls it may touch. The body's
 // position, radius, velocity and spin are read from and written to the packed records of the
 // contact loop (during a run they are the only current copy; Simulation brings the BodyStore's
 // up to date on demand), its orientation to one array per component (OrientationArrays,
-// likewise). Written twice like the contact loop: portable, and AVX-512 over eight bodies at a
-// time, which does the same operations in the same order without fused multiply-adds, so the two
-// give bitwise identical results. Internal to the granular library.
+// likewise). The loop is KernelSet::integrate (src/kernels/Integration-inl.hpp). Internal to the
+// granular library.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -69,28 +69,12 @@ struct SweepContext {
   double unchecked_speed2 = -1.0;  // [m^2/s^2]
 };
 
-IntegrationSweep integratePortable(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
-IntegrationSweep integrateAvx512(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
-
 // The records of the contact loop for body i (its position, radius, velocity, mobility; spin
 // and inverse inertia).
 inline void packRecords(const BodyStore& b, std::size_t i, double mobility, KinematicRecord& kin, SpinRecord& spin) {
   const Vec3 &x = b.position[i], &v = b.velocity[i], &w = b.angular_velocity[i];
   kin = {x.x, x.y, x.z, b.radius[i], v.x, v.y, v.z, mobility};
   spin = {w.x, w.y, w.z, b.inv_inertia[i]};
-}
-
-// The same test for one body.
-inline std::uint16_t screenWalls(const WallScreen& walls, const Vec3& x, double radius) {
-  std::uint16_t near = 0;
-  for (std::size_t w = 0; w < walls.plane_count; ++w)
-    if (dot(x - walls.planes[w].point, walls.planes[w].normal) < radius) near |= static_cast<std::uint16_t>(1u << w);
-  if (const CylinderWall* c = walls.cylinder) {
-    const Vec3 rel = x - c->center;
-    const double inner = c->radius - radius;
-    if (inner <= 0.0 || norm2(rel - dot(rel, c->axis) * c->axis) > inner * inner) near |= kCylinderBit;
-  }
-  return near;
 }
 
 }  // namespace triax::detail

@@ -1,11 +1,15 @@
 #pragma once
-// The loops a simulation runs, chosen once when its kernel is set (Simulation::setPairKernel):
-// the portable ones, or the AVX-512 ones on a CPU that has it. Both sets are the same physics,
-// tested against each other and against the reference.
+// The loops a simulation runs, one implementation written with Google Highway and compiled for
+// each instruction set (KernelTarget): the contact loop, the integration sweep, the wall
+// contacts' collection and their law. A simulation picks one set when its kernel is set
+// (Simulation::setKernel). Internal to the granular library.
 #include <cstddef>
+#include <cstdint>
 
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/ContactLaw.hpp"
+#include "triax/granular/KernelTarget.hpp"
+#include "triax/granular/Walls.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/WallContacts.hpp"
@@ -13,15 +17,32 @@
 namespace triax::detail {
 
 struct KernelSet {
+  KernelTarget target;
+  // The pairs of entries [begin, end) of a range: each touching pair's force into both bodies'
+  // wrenches, in entry order; the entries' tangential displacements advanced (zeroed where the
+  // pair does not touch).
   void (*pair_forces)(const PairContext& c, const PairRange& r);
+  // The overlap [m] of each pair of entries [begin, end) into overlap[e - begin]; 0 where the
+  // pair does not touch (the tangential displacements are not read).
+  void (*pair_overlaps)(const PairContext& c, const PairRange& r, double* overlap);
+  // One step of bodies [begin, end) (Integration.hpp).
   IntegrationSweep (*integrate)(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
-  void (*wall_law)(const ContactParams& law, double dt, double dt_history, WallContactBatch& batch);
-  const WallCollector* wall_collector;
+  // The law over every contact of the batch.
+  void (*contact_law)(const ContactParams& law, double dt, double dt_history, ContactBatch& batch);
+  // Appends to the batch the contacts of the plane (screen bit `bit`) or the cylinder with the
+  // candidates from `first` on, in order, while the batch has room for a vector more; returns
+  // the first candidate not looked at. The tangential displacements are left to the caller.
+  std::size_t (*collect_plane)(const WallCandidates& c, std::size_t first, const PlaneWall& wall, std::uint32_t bit,
+                               ContactBatch& batch);
+  std::size_t (*collect_cylinder)(const WallCandidates& c, std::size_t first, const CylinderWall& wall,
+                                  ContactBatch& batch);
+  // After the law: each contact's force, torque and count into its body's wrench, and its force
+  // and torque about `reference` out of the wall's load, in batch order.
+  void (*apply_wall_forces)(const ContactBatch& batch, const KinematicRecord* kin, Wrench* wrench,
+                            const Vec3& reference, WallLoad& load);
 };
 
-inline KernelSet kernelSet(bool avx512) {
-  if (avx512) return {pairForcesAvx512, integrateAvx512, wallLawAvx512, &avx512WallCollector()};
-  return {pairForcesPortable, integratePortable, wallLawPortable, &portableWallCollector()};
-}
+// The set compiled for `target`, which must be one of supportedKernelTargets() (Auto: the best).
+const KernelSet& kernelSet(KernelTarget target);
 
 }  // namespace triax::detail

@@ -1,9 +1,8 @@
 #pragma once
-// The grain-grain contact loop, written twice: a portable scalar loop and an AVX-512 loop
-// (8 pairs per vector). Both read per-body records packed once per step, walk a range of
-// neighbour-list entries in order, and add each pair's force straight into both bodies'
-// wrench records; the caller guarantees that no other thread touches those bodies meanwhile.
-// Internal to the granular library.
+// What the grain-grain contact loop (KernelSet::pair_forces) reads and writes: per-body records
+// packed once per step, and a range of neighbour-list entries, walked in order, each pair's
+// force added straight into both bodies' wrench records (the caller guarantees that no other
+// thread touches those bodies meanwhile). Internal to the granular library.
 #include <cstddef>
 #include <cstdint>
 
@@ -41,9 +40,5 @@ struct PairContext {
   Wrench* wrench;  // the bodies' own records (BodyStore::wrench)
   std::uint32_t dummy;  // index of a padding kinematic record (far away, never touching) for unused lanes
 };
-
-void pairForcesPortable(const PairContext& c, const PairRange& r);
-void pairForcesAvx512(const PairContext& c, const PairRange& r);
-bool avx512Available();  // compiled in, supported by this CPU, and TRIAX_NO_AVX512 not set
 
 }  // namespace triax::detail

@@ -1,0 +1,89 @@
+// The contact law of docs/model.md ("The contact law", "The tangential dashpot") over the lanes
+// of a ContactBatch, the one implementation every engine loop runs (grain-grain and grain-wall,
+// on every target). ReferenceSimulation.cpp has its own, written apart, as the oracle:
+//
+//   F_n = max(0, k_n d^1.5 - g_n d^0.5 v_n)      d: overlap [m], v_n = v.n: normal relative velocity
+//   s  <- s - (s.n) n + v_t dt_history            tangential displacement, kept in the tangent plane
+//   |s| <= mu F_n / k_t                            (the paper's sliding rule)
+//   F_t = -k_t s - g_t' v_t,  |F_t| <= mu F_n      (Coulomb), g_t' = g_t / (1 + dt g_t M)
+//
+// Included once per Highway target by Kernels.cpp.
+#if defined(TRIAX_CONTACT_LAW_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef TRIAX_CONTACT_LAW_INL_H_
+#undef TRIAX_CONTACT_LAW_INL_H_
+#else
+#define TRIAX_CONTACT_LAW_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include "triax/granular/ContactLaw.hpp"
+#include "triax/granular/detail/WallContacts.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace triax::detail::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V dot3(V ax, V ay, V az, V bx, V by, V bz) {
+  return hn::MulAdd(ax, bx, hn::MulAdd(ay, by, hn::Mul(az, bz)));
+}
+
+// The law for lanes [k, k + Lanes(d)) of the batch. Lanes past its size read finite leftovers
+// (the batch starts zeroed) and are ignored by the caller.
+template <class D>
+HWY_INLINE void contactLawLanes(D d, const ContactParams& p, double dt, double dt_history, ContactBatch& b,
+                                std::size_t k) {
+  using V = hn::Vec<D>;
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), tiny = hn::Set(d, 1e-300);
+  const V nx = hn::Load(d, b.nx + k), ny = hn::Load(d, b.ny + k), nz = hn::Load(d, b.nz + k);
+  const V vx = hn::Load(d, b.vx + k), vy = hn::Load(d, b.vy + k), vz = hn::Load(d, b.vz + k);
+  const V overlap = hn::Load(d, b.overlap + k);
+  const V vn = dot3<D>(vx, vy, vz, nx, ny, nz);
+  const V vtx = hn::NegMulAdd(vn, nx, vx), vty = hn::NegMulAdd(vn, ny, vy), vtz = hn::NegMulAdd(vn, nz, vz);
+  const V root_d = hn::Sqrt(hn::Max(overlap, tiny));
+  const V fn = hn::Max(zero, hn::Mul(root_d, hn::MulSub(hn::Set(d, p.kn), overlap, hn::Mul(hn::Set(d, p.gamma_n), vn))));
+
+  V sx = hn::Load(d, b.sx + k), sy = hn::Load(d, b.sy + k), sz = hn::Load(d, b.sz + k);
+  const V sn = dot3<D>(sx, sy, sz, nx, ny, nz);
+  const V dth = hn::Set(d, dt_history);
+  sx = hn::MulAdd(dth, vtx, hn::NegMulAdd(sn, nx, sx));
+  sy = hn::MulAdd(dth, vty, hn::NegMulAdd(sn, ny, sy));
+  sz = hn::MulAdd(dth, vtz, hn::NegMulAdd(sn, nz, sz));
+  const V friction = hn::Mul(hn::Set(d, p.mu), fn);
+  const V s_max = hn::Mul(friction, hn::Set(d, 1.0 / p.kt));
+  // The clips' roots and divisions only where some lane slides (most vectors stick).
+  const V s2 = dot3<D>(sx, sy, sz, sx, sy, sz);
+  const auto slide_s = s2 > hn::Mul(s_max, s_max);
+  if (!hn::AllFalse(d, slide_s)) {
+    const V s_scale = hn::IfThenElse(slide_s, hn::Div(s_max, hn::Sqrt(hn::Max(s2, tiny))), one);
+    sx = hn::Mul(sx, s_scale), sy = hn::Mul(sy, s_scale), sz = hn::Mul(sz, s_scale);
+  }
+
+  const V gamma_t = hn::Div(hn::Set(d, p.gamma_t),
+                            hn::MulAdd(hn::Set(d, dt * p.gamma_t), hn::Load(d, b.mobility + k), one));
+  const V kt = hn::Set(d, p.kt);
+  V ftx = hn::NegMulSub(kt, sx, hn::Mul(gamma_t, vtx));  // -kt s - g_t' v_t
+  V fty = hn::NegMulSub(kt, sy, hn::Mul(gamma_t, vty));
+  V ftz = hn::NegMulSub(kt, sz, hn::Mul(gamma_t, vtz));
+  const V ft2 = dot3<D>(ftx, fty, ftz, ftx, fty, ftz);
+  const auto slide_f = ft2 > hn::Mul(friction, friction);
+  if (!hn::AllFalse(d, slide_f)) {
+    const V f_scale = hn::IfThenElse(slide_f, hn::Div(friction, hn::Sqrt(hn::Max(ft2, tiny))), one);
+    ftx = hn::Mul(ftx, f_scale), fty = hn::Mul(fty, f_scale), ftz = hn::Mul(ftz, f_scale);
+  }
+  hn::Store(sx, d, b.sx + k), hn::Store(sy, d, b.sy + k), hn::Store(sz, d, b.sz + k);
+  hn::Store(fn, d, b.fn + k);
+  hn::Store(ftx, d, b.ftx + k), hn::Store(fty, d, b.fty + k), hn::Store(ftz, d, b.ftz + k);
+}
+
+// The law for every contact of the batch.
+inline void contactLaw(const ContactParams& p, double dt, double dt_history, ContactBatch& b) {
+  const hn::ScalableTag<double> d;
+  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) contactLawLanes(d, p, dt, dt_history, b, k);
+}
+
+}  // namespace triax::detail::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#endif  // TRIAX_CONTACT_LAW_INL_H_
