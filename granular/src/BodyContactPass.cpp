@@ -277,13 +277,13 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   for (auto* flags : {&shared.block_state, &shared.pair_claimed, &shared.even_done})
     for (auto& f : *flags) f.store(0, std::memory_order_relaxed);
 
-  std::vector<PassFindings> found(static_cast<std::size_t>(threads_) + 1);
+  std::vector<PassFindings> found(static_cast<std::size_t>(step_threads_) + 1);
   if (link_) {  // the owned blocks first, then the ghosts from their owners: the pass runs the contacts
-    found.back() = sweepBlocks(shared, owned_begin_ / kBlock, (owned_end_ + kBlock - 1) / kBlock, threads_);
+    found.back() = sweepBlocks(shared, owned_begin_ / kBlock, (owned_end_ + kBlock - 1) / kBlock, step_threads_);
     shareGhosts();
     for (auto& f : shared.block_state) f.store(2, std::memory_order_relaxed);
   }
-#pragma omp parallel num_threads(threads_)
+#pragma omp parallel num_threads(step_threads_)
   {
     const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
@@ -372,12 +372,12 @@ void Simulation::remakeContactList(bool slabs_left, double dt_history) {
       if (slab_left_[k]) std::fill(row_left.begin() + list_.slabBegin(k), row_left.begin() + list_.slabEnd(k), 1);
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
-  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_, threads_)};
+  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_, step_threads_)};
   if (link_) link_->maxOver(moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernels_->pair_forces;
-  if (list_.refresh(bodies_, moved2[0], threads_)) {
+  if (list_.refresh(bodies_, moved2[0], step_threads_)) {
     displacement_bound_ = 0.0;
     // The same bodies and slabs: a left slab's pairs are its entries.
     for (std::size_t k = 0; slabs_left && k < slab_left_.size(); ++k)

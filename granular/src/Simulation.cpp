@@ -131,7 +131,8 @@ SimulationState Simulation::state() const {
 
 void Simulation::setThreads(int threads) {
   if (threads < 1) throw InputError("thread count must be at least 1, got " + std::to_string(threads));
-  threads_ = threads;
+  threads_ = step_threads_ = threads;
+  tuner_ = detail::ThreadTuner(threads);
 }
 
 KernelTarget Simulation::setKernel(KernelTarget kernel) {
@@ -173,6 +174,8 @@ void Simulation::setFriction(double mu) {
 
 void Simulation::advance(std::int64_t steps, const std::function<void()>& between, BodySync sync) {
   for (std::int64_t s = 0; s < steps; ++s) {
+    step_threads_ = tuner_.threadsForStep();
+    const auto t0 = detail::Clock::now();
     for (std::size_t k = 0; k < planes_.size(); ++k) {
       if (!posed_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
       posed_[k] = 0;
@@ -182,7 +185,9 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     time_ = time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * model_.dt;
     ++step_;
     addMembraneForces(s + 1 < steps && between ? &between : nullptr);
+    tuner_.stepTook(detail::secondsSince(t0));
   }
+  step_threads_ = threads_;
   if (sync == BodySync::Now) syncBodies();
 }
 
@@ -293,7 +298,7 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
   // node_x_ and node_v_ are current (the body pass gathered them; on a rank, those it owns: the
   // others come from their owners). A rank computes the forces on the nodes it owns.
   if (link_) exchangeNodes();
-  membrane_.calcForces(node_x_, node_v_, node_f_, threads_, link_ ? &own_part_ : nullptr);
+  membrane_.calcForces(node_x_, node_v_, node_f_, step_threads_, link_ ? &own_part_ : nullptr);
   // What acts on a carried node acts on its plane (torque about the plane's point), in membrane
   // order: its wrench so far plus its membrane force, the sum the scatter below stores.
   carried_force_.resize(carried_nodes_.size());
@@ -313,7 +318,7 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
   // forces into the bodies' wrenches, in storage order (the nodes lie scattered among the
   // grains; the membrane-order arrays are small enough to stay in cache).
   std::exception_ptr failure;
-#pragma omp parallel num_threads(threads_)
+#pragma omp parallel num_threads(step_threads_)
   {
     const std::int64_t team = omp_get_num_threads(), t = omp_get_thread_num();
     const bool hook = between != nullptr;

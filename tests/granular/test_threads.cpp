@@ -1,8 +1,10 @@
 // Results do not depend on the thread count, bit for bit.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cstring>
 
 #include "TestSystems.hpp"
+#include "triax/granular/detail/ThreadTuner.hpp"
 
 using namespace triax;
 using namespace triax::test;
@@ -60,4 +62,51 @@ TEST_CASE("On more threads than cores every contact waits for the bodies it reac
     CHECK(sameBits(one.bodies().position, many.bodies().position));
     CHECK(sameBits(one.bodies().wrench, many.bodies().wrench));
   }
+}
+
+TEST_CASE("The thread tuner keeps the faster of one thread and all, trial by trial", "[threads]") {
+  using detail::ThreadTuner;
+  // Steps on one thread taking `one` seconds and on all taking `all`, for a whole period.
+  const auto period = [](ThreadTuner& t, double one, double all, int threads) {
+    std::vector<int> used;
+    for (std::int64_t k = 0; k < ThreadTuner::kPeriod; ++k) {
+      const int n = t.threadsForStep();
+      used.push_back(n);
+      t.stepTook(n == 1 ? one : all);
+      CHECK((n == 1 || n == threads));
+    }
+    return used;
+  };
+  ThreadTuner tuner(2);
+  // Alone on the machine: two threads are faster; one thread runs only the trial's steps.
+  std::vector<int> used = period(tuner, 2e-3, 1.1e-3, 2);
+  CHECK(std::count(used.begin(), used.end(), 1) == ThreadTuner::kTrial);
+  CHECK(used.front() == 2);
+  CHECK(used.back() == 2);
+  // Beside busy processes one thread is faster: after the next trial, one thread runs.
+  used = period(tuner, 2e-3, 3e-3, 2);
+  CHECK(used[ThreadTuner::kTrialStart - 1] == 2);
+  CHECK(used.back() == 1);
+  CHECK(std::count(used.begin(), used.end(), 2) == ThreadTuner::kTrialStart + ThreadTuner::kTrial);
+  // And back when the machine is free again.
+  used = period(tuner, 2e-3, 1.1e-3, 2);
+  CHECK(used.front() == 1);
+  CHECK(used.back() == 2);
+  // One thread: nothing to choose.
+  ThreadTuner single(1);
+  used = period(single, 1.0, 2.0, 1);
+  CHECK(std::count(used.begin(), used.end(), 1) == ThreadTuner::kPeriod);
+}
+
+TEST_CASE("A run whose thread count the tuner changes on the way ends as a one-thread run, bit for bit", "[threads]") {
+  // Beyond a trial (its 30 steps on one thread), so the steps run on 1 and on 2 threads.
+  const PackedSystem sys = lowerPacking(3.2e-3, 0.5);
+  Simulation one(sys.model, sys.bodies, 1);
+  Simulation two(sys.model, sys.bodies, 2);
+  const std::int64_t steps = detail::ThreadTuner::kTrialStart + 2 * detail::ThreadTuner::kTrial + 20;
+  one.advance(steps);
+  two.advance(steps);
+  CHECK(sameBits(one.bodies().position, two.bodies().position));
+  CHECK(sameBits(one.bodies().velocity, two.bodies().velocity));
+  CHECK(sameBits(one.bodies().wrench, two.bodies().wrench));
 }

@@ -42,6 +42,7 @@
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
+#include "triax/granular/detail/ThreadTuner.hpp"
 #include "triax/granular/KernelTarget.hpp"
 #include "triax/granular/detail/WallContactList.hpp"
 
@@ -260,6 +261,8 @@ class Simulation {
   BodyStore bodies_;
   bool bodies_behind_ = false;  // kin_, spin_ and orientation_ are newer than bodies_
   int threads_ = 1;
+  int step_threads_ = 1;         // the threads of the step running (tuner_'s choice, at most threads_)
+  detail::ThreadTuner tuner_;
   double time_ = 0.0;
   std::int64_t step_ = 0;
   // time_ = time_origin_ + (step_ - step_origin_) dt: counted from the step count, never summed.
