@@ -66,40 +66,42 @@ TEST_CASE("On more threads than cores every contact waits for the bodies it reac
 
 TEST_CASE("The thread tuner keeps the faster of one thread and all, trial by trial", "[threads]") {
   using detail::ThreadTuner;
-  // Steps on one thread taking `one` seconds and on all taking `all`, for a whole period.
+  // A period of steps on one thread taking `one` seconds and on all taking `all`, every tenth
+  // step (a remade contact list) five times as long.
   const auto period = [](ThreadTuner& t, double one, double all, int threads) {
     std::vector<int> used;
     for (std::int64_t k = 0; k < ThreadTuner::kPeriod; ++k) {
       const int n = t.threadsForStep();
       used.push_back(n);
-      t.stepTook(n == 1 ? one : all);
+      t.stepTook((n == 1 ? one : all) * (k % 10 == 3 ? 5.0 : 1.0));
       CHECK((n == 1 || n == threads));
     }
     return used;
   };
+  const auto ones = [](const std::vector<int>& used) { return std::count(used.begin(), used.end(), 1); };
   ThreadTuner tuner(2);
-  // Alone on the machine: two threads are faster; one thread runs only the trial's steps.
+  // Alone on the machine: two threads are faster; one thread runs only half the trial's steps.
   std::vector<int> used = period(tuner, 2e-3, 1.1e-3, 2);
-  CHECK(std::count(used.begin(), used.end(), 1) == ThreadTuner::kTrial);
-  CHECK(used.front() == 2);
+  CHECK(ones(used) == ThreadTuner::kTrial);
+  CHECK(used[ThreadTuner::kTrialStart] == 1);
+  CHECK(used[ThreadTuner::kTrialStart + 1] == 2);
   CHECK(used.back() == 2);
   // Beside busy processes one thread is faster: after the next trial, one thread runs.
   used = period(tuner, 2e-3, 3e-3, 2);
   CHECK(used[ThreadTuner::kTrialStart - 1] == 2);
   CHECK(used.back() == 1);
-  CHECK(std::count(used.begin(), used.end(), 2) == ThreadTuner::kTrialStart + ThreadTuner::kTrial);
+  CHECK(ones(used) == ThreadTuner::kPeriod - ThreadTuner::kTrialStart - ThreadTuner::kTrial);
   // And back when the machine is free again.
   used = period(tuner, 2e-3, 1.1e-3, 2);
   CHECK(used.front() == 1);
   CHECK(used.back() == 2);
   // One thread: nothing to choose.
   ThreadTuner single(1);
-  used = period(single, 1.0, 2.0, 1);
-  CHECK(std::count(used.begin(), used.end(), 1) == ThreadTuner::kPeriod);
+  CHECK(ones(period(single, 1.0, 2.0, 1)) == ThreadTuner::kPeriod);
 }
 
 TEST_CASE("A run whose thread count the tuner changes on the way ends as a one-thread run, bit for bit", "[threads]") {
-  // Beyond a trial (its 30 steps on one thread), so the steps run on 1 and on 2 threads.
+  // Beyond a trial (half its steps on one thread), so the steps run on 1 and on 2 threads.
   const PackedSystem sys = lowerPacking(3.2e-3, 0.5);
   Simulation one(sys.model, sys.bodies, 1);
   Simulation two(sys.model, sys.bodies, 2);
