@@ -1,8 +1,5 @@
 // triax: DEM triaxial shear tests. `triax <command> --help` describes each command.
-#include <unistd.h>
-
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <map>
 #include <optional>
@@ -43,24 +40,9 @@ std::string versionText() {
   return text + ")";
 }
 
-// OpenMP's waiting threads spin for a long while by default (libgomp: 300 000 rounds), which on a
-// machine shared with other processes takes the core of the thread they wait for. libgomp reads
-// its wait settings when it loads, before main: unless the environment sets them, triax sets
-// them to spin briefly and then sleep (GOMP_SPINCOUNT) and starts itself again, once.
-void waitBrieflyUnlessSet(char** argv) {
-#if defined(__linux__)
-  if (std::getenv("OMP_WAIT_POLICY") != nullptr || std::getenv("GOMP_SPINCOUNT") != nullptr) return;
-  setenv("GOMP_SPINCOUNT", "1000", 1);
-  execv("/proc/self/exe", argv);  // returns only where it failed: then triax goes on as it is
-#else
-  (void)argv;
-#endif
-}
-
 }  // namespace triax::cli
 
 int main(int argc, char** argv) {
-  triax::cli::waitBrieflyUnlessSet(argv);
   std::optional<triax::parallel::Ranks> ranks;
   try {
     ranks.emplace(argc, argv);
