@@ -11,6 +11,7 @@ add_library(triax_granular
   src/SimulationRankState.cpp
   src/Decomposition.cpp
   src/ReferenceSimulation.cpp
+  src/ReferenceContacts.cpp
   src/WallContactList.cpp
   src/kernels/Kernels.cpp
 )

@@ -9,7 +9,7 @@
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Membrane.hpp"
 #include "triax/formats/PackingFile.hpp"
-#include "OracleContacts.hpp"
+#include "triax/granular/ReferenceContacts.hpp"
 #include "triax/granular/Simulation.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 
@@ -44,9 +44,18 @@ inline PackedSystem lowerPacking(double top_z, double top_speed, const Model& ba
 inline std::vector<KernelTarget> availableKernels() { return supportedKernelTargets(); }
 inline const char* kernelName(KernelTarget k) { return kernelTargetName(k); }
 
+// One contact's input to the law: unit normal towards i, overlap [m], velocity of i relative to
+// the other side at the contact point [m/s], mobility of the dashpot [1/kg].
+struct LawInput {
+  Vec3 normal;
+  double overlap;
+  Vec3 velocity;
+  double mobility;
+};
+
 // The law of the loops for `target` on one contact (a batch of one).
-inline oracle::ContactForce kernelLaw(KernelTarget target, const ContactParams& p, double dt, double dt_history,
-                                      const oracle::ContactInput& in, Vec3& s) {
+inline reference::PlainForce kernelLaw(KernelTarget target, const ContactParams& p, double dt, double dt_history,
+                                       const LawInput& in, Vec3& s) {
   detail::ContactBatch b;
   b.size = 1;
   b.nx[0] = in.normal.x, b.ny[0] = in.normal.y, b.nz[0] = in.normal.z, b.overlap[0] = in.overlap;
@@ -56,6 +65,32 @@ inline oracle::ContactForce kernelLaw(KernelTarget target, const ContactParams& 
   s = {b.sx[0], b.sy[0], b.sz[0]};
   const Vec3 ft{b.ftx[0], b.fty[0], b.ftz[0]};
   return {b.fn[0] * in.normal + ft, ft, b.fn[0]};
+}
+
+// The reference's law on the same contact.
+inline reference::PlainForce referenceLaw(const ContactParams& p, double dt, double dt_history, const LawInput& in,
+                                          Vec3& s) {
+  return reference::contactLaw(p, dt, {in.normal, in.overlap, in.velocity}, in.mobility, dt_history, s);
+}
+
+// A body's state from the loops' packed records, as the reference's contacts take it.
+inline reference::Side sideOf(const detail::KinematicRecord& k, const detail::SpinRecord& s) {
+  return {{k.x, k.y, k.z}, {k.vx, k.vy, k.vz}, {s.wx, s.wy, s.wz}, k.radius};
+}
+
+// The walls a body may touch, as the integration sweep flags them: bit w for plane w (the
+// centre less than a radius above it), detail::kCylinderBit for the cylinder (less than a
+// radius from it, or thicker than it).
+inline std::uint16_t screenWalls(const detail::WallScreen& walls, const Vec3& x, double radius) {
+  std::uint16_t near = 0;
+  for (std::size_t w = 0; w < walls.plane_count; ++w)
+    if (dot(x - walls.planes[w].point, walls.planes[w].normal) < radius) near |= static_cast<std::uint16_t>(1u << w);
+  if (const CylinderWall* c = walls.cylinder) {
+    const Vec3 rel = x - c->center;
+    const double inner = c->radius - radius;
+    if (inner <= 0.0 || norm2(rel - dot(rel, c->axis) * c->axis) > inner * inner) near |= detail::kCylinderBit;
+  }
+  return near;
 }
 
 // A membrane (R = 4 mm, `height` high, from z = 0) whose end rings are fixed nodes carried by

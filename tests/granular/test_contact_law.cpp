@@ -1,6 +1,6 @@
 // The contact law alone (the loops' law on every instruction set) and one pair in the engine:
 // no force without overlap, Newton's third law, the Coulomb cap, objectivity, and agreement
-// with the tests' own scalar law (OracleContacts.hpp).
+// with the reference's law (ReferenceContacts.hpp).
 #include <catch2/catch.hpp>
 #include <random>
 
@@ -10,8 +10,8 @@
 
 using namespace triax;
 using namespace triax::test;
-using oracle::ContactForce;
-using oracle::ContactInput;
+using ContactForce = reference::PlainForce;
+using ContactInput = LawInput;
 
 namespace {
 
@@ -35,7 +35,7 @@ TEST_CASE("Hertz normal force at rest is k_n d^1.5, and spheres apart feel nothi
   const double d = 1e-5;
   const ContactForce f = kernelLaw(kernel, p, 1e-6, 1e-6, {{0, 0, 1}, d, {}, 0.0}, s);
   CHECK(f.normal == Approx(p.kn * d * std::sqrt(d)).epsilon(1e-15));
-  CHECK(f.force_on_i.z == Approx(f.normal).epsilon(1e-15));
+  CHECK(f.on_i.z == Approx(f.normal).epsilon(1e-15));
 
   BodyStore b;
   b.add(sphere(1, {0, 0, 0}, kRadius, {1e-3, 0, 0}, {0, 5, 0}));
@@ -56,7 +56,7 @@ TEST_CASE("The normal force is never attractive", "[contact]") {
   // Separating fast at a small overlap: k_n d < g_n v_n.
   const ContactForce f = kernelLaw(kernel, p, 1e-6, 1e-6, {{0, 0, 1}, 1e-8, {0.3, 0, 10.0}, 0.0}, s);
   CHECK(f.normal == 0.0);
-  CHECK(f.force_on_i == Vec3{});
+  CHECK(f.on_i == Vec3{});
   CHECK(s == Vec3{});  // no friction without load: |s| <= mu F_n / k_t = 0
 }
 
@@ -128,7 +128,7 @@ TEST_CASE("Frame objectivity: rotating the whole pair rotates the forces", "[con
   }
 }
 
-TEST_CASE("The batched law of every instruction set equals the scalar law of one contact", "[contact]") {
+TEST_CASE("The batched law of every instruction set equals the reference's law of one contact", "[contact]") {
   // Random contacts: overlaps over three decades, sticking and sliding (s near or beyond its
   // cap), implicit and explicit dashpots; a batch size that leaves a partial vector.
   std::mt19937_64 rng(7);
@@ -156,8 +156,8 @@ TEST_CASE("The batched law of every instruction set equals the scalar law of one
     detail::kernelSet(kernel).contact_law(p, dt, dt, b);
     for (std::size_t k = 0; k < inputs.size(); ++k) {
       Vec3 s = histories[k];
-      const ContactForce f = oracle::evaluateContact(p, dt, dt, inputs[k], s);
-      const double scale = norm(f.force_on_i);
+      const ContactForce f = referenceLaw(p, dt, dt, inputs[k], s);
+      const double scale = norm(f.on_i);
       CHECK(std::abs(b.fn[k] - f.normal) <= 1e-13 * scale);
       CHECK(norm(Vec3{b.ftx[k], b.fty[k], b.ftz[k]} - f.tangential) <= 1e-13 * scale);
       CHECK(norm(Vec3{b.sx[k], b.sy[k], b.sz[k]} - s) <= 1e-13 * norm(s) + 1e-30);

@@ -84,7 +84,8 @@ TEST_CASE("The thread tuner keeps the faster of one thread and all, trial by tri
   std::vector<int> used = period(tuner, 2e-3, 1.1e-3, 2);
   CHECK(ones(used) == ThreadTuner::kTrial);
   CHECK(used[ThreadTuner::kTrialStart] == 1);
-  CHECK(used[ThreadTuner::kTrialStart + 1] == 2);
+  CHECK(used[ThreadTuner::kTrialStart + ThreadTuner::kTrial - 1] == 1);
+  CHECK(used[ThreadTuner::kTrialStart + ThreadTuner::kTrial] == 2);
   CHECK(used.back() == 2);
   // Beside busy processes one thread is faster: after the next trial, one thread runs.
   used = period(tuner, 2e-3, 3e-3, 2);

@@ -1,12 +1,12 @@
 // The grain-wall contacts' collection and force sums (KernelSet.hpp) on every instruction set:
-// the contacts of the tests' own touchPlane and touchCylinder (OracleContacts.hpp), to round-off,
+// the contacts of the reference's planeContact and cylinderContact (ReferenceContacts.hpp), to round-off,
 // and the same sums as the scalar target's.
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <random>
 #include <vector>
 
-#include "OracleContacts.hpp"
+#include "TestSystems.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
@@ -51,7 +51,7 @@ Scene makeScene(std::size_t n, std::mt19937_64& rng) {
     s.spin.push_back({50 * u(rng), 50 * u(rng), 50 * u(rng), 0.0});
     s.touches_walls.push_back(i % 7 != 3);
     const detail::WallScreen screen{s.planes.data(), s.planes.size(), &s.cylinder};
-    s.near.push_back(oracle::screenWalls(screen, {s.kin[i].x, s.kin[i].y, s.kin[i].z}, radius));
+    s.near.push_back(test::screenWalls(screen, {s.kin[i].x, s.kin[i].y, s.kin[i].z}, radius));
   }
   return s;
 }
@@ -106,25 +106,25 @@ bool sameContacts(const std::vector<Collected>& got, const std::vector<Collected
   return true;
 }
 
-TEST_CASE("The wall collection of every instruction set finds exactly the contacts of touchPlane and touchCylinder",
+TEST_CASE("The wall collection of every instruction set finds exactly the reference's plane and cylinder contacts",
           "[contact][walls]") {
   std::mt19937_64 rng(11);
   const Scene s = makeScene(1100, rng);
   // Blocks of several sizes and offsets: tails of 0-7 candidates, batches that fill up.
   for (const auto& [begin, end] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 1100}, {13, 540}, {600, 607}, {5, 5}}) {
     INFO("bodies " << begin << " to " << end);
-    // The expected contacts, wall by wall in body order, from the tests' own geometry.
+    // The expected contacts, wall by wall in body order, from the reference's geometry.
     std::vector<Collected> expected;
     for (std::uint32_t w = 0; w <= s.planes.size(); ++w)
       for (auto i = static_cast<std::uint32_t>(begin); i < end; ++i) {
         if (!s.touches_walls[i]) continue;
-        const oracle::SphereKinematics k = oracle::kinematicsOf(s.kin[i], s.spin[i]);
-        oracle::Touch t;
-        const bool touch = w < s.planes.size() ? touchPlane(k, s.planes[w], t) : touchCylinder(k, s.cylinder, t);
+        const reference::Side side = test::sideOf(s.kin[i], s.spin[i]);
+        reference::PlainContact c;
+        const bool touch = w < s.planes.size() ? reference::planeContact(side, s.planes[w], c)
+                                               : reference::cylinderContact(side, s.cylinder, c);
         if (!touch) continue;
-        const oracle::ContactInput& in = t.input;
-        expected.push_back({i, w, in.normal.x, in.normal.y, in.normal.z, in.overlap, in.velocity.x, in.velocity.y,
-                            in.velocity.z, s.kin[i].mobility, t.lever_i});
+        expected.push_back({i, w, c.n.x, c.n.y, c.n.z, c.overlap, c.velocity.x, c.velocity.y, c.velocity.z,
+                            s.kin[i].mobility, c.arm_i});
       }
     if (end - begin > 500) {
       std::size_t on[3] = {0, 0, 0};

@@ -1,6 +1,6 @@
 // The contact law of docs/model.md ("The contact law", "The tangential dashpot") over the lanes
 // of a ContactBatch, the one implementation every engine loop runs (grain-grain and grain-wall,
-// on every target). ReferenceSimulation.cpp has its own, written apart, as the oracle:
+// on every target). ReferenceContacts.hpp has its own, written apart, as the oracle:
 //
 //   F_n = max(0, k_n d^1.5 - g_n d^0.5 v_n)      d: overlap [m], v_n = v.n: normal relative velocity
 //   s  <- s - (s.n) n + v_t dt_history            tangential displacement, kept in the tangent plane

@@ -2,7 +2,7 @@
 // The paper's contact law (Fazekas et al. 2006, eqs. 1-2): a Hertz normal force with
 // velocity damping and a Cundall-Strack tangential spring-dashpot with history and a
 // Coulomb limit. The engine's loops run it as src/kernels/ContactLaw-inl.hpp (one implementation
-// for every instruction set); ReferenceSimulation.cpp has its own, written apart, as the oracle.
+// for every instruction set); ReferenceContacts.hpp has its own, written apart, as the oracle.
 //
 //   F_n = max(0, k_n d^1.5 - g_n d^0.5 v_n)      d: overlap [m], v_n: normal relative velocity,
 //                                                  positive when the bodies separate

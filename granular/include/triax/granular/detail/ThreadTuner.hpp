@@ -1,9 +1,10 @@
 #pragma once
 // How many threads a step runs with: all the simulation has, unless one runs faster (a machine
 // shared with other busy processes, where the thread a step waits for may have lost its core).
-// A trial every kPeriod steps runs 2 kTrial steps alternately on one thread and on all, and the
-// count with the shorter median step runs until the next trial (medians: a step that remakes the
-// contact list takes several times as long as the others). The results do not depend on it: a
+// A trial every kPeriod steps runs kTrial steps on one thread, then kTrial on all, and the count
+// with the shorter median step runs until the next trial (medians: a step that remakes the
+// contact list takes several times as long as the others, and the first steps after a switch
+// still meet the idle threads spinning). The results do not depend on it: a
 // step's sums are the same for any thread count. Internal to the granular library.
 #include <algorithm>
 #include <array>
@@ -13,7 +14,7 @@ namespace triax::detail {
 
 class ThreadTuner {
  public:
-  static constexpr std::int64_t kPeriod = 4000, kTrialStart = 20, kTrial = 15;
+  static constexpr std::int64_t kPeriod = 4000, kTrialStart = 20, kTrial = 20;
 
   explicit ThreadTuner(int threads = 1) : threads_(threads), chosen_(threads) {}
 
@@ -21,7 +22,7 @@ class ThreadTuner {
   int threadsForStep() const {
     if (threads_ == 1) return 1;
     const std::int64_t k = step_ % kPeriod - kTrialStart;
-    if (k >= 0 && k < 2 * kTrial) return k % 2 == 0 ? 1 : threads_;
+    if (k >= 0 && k < 2 * kTrial) return k < kTrial ? 1 : threads_;
     return chosen_;
   }
 
@@ -29,7 +30,7 @@ class ThreadTuner {
   void stepTook(double seconds) {
     const std::int64_t k = step_++ % kPeriod - kTrialStart;
     if (threads_ == 1 || k < 0 || k >= 2 * kTrial) return;
-    (k % 2 == 0 ? one_ : all_)[static_cast<std::size_t>(k / 2)] = seconds;
+    (k < kTrial ? one_ : all_)[static_cast<std::size_t>(k % kTrial)] = seconds;
     if (k == 2 * kTrial - 1) chosen_ = median(one_) < median(all_) ? 1 : threads_;
   }
 
