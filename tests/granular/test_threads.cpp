@@ -64,13 +64,14 @@ TEST_CASE("On more threads than cores every contact waits for the bodies it reac
   }
 }
 
-TEST_CASE("The thread tuner keeps the faster of one thread and all, trial by trial", "[threads]") {
+TEST_CASE("The thread tuner runs one thread where all are slower, and tries all again ever less often",
+          "[threads]") {
   using detail::ThreadTuner;
-  // A period of steps on one thread taking `one` seconds and on all taking `all`, every tenth
-  // step (a remade contact list) five times as long.
-  const auto period = [](ThreadTuner& t, double one, double all, int threads) {
+  // `steps` steps on one thread taking `one` seconds and on all taking `all`, every tenth step
+  // (a remade contact list) five times as long.
+  const auto run = [](ThreadTuner& t, std::int64_t steps, double one, double all, int threads) {
     std::vector<int> used;
-    for (std::int64_t k = 0; k < ThreadTuner::kPeriod; ++k) {
+    for (std::int64_t k = 0; k < steps; ++k) {
       const int n = t.threadsForStep();
       used.push_back(n);
       t.stepTook((n == 1 ? one : all) * (k % 10 == 3 ? 5.0 : 1.0));
@@ -80,33 +81,36 @@ TEST_CASE("The thread tuner keeps the faster of one thread and all, trial by tri
   };
   const auto ones = [](const std::vector<int>& used) { return std::count(used.begin(), used.end(), 1); };
   ThreadTuner tuner(2);
-  // Alone on the machine: two threads are faster; one thread runs only half the trial's steps.
-  std::vector<int> used = period(tuner, 2e-3, 1.1e-3, 2);
-  CHECK(ones(used) == ThreadTuner::kTrial);
-  CHECK(used[ThreadTuner::kTrialStart] == 1);
-  CHECK(used[ThreadTuner::kTrialStart + ThreadTuner::kTrial - 1] == 1);
-  CHECK(used[ThreadTuner::kTrialStart + ThreadTuner::kTrial] == 2);
+  // Alone on the machine: two threads are faster; one thread runs only to be timed, once.
+  std::vector<int> used = run(tuner, 20000, 2e-3, 1.1e-3, 2);
+  CHECK(ones(used) == ThreadTuner::kWindow);
+  CHECK(used.front() == 1);
+  CHECK(used[ThreadTuner::kWindow - 1] == 1);
+  CHECK(used[ThreadTuner::kWindow] == 2);
   CHECK(used.back() == 2);
-  // Beside busy processes one thread is faster: after the next trial, one thread runs.
-  used = period(tuner, 2e-3, 3e-3, 2);
-  CHECK(used[ThreadTuner::kTrialStart - 1] == 2);
+  // A busy process starts: within two windows one thread runs, and the tries of all threads
+  // come after 4000, 8000, 16000, 32000, 64000, 64000 ... steps, two windows each.
+  used = run(tuner, 200000, 2e-3, 3e-3, 2);
+  CHECK(std::count(used.begin(), used.begin() + 4000, 2) <= 2 * ThreadTuner::kWindow);
   CHECK(used.back() == 1);
-  CHECK(ones(used) == ThreadTuner::kPeriod - ThreadTuner::kTrialStart - ThreadTuner::kTrial);
-  // And back when the machine is free again.
-  used = period(tuner, 2e-3, 1.1e-3, 2);
+  CHECK(std::count(used.begin(), used.end(), 2) <= 8 * ThreadTuner::kWindow);
+  CHECK(std::count(used.begin(), used.end(), 2) >= 5 * ThreadTuner::kWindow);  // it did try
+  // It ends: at the next try all threads run again, and stay.
+  used = run(tuner, 70000, 2e-3, 1.1e-3, 2);
   CHECK(used.front() == 1);
   CHECK(used.back() == 2);
+  CHECK(ones(used) < 64000);
   // One thread: nothing to choose.
   ThreadTuner single(1);
-  CHECK(ones(period(single, 1.0, 2.0, 1)) == ThreadTuner::kPeriod);
+  CHECK(ones(run(single, 5000, 1.0, 2.0, 1)) == 5000);
 }
 
 TEST_CASE("A run whose thread count the tuner changes on the way ends as a one-thread run, bit for bit", "[threads]") {
-  // Beyond a trial (half its steps on one thread), so the steps run on 1 and on 2 threads.
+  // Beyond the first timing of one thread, so the steps run on 1 and on 2 threads.
   const PackedSystem sys = lowerPacking(3.2e-3, 0.5);
   Simulation one(sys.model, sys.bodies, 1);
   Simulation two(sys.model, sys.bodies, 2);
-  const std::int64_t steps = detail::ThreadTuner::kTrialStart + 2 * detail::ThreadTuner::kTrial + 20;
+  const std::int64_t steps = 3 * detail::ThreadTuner::kWindow;
   one.advance(steps);
   two.advance(steps);
   CHECK(sameBits(one.bodies().position, two.bodies().position));
