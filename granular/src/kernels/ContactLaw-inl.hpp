@@ -54,7 +54,7 @@ HWY_INLINE void contactLawLanes(D d, const ContactParams& p, double dt, double d
   const V s_max = hn::Mul(friction, hn::Set(d, 1.0 / p.kt));
   // The clips' roots and divisions only where some lane slides (most vectors stick).
   const V s2 = dot3<D>(sx, sy, sz, sx, sy, sz);
-  const auto slide_s = s2 > hn::Mul(s_max, s_max);
+  const auto slide_s = hn::Gt(s2, hn::Mul(s_max, s_max));
   if (!hn::AllFalse(d, slide_s)) {
     const V s_scale = hn::IfThenElse(slide_s, hn::Div(s_max, hn::Sqrt(hn::Max(s2, tiny))), one);
     sx = hn::Mul(sx, s_scale), sy = hn::Mul(sy, s_scale), sz = hn::Mul(sz, s_scale);
@@ -67,7 +67,7 @@ HWY_INLINE void contactLawLanes(D d, const ContactParams& p, double dt, double d
   V fty = hn::NegMulSub(kt, sy, hn::Mul(gamma_t, vty));
   V ftz = hn::NegMulSub(kt, sz, hn::Mul(gamma_t, vtz));
   const V ft2 = dot3<D>(ftx, fty, ftz, ftx, fty, ftz);
-  const auto slide_f = ft2 > hn::Mul(friction, friction);
+  const auto slide_f = hn::Gt(ft2, hn::Mul(friction, friction));
   if (!hn::AllFalse(d, slide_f)) {
     const V f_scale = hn::IfThenElse(slide_f, hn::Div(friction, hn::Sqrt(hn::Max(ft2, tiny))), one);
     ftx = hn::Mul(ftx, f_scale), fty = hn::Mul(fty, f_scale), ftz = hn::Mul(ftz, f_scale);

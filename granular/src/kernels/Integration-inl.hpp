@@ -76,7 +76,7 @@ HWY_INLINE void sweepLanes(D d, BodyStore& b, std::size_t i, const SweepContext&
     const V renorm = hn::NegMulAdd(hn::Set(d, 0.5), n2, hn::Set(d, 1.5));
     HWY_ALIGN double rotates[kLanes];
     for (std::size_t l = 0; l < lanes; ++l) rotates[l] = b.rotates[i + l] ? 1.0 : 0.0;
-    const auto turn = hn::Load(d, rotates) > zero;
+    const auto turn = hn::Gt(hn::Load(d, rotates), zero);
     hn::StoreU(hn::IfThenElse(turn, hn::Mul(rw, renorm), qw), d, &o.w[i]);
     hn::StoreU(hn::IfThenElse(turn, hn::Mul(rx, renorm), qx), d, &o.x[i]);
     hn::StoreU(hn::IfThenElse(turn, hn::Mul(ry, renorm), qy), d, &o.y[i]);
@@ -86,12 +86,12 @@ HWY_INLINE void sweepLanes(D d, BodyStore& b, std::size_t i, const SweepContext&
     // listed_at is not read: the sweep waits on memory). A non-finite speed compares false.
     const V v2 = dot3<D>(vx, vy, vz, vx, vy, vz);
     out.speed2 = std::max(out.speed2, hn::GetLane(hn::MaxOfLanes(d, v2)));
-    if (!hn::AllTrue(d, v2 <= hn::Set(d, c.unchecked_speed2))) {
+    if (!hn::AllTrue(d, hn::Le(v2, hn::Set(d, c.unchecked_speed2)))) {
       HWY_ALIGN double lx[kLanes], ly[kLanes], lz[kLanes];
       for (std::size_t l = 0; l < lanes; ++l) lx[l] = c.listed_at[i + l].x, ly[l] = c.listed_at[i + l].y, lz[l] = c.listed_at[i + l].z;
       const V dx = hn::Sub(x, hn::Load(d, lx)), dy = hn::Sub(y, hn::Load(d, ly)), dz = hn::Sub(z, hn::Load(d, lz));
       const V d2 = dot3<D>(dx, dy, dz, dx, dy, dz);
-      const auto finite = d2 < hn::Set(d, kBlownUpDisplacement2);
+      const auto finite = hn::Lt(d2, hn::Set(d, kBlownUpDisplacement2));
       if (!hn::AllTrue(d, finite) && out.first_bad == SIZE_MAX)
         out.first_bad = i + static_cast<std::size_t>(hn::FindFirstTrue(d, hn::Not(finite)));
       out.moved2 = std::max(out.moved2, hn::GetLane(hn::MaxOfLanes(d, hn::IfThenElseZero(finite, d2))));
@@ -106,7 +106,7 @@ HWY_INLINE void sweepLanes(D d, BodyStore& b, std::size_t i, const SweepContext&
     const V dist = dot3<D>(hn::Sub(x, hn::Set(d, p.point.x)), hn::Sub(y, hn::Set(d, p.point.y)),
                            hn::Sub(z, hn::Set(d, p.point.z)), hn::Set(d, p.normal.x), hn::Set(d, p.normal.y),
                            hn::Set(d, p.normal.z));
-    bits = hn::IfThenElse(dist < radius, hn::Add(bits, hn::Set(d, static_cast<double>(1u << k))), bits);
+    bits = hn::IfThenElse(hn::Lt(dist, radius), hn::Add(bits, hn::Set(d, static_cast<double>(1u << k))), bits);
   }
   if (const CylinderWall* cyl = c.walls.cylinder) {
     const V rx = hn::Sub(x, hn::Set(d, cyl->center.x)), ry = hn::Sub(y, hn::Set(d, cyl->center.y)),
@@ -115,7 +115,7 @@ HWY_INLINE void sweepLanes(D d, BodyStore& b, std::size_t i, const SweepContext&
     const V along = dot3<D>(rx, ry, rz, ax, ay, az);
     const V px = hn::NegMulAdd(along, ax, rx), py = hn::NegMulAdd(along, ay, ry), pz = hn::NegMulAdd(along, az, rz);
     const V inner = hn::Sub(hn::Set(d, cyl->radius), radius);
-    const auto reach = hn::Or(inner <= zero, dot3<D>(px, py, pz, px, py, pz) > hn::Mul(inner, inner));
+    const auto reach = hn::Or(hn::Le(inner, zero), hn::Gt(dot3<D>(px, py, pz, px, py, pz), hn::Mul(inner, inner)));
     bits = hn::IfThenElse(reach, hn::Add(bits, hn::Set(d, static_cast<double>(kCylinderBit))), bits);
   }
   HWY_ALIGN double near[kLanes];

@@ -43,7 +43,7 @@ HWY_INLINE hn::Mask<D> separation(D d, const double* kin, const std::uint32_t* i
   dx = hn::Sub(xi, xj), dy = hn::Sub(yi, yj), dz = hn::Sub(zi, zj);
   d2 = dot3<D>(dx, dy, dz, dx, dy, dz);
   reach = hn::Add(ri, rj);
-  return d2 < hn::Mul(reach, reach);
+  return hn::Lt(d2, hn::Mul(reach, reach));
 }
 
 // The distance of the centres, from its square.

@@ -42,7 +42,7 @@ HWY_INLINE void collectWallLanes(D d, const WallCandidates& c, std::size_t first
   V x, y, z, radius, vx, vy, vz, mobility, wx, wy, wz, unused;
   loadFields4(d, &c.kin[0].x, 8, 0, idx, x, y, z, radius);
   V nx, ny, nz, overlap, ux, uy, uz;  // u: the wall's velocity at the contact point
-  const auto hit = hn::And(hn::Load(d, screened) > hn::Zero(d), touch(x, y, z, radius, nx, ny, nz, overlap));
+  const auto hit = hn::And(hn::Gt(hn::Load(d, screened), hn::Zero(d)), touch(x, y, z, radius, nx, ny, nz, overlap));
   if (hn::AllFalse(d, hit)) return;
   loadFields4(d, &c.kin[0].x, 8, 4, idx, vx, vy, vz, mobility);
   loadFields4(d, &c.spin[0].wx, 4, 0, idx, wx, wy, wz, unused);
@@ -93,7 +93,7 @@ struct PlaneTouch {
     const V dist = dot3<D>(hn::Sub(x, hn::Set(d, w.point.x)), hn::Sub(y, hn::Set(d, w.point.y)),
                            hn::Sub(z, hn::Set(d, w.point.z)), nx, ny, nz);
     overlap = hn::Sub(radius, dist);
-    return overlap > hn::Zero(d);
+    return hn::Gt(overlap, hn::Zero(d));
   }
   void wallVelocity(V px, V py, V pz, V& ux, V& uy, V& uz) const {
     V cx, cy, cz;
@@ -122,7 +122,7 @@ struct CylinderTouch {
     overlap = hn::Sub(hn::Add(rho, radius), hn::Set(d, w.radius));
     const V minus_inv_rho = hn::Div(hn::Set(d, -1.0), hn::Max(rho, hn::Set(d, 1e-300)));
     nx = hn::Mul(minus_inv_rho, px), ny = hn::Mul(minus_inv_rho, py), nz = hn::Mul(minus_inv_rho, pz);
-    return hn::And(overlap > hn::Zero(d), rho > hn::Zero(d));
+    return hn::And(hn::Gt(overlap, hn::Zero(d)), hn::Gt(rho, hn::Zero(d)));
   }
   void wallVelocity(V, V, V, V& ux, V& uy, V& uz) const { ux = uy = uz = hn::Zero(d); }
 };
