@@ -119,7 +119,9 @@ TEST_CASE("A simulation's free bodies move and turn by the integrator's steps, a
     CHECK(got.velocity[i] == expected.velocity[k]);
     const Quaternion &q = got.orientation[i], &e = expected.orientation[k], &q0 = start.orientation[k];
     CHECK(std::abs(q.w - e.w) + std::abs(q.x - e.x) + std::abs(q.y - e.y) + std::abs(q.z - e.z) <= 1e-13);
-    CHECK(std::abs(q.w - q0.w) > 1e-4);  // it did turn
+    // It did turn (the vector part moves by half the angle: a spin of 300 rad/s a component
+    // turns by up to 0.16 rad in the 300 steps).
+    CHECK(std::abs(q.x - q0.x) + std::abs(q.y - q0.y) + std::abs(q.z - q0.z) > 1e-5);
   }
 }
 
@@ -241,7 +243,7 @@ TEST_CASE("The sweeps leave out the displacement of bodies slower than the calle
     CHECK(fast > n / 10);
     CHECK(fast < n - n / 10);
     CHECK(all.out.speed2 == Approx(speed2).epsilon(1e-15));  // summed in the kernel's order
-    CHECK(some.out.moved2 >= fast_moved2);
+    CHECK(some.out.moved2 >= fast_moved2 * (1.0 - 1e-14));  // summed in the kernel's order
     CHECK(some.out.moved2 <= all.out.moved2);
     CHECK(fast_moved2 > 0.0);
   }
