@@ -615,8 +615,9 @@ double Simulation::calcElasticEnergy() const {
 // The overlap of the pairs of list entries [begin, end), 0 where a pair does not touch [m].
 std::vector<double> Simulation::pairOverlaps(std::size_t begin, std::size_t end) const {
   std::vector<double> overlap(end - begin);
-  const detail::PairContext context{model_.contact, model_.dt, 0.0, kin_.data(), spin_.data(),
-                                    const_cast<Wrench*>(bodies_.wrench.data()), static_cast<std::uint32_t>(bodies_.size())};
+  // The overlaps read the records alone: no wrench, no histories.
+  const detail::PairContext context{model_.contact, model_.dt, 0.0, kin_.data(), spin_.data(), nullptr,
+                                    static_cast<std::uint32_t>(bodies_.size())};
   kernels_->pair_overlaps(context, {list_.owners.data(), list_.partners.data(), nullptr, nullptr, nullptr, begin, end},
                           overlap.data());
   return overlap;

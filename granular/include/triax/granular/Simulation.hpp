@@ -279,7 +279,7 @@ class Simulation {
   std::vector<detail::SpinRecord> spin_;
   detail::OrientationArrays orientation_;  // likewise the orientations
   KernelTarget kernel_ = KernelTarget::Scalar;
-  const detail::KernelSet* kernels_ = &detail::kernelSet(KernelTarget::Scalar);  // the loops of kernel_
+  const detail::KernelSet* kernels_ = nullptr;  // the loops of kernel_, set by every constructor (setKernel)
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   // No body has moved more than this since the contact list was made [m] (infinite: unknown).
