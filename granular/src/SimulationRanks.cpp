@@ -242,70 +242,85 @@ void Simulation::planNodeExchange() {
 }
 
 void Simulation::exchangeNodes() {
+  // Position and velocity of each node, in the order both ranks planned (planNodeExchange).
   const auto ranks = static_cast<std::size_t>(link_->size());
-  std::vector<std::vector<std::byte>> out(ranks);
+  node_out_.resize(ranks);
+  node_in_.resize(ranks);
+  std::vector<RankLink::Outgoing> sends;
+  std::vector<RankLink::Incoming> receives;
   for (std::size_t q = 0; q < ranks; ++q) {
-    ByteWriter w(out[q]);
-    for (const std::uint32_t k : node_sends_[q]) {
-      w.put(node_x_[k]);
-      w.put(node_v_[k]);
-    }
+    std::vector<Vec3>& out = node_out_[q];
+    out.clear();
+    for (const std::uint32_t k : node_sends_[q]) out.insert(out.end(), {node_x_[k], node_v_[k]});
+    node_in_[q].resize(2 * node_receives_[q].size());
+    const int rank = static_cast<int>(q);
+    if (!out.empty()) sends.push_back({rank, 0, std::as_bytes(std::span(out))});
+    if (!node_in_[q].empty()) receives.push_back({rank, 0, std::as_writable_bytes(std::span(node_in_[q]))});
   }
-  const std::vector<std::vector<std::byte>> in = link_->exchange(out);
-  for (std::size_t q = 0; q < ranks; ++q) {
-    ByteReader r(in[q]);
-    for (const std::uint32_t k : node_receives_[q]) {
-      node_x_[k] = r.get<Vec3>();
-      node_v_[k] = r.get<Vec3>();
+  link_->transfer(sends, receives);
+  for (std::size_t q = 0; q < ranks; ++q)
+    for (std::size_t m = 0; m < node_receives_[q].size(); ++m) {
+      node_x_[node_receives_[q][m]] = node_in_[q][2 * m];
+      node_v_[node_receives_[q][m]] = node_in_[q][2 * m + 1];
     }
-  }
 }
 
 void Simulation::shareGhosts() {
+  // Each ghost run is contiguous in both ranks' records, and both ranks know it from the parts:
+  // its records and its blocks' displacements go straight from the owner's arrays into the ghost's.
   const int ranks = link_->size(), me = link_->rank();
   const std::uint64_t first_block = first_index_ / kBlock;
-  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
-  for (int q = 0; q < ranks; ++q) {
-    const IndexRun run = ghostsOf(parts_[me], parts_[q]);
-    if (q == me || run.empty()) continue;
-    ByteWriter w(out[q]);
-    for (std::uint64_t g = run.begin; g < run.end; ++g) {
-      w.put(kin_[g - first_index_]);
-      w.put(spin_[g - first_index_]);
+  const auto bytesOf = [&](const IndexRun& run, int piece) {
+    const std::size_t b0 = run.begin / kBlock - first_block, b1 = (run.end - 1) / kBlock + 1 - first_block;
+    const std::size_t i0 = run.begin - first_index_, n = run.end - run.begin;
+    switch (piece) {
+      case 0: return std::as_writable_bytes(std::span(kin_).subspan(i0, n));
+      case 1: return std::as_writable_bytes(std::span(spin_).subspan(i0, n));
+      default: return std::as_writable_bytes(std::span(block_moved2_).subspan(b0, b1 - b0));
     }
-    for (std::uint64_t b = run.begin / kBlock; b <= (run.end - 1) / kBlock; ++b) w.put(block_moved2_[b - first_block]);
-  }
-  const std::vector<std::vector<std::byte>> in = link_->exchange(out);
+  };
+  std::vector<RankLink::Outgoing> sends;
+  std::vector<RankLink::Incoming> receives;
   for (int q = 0; q < ranks; ++q) {
-    const IndexRun run = ghostsOf(parts_[q], parts_[me]);
-    if (q == me || run.empty()) continue;
-    ByteReader r(in[q]);
-    for (std::uint64_t g = run.begin; g < run.end; ++g) {
-      kin_[g - first_index_] = r.get<detail::KinematicRecord>();
-      spin_[g - first_index_] = r.get<detail::SpinRecord>();
+    if (q == me) continue;
+    const IndexRun out = ghostsOf(parts_[me], parts_[q]), in = ghostsOf(parts_[q], parts_[me]);
+    for (int piece = 0; piece < 3; ++piece) {
+      if (!out.empty()) sends.push_back({q, piece, bytesOf(out, piece)});
+      if (!in.empty()) receives.push_back({q, piece, bytesOf(in, piece)});
     }
-    for (std::uint64_t b = run.begin / kBlock; b <= (run.end - 1) / kBlock; ++b) block_moved2_[b - first_block] = r.get<double>();
   }
+  link_->transfer(sends, receives);
   bodies_behind_ = true;
 }
 
 std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, double& bad_id) {
+  // One gather: each rank's three findings, then its owned blocks' loads (7 values a wall). Every
+  // rank knows every rank's count from the parts; the largest findings are exact in any order.
   const std::size_t per_block = planes_.size() + 1;
-  std::array<double, 3> findings{moved2, speed2, bad_id};
-  link_->maxOver(findings);
-  moved2 = findings[0], speed2 = findings[1], bad_id = findings[2];
-  std::vector<double> mine;
+  constexpr std::size_t kFindings = 3, kPerLoad = 7;
+  const auto countOf = [&](const RankPart& p) {
+    const std::uint64_t blocks = (p.owned_end + kBlock - 1) / kBlock - p.owned_begin / kBlock;
+    return static_cast<int>(kFindings + blocks * per_block * kPerLoad);
+  };
+  std::vector<int> counts;
+  for (const RankPart& p : parts_) counts.push_back(countOf(p));
+  std::vector<double> mine{moved2, speed2, bad_id};
   const std::size_t first = owned_begin_ / kBlock, last = (owned_end_ + kBlock - 1) / kBlock;
   for (std::size_t k = first * per_block; k < last * per_block; ++k) {
     const WallLoad& l = block_loads_[k];
     mine.insert(mine.end(), {l.force.x, l.force.y, l.force.z, l.torque.x, l.torque.y, l.torque.z,
                              static_cast<double>(l.contacts)});
   }
-  const std::vector<double> all = link_->gatherAll(mine);
-  std::vector<WallLoad> loads(all.size() / 7);
-  for (std::size_t k = 0; k < loads.size(); ++k) {
-    const double* v = &all[7 * k];
-    loads[k] = {{v[0], v[1], v[2]}, {v[3], v[4], v[5]}, static_cast<int>(v[6])};
+  const std::vector<double> all = link_->gatherAll(mine, counts);
+  std::vector<WallLoad> loads;
+  std::size_t at = 0;
+  for (const int count : counts) {
+    moved2 = std::max(moved2, all[at]), speed2 = std::max(speed2, all[at + 1]), bad_id = std::max(bad_id, all[at + 2]);
+    for (std::size_t k = at + kFindings; k < at + static_cast<std::size_t>(count); k += kPerLoad) {
+      const double* v = &all[k];
+      loads.push_back({{v[0], v[1], v[2]}, {v[3], v[4], v[5]}, static_cast<int>(v[6])});
+    }
+    at += static_cast<std::size_t>(count);
   }
   return loads;
 }

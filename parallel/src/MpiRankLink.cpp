@@ -30,8 +30,8 @@ std::vector<int> startsOf(const std::vector<int>& sizes) {
 
 }  // namespace
 
-void MpiRankLink::count(double messages, double bytes, double seconds) {
-  counts_.collectives += 1;
+void MpiRankLink::count(double messages, double bytes, double seconds, bool collective) {
+  if (collective) counts_.collectives += 1;
   counts_.messages += messages;
   counts_.bytes += bytes;
   counts_.seconds += seconds;
@@ -69,6 +69,35 @@ std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine) {
   MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), starts.data(), MPI_DOUBLE, MPI_COMM_WORLD);
   this->count(2, 8.0 * static_cast<double>(mine.size()), MPI_Wtime() - t0);
   return all;
+}
+
+std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine, std::span<const int> counts) {
+  const double t0 = MPI_Wtime();
+  if (counts.size() != static_cast<std::size_t>(size_) || counts[static_cast<std::size_t>(rank_)] != countOf(mine.size()))
+    throw std::logic_error("MpiRankLink::gatherAll: the counts do not match the ranks or this rank's values");
+  const std::vector<int> sizes(counts.begin(), counts.end()), starts = startsOf(sizes);
+  std::vector<double> all(static_cast<std::size_t>(starts.back()) + static_cast<std::size_t>(sizes.back()));
+  MPI_Allgatherv(mine.data(), countOf(mine.size()), MPI_DOUBLE, all.data(), sizes.data(), starts.data(), MPI_DOUBLE,
+                 MPI_COMM_WORLD);
+  count(1, 8.0 * static_cast<double>(mine.size()), MPI_Wtime() - t0);
+  return all;
+}
+
+void MpiRankLink::transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives) {
+  const double t0 = MPI_Wtime();
+  std::vector<MPI_Request> requests;
+  requests.reserve(sends.size() + receives.size());
+  for (const Incoming& m : receives)
+    MPI_Irecv(m.bytes.data(), countOf(m.bytes.size()), MPI_BYTE, m.rank, m.tag, MPI_COMM_WORLD, &requests.emplace_back());
+  double bytes = 0;
+  for (const Outgoing& m : sends) {
+    // MPI_Isend's buffer is const since MPI 3.
+    MPI_Isend(m.bytes.data(), countOf(m.bytes.size()), MPI_BYTE, m.rank, m.tag, MPI_COMM_WORLD,
+              &requests.emplace_back());
+    bytes += static_cast<double>(m.bytes.size());
+  }
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  count(static_cast<double>(sends.size()), bytes, MPI_Wtime() - t0, false);
 }
 
 std::vector<std::vector<std::byte>> MpiRankLink::exchange(const std::vector<std::vector<std::byte>>& to_rank) {

@@ -1,7 +1,7 @@
 #pragma once
 // What one rank of a job needs of the others, as the step uses it. The granular core knows no
 // MPI: parallel/ implements this on MPI (MpiRankLink), and a job of one rank needs none.
-// Every call is collective: every rank of the job makes it, in the same order.
+// Every call but transfer is collective: every rank of the job makes it, in the same order.
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -21,8 +21,25 @@ class RankLink {
   virtual void broadcast(std::span<double> values, int root) = 0;
   // Every rank's values, concatenated in rank order.
   virtual std::vector<double> gatherAll(std::span<const double> mine) = 0;
+  // The same where every rank knows how many values each rank gives (counts[q], by rank): one
+  // call fewer, since no counts travel.
+  virtual std::vector<double> gatherAll(std::span<const double> mine, std::span<const int> counts) = 0;
   // Sends to_rank[q] to rank q (q = rank() included) and returns what each rank sent here, by rank.
   virtual std::vector<std::vector<std::byte>> exchange(const std::vector<std::vector<std::byte>>& to_rank) = 0;
+
+  // Bytes between two ranks that both know their size; `tag` tells a pair's messages apart.
+  struct Outgoing {
+    int rank = 0, tag = 0;
+    std::span<const std::byte> bytes;
+  };
+  struct Incoming {
+    int rank = 0, tag = 0;
+    std::span<std::byte> bytes;
+  };
+  // Sends every `sends` message and fills every `receives` buffer with the message of its rank and
+  // tag, straight from and into the caller's memory. Not collective: only the ranks named take
+  // part, and each message must be received by the rank it names, with the same size.
+  virtual void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives) = 0;
 };
 
 }  // namespace triax

@@ -296,6 +296,7 @@ class Simulation {
   std::vector<std::uint32_t> owned_carried_;  // likewise the carried ones, as positions in carried_nodes_
   std::vector<Vec3> carried_force_, carried_at_;  // per carried node: what acts on it [N], where it is [m]
   std::vector<std::vector<std::uint32_t>> node_sends_, node_receives_;  // per rank: the nodes exchangeNodes moves
+  std::vector<std::vector<Vec3>> node_out_, node_in_;  // per rank: their positions and velocities, interleaved
   std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
   std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
   std::vector<std::uint32_t> carried_by_body_;  // the same in the order of their body indices

@@ -1,5 +1,6 @@
 #pragma once
-// RankLink (triax/granular/RankLink.hpp) on MPI_COMM_WORLD: the collectives a job's step uses.
+// RankLink (triax/granular/RankLink.hpp) on MPI_COMM_WORLD: the collectives and point-to-point
+// messages a job's step uses.
 #include "triax/granular/RankLink.hpp"
 #include "triax/parallel/Ranks.hpp"
 
@@ -8,7 +9,7 @@ namespace triax::parallel {
 // What a rank has sent and waited for since the counts were reset: the figures of the scaling model
 // (docs/performance.md).
 struct CommCounts {
-  double collectives = 0;  // calls
+  double collectives = 0;  // collective calls (a transfer is none)
   double messages = 0;     // to other ranks: one per non-empty message of an exchange, one per
                            // collective for the reductions, gathers and broadcasts
   double bytes = 0;        // this rank's payload to other ranks
@@ -25,13 +26,15 @@ class MpiRankLink final : public RankLink {
   void sumCounts(std::span<double> values) override;
   void broadcast(std::span<double> values, int root) override;
   std::vector<double> gatherAll(std::span<const double> mine) override;
+  std::vector<double> gatherAll(std::span<const double> mine, std::span<const int> counts) override;
   std::vector<std::vector<std::byte>> exchange(const std::vector<std::vector<std::byte>>& to_rank) override;
+  void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives) override;
 
   const CommCounts& counts() const { return counts_; }
   void resetCounts() { counts_ = {}; }
 
  private:
-  void count(double messages, double bytes, double seconds);
+  void count(double messages, double bytes, double seconds, bool collective = true);
   int rank_ = 0, size_ = 1;
   CommCounts counts_;
 };
