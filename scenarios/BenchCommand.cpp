@@ -41,14 +41,14 @@ void reportRanks(const Simulation& sim, std::int64_t steps, double seconds) {
   const double per_step = 1.0 / static_cast<double>(steps);
   const std::vector<double> mine{static_cast<double>(sim.ownedCount()), static_cast<double>(sim.ghostCount()),
                                  c.messages * per_step, c.bytes * per_step, c.collectives * per_step,
-                                 c.seconds * per_step};
+                                 c.seconds * per_step, c.transfer_seconds * per_step};
   const std::vector<double> all = link->gatherAll(mine);
   if (!speaksForJob()) return;
-  for (std::size_t r = 0; r + 5 < all.size(); r += 6)
+  for (std::size_t r = 0; r + 6 < all.size(); r += 7)
     std::printf("    rank %zu: %.0f bodies, %.0f ghosts; a step: %.1f messages and %.1f kB to other ranks in %.1f "
-                "collectives, %.1f us in MPI (%.1f %% of the step)\n",
-                r / 6, all[r], all[r + 1], all[r + 2], 1e-3 * all[r + 3], all[r + 4], 1e6 * all[r + 5],
-                100.0 * all[r + 5] / (seconds * per_step));
+                "collectives, %.1f us in MPI (%.1f %% of the step; %.1f us point to point)\n",
+                r / 7, all[r], all[r + 1], all[r + 2], 1e-3 * all[r + 3], all[r + 4], 1e6 * all[r + 5],
+                100.0 * all[r + 5] / (seconds * per_step), 1e6 * all[r + 6]);
 }
 
 void runOnce(const Packing& packing, std::int64_t steps, int threads, KernelTarget kernel) {

@@ -278,9 +278,25 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     for (auto& f : *flags) f.store(0, std::memory_order_relaxed);
 
   std::vector<PassFindings> found(static_cast<std::size_t>(step_threads_) + 1);
-  if (link_) {  // the owned blocks first, then the ghosts from their owners: the pass runs the contacts
-    found.back() = sweepBlocks(shared, owned_begin_ / kBlock, (owned_end_ + kBlock - 1) / kBlock, step_threads_);
-    shareGhosts();
+  if (link_) {  // the owned blocks, then the ghosts from their owners: the pass runs the contacts
+    // The blocks other ranks hold first, so that their records travel while the others are swept
+    // (the order of the sweeps changes no sum).
+    const std::size_t b0 = owned_begin_ / kBlock;
+    const std::vector<std::uint8_t> held = blocksHeldElsewhere();
+    const auto sweepHeld = [&](std::uint8_t elsewhere) {
+      PassFindings swept;
+      for (std::size_t k = 0; k < held.size();) {
+        std::size_t end = k;
+        while (end < held.size() && held[end] == held[k]) ++end;
+        if (held[k] == elsewhere) swept = combine({swept, sweepBlocks(shared, b0 + k, b0 + end, step_threads_)});
+        k = end;
+      }
+      return swept;
+    };
+    const PassFindings first = sweepHeld(1);
+    PassFindings rest;
+    shareGhosts([&] { rest = sweepHeld(0); });
+    found.back() = combine({first, rest});
     for (auto& f : shared.block_state) f.store(2, std::memory_order_relaxed);
   }
 #pragma omp parallel num_threads(step_threads_)

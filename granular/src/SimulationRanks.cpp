@@ -244,6 +244,7 @@ void Simulation::planNodeExchange() {
 void Simulation::exchangeNodes() {
   // Position and velocity of each node, in the order both ranks planned (planNodeExchange).
   const auto ranks = static_cast<std::size_t>(link_->size());
+  link_->awaitSends();  // node_out_ may still be going out
   node_out_.resize(ranks);
   node_in_.resize(ranks);
   std::vector<RankLink::Outgoing> sends;
@@ -257,7 +258,7 @@ void Simulation::exchangeNodes() {
     if (!out.empty()) sends.push_back({rank, 0, std::as_bytes(std::span(out))});
     if (!node_in_[q].empty()) receives.push_back({rank, 0, std::as_writable_bytes(std::span(node_in_[q]))});
   }
-  link_->transfer(sends, receives);
+  link_->transfer(sends, receives, {});
   for (std::size_t q = 0; q < ranks; ++q)
     for (std::size_t m = 0; m < node_receives_[q].size(); ++m) {
       node_x_[node_receives_[q][m]] = node_in_[q][2 * m];
@@ -265,7 +266,18 @@ void Simulation::exchangeNodes() {
     }
 }
 
-void Simulation::shareGhosts() {
+std::vector<std::uint8_t> Simulation::blocksHeldElsewhere() const {
+  const std::uint64_t first_block = first_index_ / kBlock, b0 = owned_begin_ / kBlock;
+  std::vector<std::uint8_t> held((owned_end_ + kBlock - 1) / kBlock - b0, 0);
+  for (int q = 0; q < link_->size(); ++q) {
+    const IndexRun run = ghostsOf(parts_[link_->rank()], parts_[q]);
+    if (q == link_->rank() || run.empty()) continue;
+    for (std::uint64_t b = run.begin / kBlock; b <= (run.end - 1) / kBlock; ++b) held[b - first_block - b0] = 1;
+  }
+  return held;
+}
+
+void Simulation::shareGhosts(const std::function<void()>& meanwhile) {
   // Each ghost run is contiguous in both ranks' records, and both ranks know it from the parts:
   // its records and its blocks' displacements go straight from the owner's arrays into the ghost's.
   const int ranks = link_->size(), me = link_->rank();
@@ -289,7 +301,7 @@ void Simulation::shareGhosts() {
       if (!in.empty()) receives.push_back({q, piece, bytesOf(in, piece)});
     }
   }
-  link_->transfer(sends, receives);
+  link_->transfer(sends, receives, meanwhile);
   bodies_behind_ = true;
 }
 

@@ -32,34 +32,61 @@ std::vector<int> startsOf(const std::vector<int>& sizes) {
 
 void MpiRankLink::count(double messages, double bytes, double seconds, bool collective) {
   if (collective) counts_.collectives += 1;
+  else counts_.transfer_seconds += seconds;
   counts_.messages += messages;
   counts_.bytes += bytes;
   counts_.seconds += seconds;
 }
 
-MpiRankLink::MpiRankLink(const Ranks& ranks) : rank_(ranks.rank()), size_(ranks.size()) {
+struct MpiRankLink::SendsInFlight {
+  std::vector<MPI_Request> requests;
+};
+
+MpiRankLink::MpiRankLink(const Ranks& ranks)
+    : rank_(ranks.rank()), size_(ranks.size()), sends_(std::make_unique<SendsInFlight>()) {
   if (!ranks.usesMpi()) throw std::logic_error("MpiRankLink: this process did not start MPI");
 }
 
+MpiRankLink::~MpiRankLink() {
+  int finalized = 1;
+  MPI_Finalized(&finalized);
+  if (!finalized) awaitSends();
+}
+
+void MpiRankLink::awaitSends() {
+  std::vector<MPI_Request>& r = sends_->requests;
+  if (r.empty()) return;
+  const double t0 = MPI_Wtime();
+  MPI_Waitall(static_cast<int>(r.size()), r.data(), MPI_STATUSES_IGNORE);
+  r.clear();
+  const double seconds = MPI_Wtime() - t0;
+  counts_.seconds += seconds;
+  counts_.transfer_seconds += seconds;
+}
+
 void MpiRankLink::maxOver(std::span<double> values) {
+  awaitSends();
   const double t0 = MPI_Wtime();
   MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
   count(1, 8.0 * static_cast<double>(values.size()), MPI_Wtime() - t0);
 }
 
 void MpiRankLink::sumCounts(std::span<double> values) {
+  awaitSends();
   const double t0 = MPI_Wtime();
   MPI_Allreduce(MPI_IN_PLACE, values.data(), countOf(values.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
   count(1, 8.0 * static_cast<double>(values.size()), MPI_Wtime() - t0);
 }
 
 void MpiRankLink::broadcast(std::span<double> values, int root) {
+  awaitSends();
   const double t0 = MPI_Wtime();
   MPI_Bcast(values.data(), countOf(values.size()), MPI_DOUBLE, root, MPI_COMM_WORLD);
   count(1, rank_ == root ? 8.0 * static_cast<double>(values.size()) : 0.0, MPI_Wtime() - t0);
 }
 
 std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine) {
+  awaitSends();
   const double t0 = MPI_Wtime();
   const int count = countOf(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(size_));
@@ -72,6 +99,7 @@ std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine) {
 }
 
 std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine, std::span<const int> counts) {
+  awaitSends();
   const double t0 = MPI_Wtime();
   if (counts.size() != static_cast<std::size_t>(size_) || counts[static_cast<std::size_t>(rank_)] != countOf(mine.size()))
     throw std::logic_error("MpiRankLink::gatherAll: the counts do not match the ranks or this rank's values");
@@ -83,24 +111,34 @@ std::vector<double> MpiRankLink::gatherAll(std::span<const double> mine, std::sp
   return all;
 }
 
-void MpiRankLink::transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives) {
-  const double t0 = MPI_Wtime();
-  std::vector<MPI_Request> requests;
-  requests.reserve(sends.size() + receives.size());
+void MpiRankLink::transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives,
+                           const std::function<void()>& meanwhile) {
+  awaitSends();
+  double t0 = MPI_Wtime();
+  std::vector<MPI_Request> received;
+  received.reserve(receives.size());
   for (const Incoming& m : receives)
-    MPI_Irecv(m.bytes.data(), countOf(m.bytes.size()), MPI_BYTE, m.rank, m.tag, MPI_COMM_WORLD, &requests.emplace_back());
+    MPI_Irecv(m.bytes.data(), countOf(m.bytes.size()), MPI_BYTE, m.rank, m.tag, MPI_COMM_WORLD, &received.emplace_back());
   double bytes = 0;
   for (const Outgoing& m : sends) {
     // MPI_Isend's buffer is const since MPI 3.
     MPI_Isend(m.bytes.data(), countOf(m.bytes.size()), MPI_BYTE, m.rank, m.tag, MPI_COMM_WORLD,
-              &requests.emplace_back());
+              &sends_->requests.emplace_back());
     bytes += static_cast<double>(m.bytes.size());
   }
-  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  if (meanwhile) {  // its time is not MPI's
+    const double t1 = MPI_Wtime();
+    meanwhile();
+    t0 += MPI_Wtime() - t1;
+  }
+  // A large send ends when its receiver has copied it, in that rank's wait for its own receives:
+  // waiting for it here would hold this rank until the other arrives.
+  MPI_Waitall(static_cast<int>(received.size()), received.data(), MPI_STATUSES_IGNORE);
   count(static_cast<double>(sends.size()), bytes, MPI_Wtime() - t0, false);
 }
 
 std::vector<std::vector<std::byte>> MpiRankLink::exchange(const std::vector<std::vector<std::byte>>& to_rank) {
+  awaitSends();
   const double t0 = MPI_Wtime();
   const auto ranks = static_cast<std::size_t>(size_);
   if (to_rank.size() != ranks) throw std::logic_error("MpiRankLink::exchange: one message per rank is needed");

@@ -3,6 +3,7 @@
 // MPI: parallel/ implements this on MPI (MpiRankLink), and a job of one rank needs none.
 // Every call but transfer is collective: every rank of the job makes it, in the same order.
 #include <cstddef>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -37,9 +38,16 @@ class RankLink {
     std::span<std::byte> bytes;
   };
   // Sends every `sends` message and fills every `receives` buffer with the message of its rank and
-  // tag, straight from and into the caller's memory. Not collective: only the ranks named take
-  // part, and each message must be received by the rank it names, with the same size.
-  virtual void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives) = 0;
+  // tag, straight from and into the caller's memory, running `meanwhile` (if any) while they
+  // travel: it must touch neither. It returns once every receive is in; the sends end by the next
+  // call on the link (they wait for their receivers, which this rank need not), and their memory
+  // must stay as it is until then. Not collective: only the ranks named take part, and each
+  // message must be received by the rank it names, with the same size.
+  virtual void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives,
+                        const std::function<void()>& meanwhile) = 0;
+  // Waits until the last transfer's sends have ended (every other call begins with it): before
+  // their memory changes.
+  virtual void awaitSends() = 0;
 };
 
 }  // namespace triax

@@ -217,8 +217,11 @@ class Simulation {
   // of the other ranks' passes folded into `moved2`, `speed2` and `bad_id` (largest of each).
   std::vector<WallLoad> jobBlockLoads(double& moved2, double& speed2, double& bad_id);
   // Where there are ranks: the owned bodies' records to the ranks that hold them as ghosts, and
-  // the ghosts' from their owners, with the largest displacement of their blocks.
-  void shareGhosts();
+  // the ghosts' from their owners, with the largest displacement of their blocks; `meanwhile`
+  // runs while they travel (it must touch neither).
+  void shareGhosts(const std::function<void()>& meanwhile);
+  // Per owned block, from the first: whether another rank holds it as ghosts.
+  std::vector<std::uint8_t> blocksHeldElsewhere() const;
   // The distributed rebuild (RankParts afresh; Decomposition.hpp): bodies, their wall histories
   // and their rows' pair histories to the ranks whose windows hold them, each window sorted and
   // its part of the list built. `row_left` (per body, or empty): its row's contacts wait for the

@@ -1,6 +1,8 @@
 #pragma once
 // RankLink (triax/granular/RankLink.hpp) on MPI_COMM_WORLD: the collectives and point-to-point
 // messages a job's step uses.
+#include <memory>
+
 #include "triax/granular/RankLink.hpp"
 #include "triax/parallel/Ranks.hpp"
 
@@ -14,12 +16,16 @@ struct CommCounts {
                            // collective for the reductions, gathers and broadcasts
   double bytes = 0;        // this rank's payload to other ranks
   double seconds = 0.0;    // inside MPI (sending, and waiting for the others)
+  double transfer_seconds = 0.0;  // of which in point-to-point transfers
 };
 
 class MpiRankLink final : public RankLink {
  public:
   // Throws std::logic_error where `ranks` did not start MPI.
   explicit MpiRankLink(const Ranks& ranks);
+  ~MpiRankLink() override;
+  MpiRankLink(const MpiRankLink&) = delete;
+  MpiRankLink& operator=(const MpiRankLink&) = delete;
   int rank() const override { return rank_; }
   int size() const override { return size_; }
   void maxOver(std::span<double> values) override;
@@ -28,7 +34,9 @@ class MpiRankLink final : public RankLink {
   std::vector<double> gatherAll(std::span<const double> mine) override;
   std::vector<double> gatherAll(std::span<const double> mine, std::span<const int> counts) override;
   std::vector<std::vector<std::byte>> exchange(const std::vector<std::vector<std::byte>>& to_rank) override;
-  void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives) override;
+  void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives,
+                const std::function<void()>& meanwhile) override;
+  void awaitSends() override;
 
   const CommCounts& counts() const { return counts_; }
   void resetCounts() { counts_ = {}; }
@@ -37,6 +45,8 @@ class MpiRankLink final : public RankLink {
   void count(double messages, double bytes, double seconds, bool collective = true);
   int rank_ = 0, size_ = 1;
   CommCounts counts_;
+  struct SendsInFlight;  // the last transfer's send requests (MpiRankLink.cpp: the header knows no MPI)
+  std::unique_ptr<SendsInFlight> sends_;
 };
 
 }  // namespace triax::parallel
