@@ -176,6 +176,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
   for (std::int64_t s = 0; s < steps; ++s) {
     step_threads_ = tuner_.threadsForStep();
     const auto t0 = detail::Clock::now();
+    const double inside0 = link_ ? link_->secondsInside() : 0.0;
     for (std::size_t k = 0; k < planes_.size(); ++k) {
       if (!posed_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
       posed_[k] = 0;
@@ -185,7 +186,9 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     time_ = time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * model_.dt;
     ++step_;
     addMembraneForces(s + 1 < steps && between ? &between : nullptr);
-    tuner_.stepTook(detail::secondsSince(t0));
+    const double took = detail::secondsSince(t0);
+    tuner_.stepTook(took);
+    if (link_) busy_seconds_ += took - (link_->secondsInside() - inside0);
   }
   step_threads_ = threads_;
   if (sync == BodySync::Now) syncBodies();

@@ -95,7 +95,7 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   for (std::size_t i = owned_begin_; i < owned_end_; ++i) per_slab[static_cast<std::size_t>(cell[i] / layer_cells)] += 1.0;
   link_->sumCounts(per_slab);
   const std::vector<std::uint64_t> slab_bodies(per_slab.begin(), per_slab.end());
-  std::vector<RankPart> parts = planRanks(slab_bodies, ranks, kBlock);
+  std::vector<RankPart> parts = planRanks(slab_bodies, ranks, kBlock, workShares());
 
   // Each owned body to every rank whose window holds its slab; each owned row's pair histories
   // to every rank that runs the pair's new row (that of its body first in the new order).
@@ -210,6 +210,27 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
     gatherNodes(0, m);  // this step's, which the old owner gathered: the new one shares them
   }
   return rebuilt;
+}
+
+std::vector<double> Simulation::workShares() {
+  // Each rank's bodies and own work since the last plan, to every rank (the same plan on each).
+  const std::vector<double> mine{static_cast<double>(owned_end_ - owned_begin_), busy_seconds_};
+  const std::vector<double> all = link_->gatherAll(mine, std::vector<int>(static_cast<std::size_t>(link_->size()), 2));
+  busy_seconds_ = 0.0;
+  std::vector<double> shares;
+  double bodies = 0.0, busy = 0.0;
+  for (std::size_t r = 0; r + 1 < all.size(); r += 2) bodies += all[r], busy += all[r + 1];
+  if (!(busy > kMinBusySeconds * static_cast<double>(link_->size()))) return shares;  // too little timed: by bodies
+  // A rank's speed is its bodies over its work: at that speed, the bodies that take the mean work,
+  // halfway from its present share (the timings are noisy, the cut is whole blocks), and within
+  // half and twice the equal share.
+  const double equal = bodies / static_cast<double>(link_->size()), mean_busy = busy / static_cast<double>(link_->size());
+  for (std::size_t r = 0; r + 1 < all.size(); r += 2) {
+    const double owned = all[r], work = std::max(all[r + 1], 1e-9);
+    const double balanced = owned * mean_busy / work;
+    shares.push_back(std::clamp(0.5 * (owned + balanced), 0.5 * equal, 2.0 * equal));
+  }
+  return shares;
 }
 
 void Simulation::planNodeExchange() {

@@ -36,6 +36,7 @@ void MpiRankLink::count(double messages, double bytes, double seconds, bool coll
   counts_.messages += messages;
   counts_.bytes += bytes;
   counts_.seconds += seconds;
+  seconds_inside_ += seconds;
 }
 
 struct MpiRankLink::SendsInFlight {
@@ -62,6 +63,7 @@ void MpiRankLink::awaitSends() {
   const double seconds = MPI_Wtime() - t0;
   counts_.seconds += seconds;
   counts_.transfer_seconds += seconds;
+  seconds_inside_ += seconds;
 }
 
 void MpiRankLink::maxOver(std::span<double> values) {

@@ -5,6 +5,7 @@
 
 #include <numeric>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "triax/granular/Decomposition.hpp"
@@ -64,6 +65,30 @@ TEST_CASE("Ranks own whole blocks in storage order, and their windows hold what 
     CHECK(next == bodies);
     CHECK(largest - smallest <= block);  // as equal as whole blocks allow
   }
+}
+
+TEST_CASE("Shares of the work set each rank's whole blocks, at least one each", "[ranks]") {
+  const std::vector<std::uint64_t> slabs(40, 1000);  // 40 000 bodies: 79 blocks, the last part full
+  const std::size_t block = 512;
+  const auto blocksOf = [&](const RankPart& p) { return (p.owned_end - p.owned_begin + block - 1) / block; };
+  // Rank 1 is to take three times rank 0's bodies, rank 2 twice: 1/6, 3/6 and 2/6 of 79 blocks.
+  const std::vector<double> shares{1.0, 3.0, 2.0};
+  const std::vector<RankPart> parts = planRanks(slabs, 3, block, shares);
+  CHECK(parts[0].owned_begin == 0);
+  CHECK(parts[1].owned_begin == parts[0].owned_end);
+  CHECK(parts[2].owned_begin == parts[1].owned_end);
+  CHECK(parts[2].owned_end == 40000);
+  CHECK(blocksOf(parts[0]) == 13);  // round(79 / 6)
+  CHECK(blocksOf(parts[1]) == 40);  // round(79 * 4 / 6) - 13
+  CHECK(blocksOf(parts[2]) == 26);
+  // Equal shares cut as by bodies; a share too small for a block still gets one.
+  CHECK(planRanks(slabs, 2, block, std::vector<double>{1.0, 1.0})[1].owned_begin ==
+        planRanks(slabs, 2, block)[1].owned_begin + block);  // round(39.5) against floor(39.5)
+  const std::vector<RankPart> tiny = planRanks(slabs, 3, block, std::vector<double>{1e-6, 1.0, 1e-6});
+  CHECK(blocksOf(tiny[0]) == 1);
+  CHECK(blocksOf(tiny[2]) == 1);
+  CHECK_THROWS_AS(planRanks(slabs, 2, block, std::vector<double>{1.0}), std::logic_error);
+  CHECK_THROWS_AS(planRanks(slabs, 2, block, std::vector<double>{1.0, 0.0}), std::logic_error);
 }
 
 TEST_CASE("The ghosts a rank receives are what its neighbour owns of its window", "[ranks]") {

@@ -28,9 +28,12 @@ struct RankPart {
 };
 
 // The parts of `ranks` ranks for bodies counted per slab of the grid (slab_bodies[z]), cut into
-// runs of whole blocks of `block` bodies, as equal in bodies as blocks allow. Throws InputError
-// where there are fewer blocks than ranks.
-std::vector<RankPart> planRanks(std::span<const std::uint64_t> slab_bodies, int ranks, std::size_t block);
+// runs of whole blocks of `block` bodies, at least one a rank: as equal in bodies as blocks allow,
+// or, given `shares` (one per rank, positive), rank r's share of the bodies as near
+// shares[r] / sum(shares) as blocks allow. Throws InputError where there are fewer blocks than
+// ranks.
+std::vector<RankPart> planRanks(std::span<const std::uint64_t> slab_bodies, int ranks, std::size_t block,
+                                std::span<const double> shares = {});
 
 // A run of job storage indices [begin, end).
 struct IndexRun {

@@ -45,6 +45,9 @@ class RankLink {
   // message must be received by the rank it names, with the same size.
   virtual void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives,
                         const std::function<void()>& meanwhile) = 0;
+  // Seconds this rank has spent inside the link's calls so far (sending, and waiting for the
+  // others): what a rank's own work is not.
+  virtual double secondsInside() const = 0;
   // Waits until the last transfer's sends have ended (every other call begins with it): before
   // their memory changes.
   virtual void awaitSends() = 0;

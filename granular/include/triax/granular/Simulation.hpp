@@ -231,6 +231,10 @@ class Simulation {
     std::vector<std::uint8_t> row_left;
   };
   Rebuilt redistribute(const std::vector<std::uint8_t>& row_left);
+  // The ranks' shares of the bodies for the next plan, from their work since the last (empty:
+  // too little of it timed, shares by bodies). Collective.
+  std::vector<double> workShares();
+  static constexpr double kMinBusySeconds = 0.05;  // a rank's timed work before it shares by work
   bool ownsAll() const { return link_ == nullptr; }
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_left, double dt_history);
@@ -266,6 +270,9 @@ class Simulation {
   int threads_ = 1;
   int step_threads_ = 1;         // the threads of the step running (tuner_'s choice, at most threads_)
   detail::ThreadTuner tuner_;
+  // Where there are ranks: this rank's own work since the parts were planned (the steps' time
+  // outside the link) [s], from which the next plan shares the bodies (redistribute).
+  double busy_seconds_ = 0.0;
   double time_ = 0.0;
   std::int64_t step_ = 0;
   // time_ = time_origin_ + (step_ - step_origin_) dt: counted from the step count, never summed.

@@ -37,6 +37,7 @@ class MpiRankLink final : public RankLink {
   void transfer(std::span<const Outgoing> sends, std::span<const Incoming> receives,
                 const std::function<void()>& meanwhile) override;
   void awaitSends() override;
+  double secondsInside() const override { return seconds_inside_; }
 
   const CommCounts& counts() const { return counts_; }
   void resetCounts() { counts_ = {}; }
@@ -45,6 +46,7 @@ class MpiRankLink final : public RankLink {
   void count(double messages, double bytes, double seconds, bool collective = true);
   int rank_ = 0, size_ = 1;
   CommCounts counts_;
+  double seconds_inside_ = 0.0;  // as counts_.seconds, never reset
   struct SendsInFlight;  // the last transfer's send requests (MpiRankLink.cpp: the header knows no MPI)
   std::unique_ptr<SendsInFlight> sends_;
 };
