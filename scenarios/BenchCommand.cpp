@@ -39,16 +39,24 @@ void reportRanks(const Simulation& sim, std::int64_t steps, double seconds) {
   if (!link) return;
   const parallel::CommCounts c = link->counts();
   const double per_step = 1.0 / static_cast<double>(steps);
+  const PhaseTimes& p = sim.phaseTimes();
   const std::vector<double> mine{static_cast<double>(sim.ownedCount()), static_cast<double>(sim.ghostCount()),
                                  c.messages * per_step, c.bytes * per_step, c.collectives * per_step,
-                                 c.seconds * per_step, c.transfer_seconds * per_step};
+                                 c.seconds * per_step, c.transfer_seconds * per_step,
+                                 p.pairs * per_step, p.bodies * per_step, p.neighbor * per_step, p.membrane * per_step};
+  constexpr std::size_t kValues = 11;
   const std::vector<double> all = link->gatherAll(mine);
   if (!speaksForJob()) return;
-  for (std::size_t r = 0; r + 6 < all.size(); r += 7)
+  for (std::size_t r = 0; r + kValues <= all.size(); r += kValues) {
+    const double* v = &all[r];
     std::printf("    rank %zu: %.0f bodies, %.0f ghosts; a step: %.1f messages and %.1f kB to other ranks in %.1f "
                 "collectives, %.1f us in MPI (%.1f %% of the step; %.1f us point to point)\n",
-                r / 7, all[r], all[r + 1], all[r + 2], 1e-3 * all[r + 3], all[r + 4], 1e6 * all[r + 5],
-                100.0 * all[r + 5] / (seconds * per_step), 1e6 * all[r + 6]);
+                r / kValues, v[0], v[1], v[2], 1e-3 * v[3], v[4], 1e6 * v[5], 100.0 * v[5] / (seconds * per_step),
+                1e6 * v[6]);
+    // The phases' times include the MPI calls made inside them.
+    std::printf("      a step's phases: grain-grain contacts %.1f us, bodies %.1f us, neighbour list %.1f us, "
+                "membrane %.1f us\n", 1e6 * v[7], 1e6 * v[8], 1e6 * v[9], 1e6 * v[10]);
+  }
 }
 
 void runOnce(const Packing& packing, std::int64_t steps, int threads, KernelTarget kernel) {
@@ -73,9 +81,11 @@ void runOnce(const Packing& packing, std::int64_t steps, int threads, KernelTarg
   report("  %lld steps in %.3f s: %.3e particle-steps/s\n", static_cast<long long>(steps), seconds,
               static_cast<double>(n) * static_cast<double>(steps) / seconds);
   report("  split: grain-grain contacts %.1f %%, bodies (integration, walls) %.1f %%, "
-              "neighbour list %.1f %% (%zu rebuilds, %zu refreshes)\n",
+              "neighbour list %.1f %% (%zu rebuilds, %zu refreshes); a step: %.1f, %.1f and %.1f us\n",
               100 * p.pairs / total, 100 * p.bodies / total, 100 * p.neighbor / total,
-              sim.neighborList().builds() - builds_before, sim.neighborList().refreshes() - refreshes_before);
+              sim.neighborList().builds() - builds_before, sim.neighborList().refreshes() - refreshes_before,
+              1e6 * p.pairs / static_cast<double>(steps), 1e6 * p.bodies / static_cast<double>(steps),
+              1e6 * p.neighbor / static_cast<double>(steps));
   report("  lists (rank 0's): %zu candidates, %zu in the contact list\n", sim.neighborList().candidateCount(),
               sim.neighborList().entryCount());
   const std::size_t touching = sim.pairContactCount();

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <span>
 #include <stdexcept>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -60,6 +61,21 @@ inline void getRows(BodyStore& bodies, std::size_t count, ByteReader& in) {
     using Value = typename std::remove_reference_t<decltype(array)>::value_type;
     for (std::size_t k = 0; k < count; ++k) array.push_back(in.template get<Value>());
   });
+}
+
+// Appends rows `rows` of `from` to `to`: what putRows then getRows give, within one process.
+inline void appendRows(const BodyStore& from, std::span<const std::uint32_t> rows, BodyStore& to) {
+  std::apply(
+      [&](const auto&... field) {
+        const auto one = [&](const auto& f) {
+          const auto& source = from.*(f.member);
+          auto& target = to.*(f.member);
+          target.reserve(target.size() + rows.size());
+          for (const std::uint32_t i : rows) target.push_back(source[i]);
+        };
+        (one(field), ...);
+      },
+      StateFields<BodyStore>::fields());
 }
 
 // Keeps rows [begin, end) of every array.

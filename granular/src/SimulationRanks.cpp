@@ -5,7 +5,6 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 
 #include "ByteStream.hpp"
 #include "triax/granular/Error.hpp"
@@ -106,32 +105,37 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
       if (parts[q].first_slab <= z && z <= parts[q].lastSlab()) rows_to[q].push_back(static_cast<std::uint32_t>(i));
   }
   std::vector<std::vector<PairHistory>> pairs_to(static_cast<std::size_t>(ranks));
-  if (list_.offsets.size() == n + 1) {
-    const std::vector<PairHistory> pairs = list_.exportHistories(bodies_.id, owned_begin_, owned_end_);
-    std::unordered_map<std::int64_t, std::size_t> index_of_id;
-    if (!pairs.empty())
-      for (std::size_t i = 0; i < n; ++i) index_of_id[bodies_.id[i]] = i;
-    for (const PairHistory& h : pairs) {
-      const std::size_t a = index_of_id.at(h.id_a), b = index_of_id.at(h.id_b);  // id_a < id_b
-      const std::size_t first = cell[a] != cell[b] ? (cell[a] < cell[b] ? a : b) : a;
-      const std::int64_t z = cell[first] / layer_cells;
-      for (int q = 0; q < ranks; ++q)
-        if (parts[q].first_slab + parts[q].row_slab_begin <= z && z < parts[q].first_slab + parts[q].row_slab_end)
-          pairs_to[q].push_back(h);
-    }
-  }
+  if (list_.offsets.size() == n + 1)
+    for (std::size_t i = owned_begin_; i < owned_end_; ++i)  // half rows: each partner j is above i
+      for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
+        const Vec3 s = list_.history(e);  // of i relative to j
+        if (s == Vec3{}) continue;
+        const std::size_t j = list_.partners[e];
+        const std::int64_t a = bodies_.id[i], b = bodies_.id[j];
+        const PairHistory h = a < b ? PairHistory{a, b, s} : PairHistory{b, a, -s};
+        const std::int64_t z = cell[cell[i] <= cell[j] ? i : j] / layer_cells;
+        for (int q = 0; q < ranks; ++q)
+          if (parts[q].first_slab + parts[q].row_slab_begin <= z && z < parts[q].first_slab + parts[q].row_slab_end)
+            pairs_to[q].push_back(h);
+      }
   std::vector<std::vector<Vec3>> plane_history(planes);
   std::vector<Vec3> cylinder_history;
   std::vector<std::uint16_t> touch;
   wall_contacts_.toPerBody(plane_history, cylinder_history, touch, kCylinderBit);
+  const auto migrantOf = [&](std::uint32_t i) {
+    return Migrant{kin_[i].mobility, first_index_ + i, row_left.empty() ? std::uint8_t{0} : row_left[i], touch[i]};
+  };
 
+  // To each other rank its bodies and histories; this rank's own stay (the same rows, in the same
+  // order, as a message to itself would bring).
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
   for (int q = 0; q < ranks; ++q) {
+    if (q == me) continue;
     ByteWriter w(out[q]);
     w.put(static_cast<std::uint64_t>(rows_to[q].size()));
     detail::putRows(bodies_, rows_to[q], w);
     for (const std::uint32_t i : rows_to[q]) {
-      w.put(Migrant{kin_[i].mobility, first_index_ + i, row_left.empty() ? std::uint8_t{0} : row_left[i], touch[i]});
+      w.put(migrantOf(i));
       for (std::size_t p = 0; p < planes; ++p) w.put(plane_history[p][i]);
       w.put(cylinder_history[i]);
     }
@@ -147,8 +151,19 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   std::vector<std::vector<Vec3>> window_plane_history(planes);
   std::vector<Vec3> window_cylinder_history;
   PairHistoryTable histories;
-  for (const auto& message : in) {
-    ByteReader r(message);
+  for (int q = 0; q < ranks; ++q) {
+    if (q == me) {
+      const std::vector<std::uint32_t>& rows = rows_to[static_cast<std::size_t>(me)];
+      detail::appendRows(bodies_, rows, window);
+      for (const std::uint32_t i : rows) {
+        extra.push_back(migrantOf(i));
+        for (std::size_t p = 0; p < planes; ++p) window_plane_history[p].push_back(plane_history[p][i]);
+        window_cylinder_history.push_back(cylinder_history[i]);
+      }
+      for (const PairHistory& h : pairs_to[static_cast<std::size_t>(me)]) histories.insert(h);
+      continue;
+    }
+    ByteReader r(in[static_cast<std::size_t>(q)]);
     const auto count = static_cast<std::size_t>(r.get<std::uint64_t>());
     detail::getRows(window, count, r);
     for (std::size_t k = 0; k < count; ++k) {
