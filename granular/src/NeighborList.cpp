@@ -127,16 +127,18 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double
   std::vector<std::uint32_t> order = cellOrder(b, grid);
   b.permute(order);
   listCandidates(b, grid, {0, grid.nz, 0, grid.nz, 0, b.size()}, threads);
-  makeContactList(b, &order, threads);
+  // The list it replaces, where it was made on these bodies (before the sort).
+  const HistorySource carried{order, 0, offsets.size() == b.size() + 1 ? b.size() : 0, nullptr};
+  makeContactList(b, threads, &carried);
   ++builds_;
   return order;
 }
 
 void NeighborList::buildWindow(const BodyStore& b, const CellGrid& grid, const ListWindow& window,
-                               const PairHistoryTable& histories, double skin, double contact_skin, int threads) {
+                               const HistorySource& histories, double skin, double contact_skin, int threads) {
   setSkins(skin, contact_skin);
   listCandidates(b, grid, window, threads);
-  makeContactList(b, nullptr, threads, &histories);
+  makeContactList(b, threads, &histories);
   ++builds_;
 }
 
@@ -218,13 +220,12 @@ bool NeighborList::refresh(const BodyStore& b, double moved2_since_build, int th
   if (build_position_.size() != b.size() || candidate_offsets_.size() != b.size() + 1 ||
       !(moved2_since_build <= allowed * allowed))
     return false;
-  makeContactList(b, nullptr, threads);
+  makeContactList(b, threads);
   ++refreshes_;
   return true;
 }
 
-void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::uint32_t>* order, int threads,
-                                   const PairHistoryTable* histories) {
+void NeighborList::makeContactList(const BodyStore& b, int threads, const HistorySource* histories) {
   const std::size_t n = b.size();
   // The list it replaces carries its histories over; its memory is reused next time.
   Rows& old = previous_;
@@ -233,19 +234,29 @@ void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::ui
   std::swap(old.x, history_x);
   std::swap(old.y, history_y);
   std::swap(old.z, history_z);
-  const bool carry = histories == nullptr && old.offsets.size() == n + 1;
+  const std::size_t old_rows = old.offsets.empty() ? 0 : old.offsets.size() - 1;
+  const bool same_order = histories == nullptr && old_rows == n;
+  const bool listed = histories && histories->rows_begin < histories->rows_end;
+  if (histories && (histories->rows_begin > histories->rows_end || histories->rows_end > old_rows ||
+                    (listed && histories->old_index.size() != n)))
+    throw std::logic_error("NeighborList: the histories' source does not fit the bodies or the list it replaces");
   // History of the pair (i, j) in the old list, oriented i relative to j. Same order: the old
-  // row of i, whose partners ascend like the candidates', is walked along (cursor). Re-sorted:
-  // the pair sits in the old row of its lower old index; a binary search finds it.
+  // row of i, whose partners ascend like the candidates', is walked along (cursor). Otherwise
+  // the pair sits in the old row of its lower old index, where a binary search finds it, or
+  // it was not listed there and comes by ids.
   auto oldHistory = [&](std::uint32_t i, std::uint32_t j, std::size_t& cursor) -> Vec3 {
-    if (!order) {
+    if (same_order) {
       const std::size_t row_end = old.offsets[i + 1];
       while (cursor < row_end && old.partners[cursor] < j) ++cursor;
       if (cursor == row_end || old.partners[cursor] != j) return {};
       return {old.x[cursor], old.y[cursor], old.z[cursor]};
     }
-    const std::uint32_t a = (*order)[i], c = (*order)[j];
+    if (!histories) return {};
+    const std::uint32_t a = listed ? histories->old_index[i] : HistorySource::kNotListed;
+    const std::uint32_t c = listed ? histories->old_index[j] : HistorySource::kNotListed;
     const std::uint32_t lo = std::min(a, c), hi = std::max(a, c);
+    if (hi == HistorySource::kNotListed || lo < histories->rows_begin || lo >= histories->rows_end)
+      return histories->received ? histories->received->find(b.id[i], b.id[j]) : Vec3{};
     const auto first = old.partners.begin() + old.offsets[lo], last = old.partners.begin() + old.offsets[lo + 1];
     const auto it = std::lower_bound(first, last, hi);
     if (it == last || *it != hi) return {};
@@ -284,10 +295,10 @@ void NeighborList::makeContactList(const BodyStore& b, const std::vector<std::ui
   for (std::int64_t row = 0; row < rows; ++row) {
     const auto i = static_cast<std::uint32_t>(row);
     const std::uint32_t* in = &kept[candidate_offsets_[i]];
-    std::size_t cursor = carry ? old.offsets[i] : 0;
+    std::size_t cursor = same_order ? old.offsets[i] : 0;
     for (std::size_t e = offsets[i]; e < offsets[i + 1]; ++e) {
       const std::uint32_t j = *in++;
-      const Vec3 h = carry ? oldHistory(i, j, cursor) : histories ? histories->find(b.id[i], b.id[j]) : Vec3{};
+      const Vec3 h = oldHistory(i, j, cursor);
       partners[e] = j;
       owners[e] = i;
       history_x[e] = h.x, history_y[e] = h.y, history_z[e] = h.z;

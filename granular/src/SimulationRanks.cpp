@@ -104,8 +104,10 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
     for (int q = 0; q < ranks; ++q)
       if (parts[q].first_slab <= z && z <= parts[q].lastSlab()) rows_to[q].push_back(static_cast<std::uint32_t>(i));
   }
+  // (This rank's new list finds those of its own rows in its old list.)
   std::vector<std::vector<PairHistory>> pairs_to(static_cast<std::size_t>(ranks));
-  if (list_.offsets.size() == n + 1)
+  const bool listed = list_.offsets.size() == n + 1;
+  if (listed && ranks > 1)
     for (std::size_t i = owned_begin_; i < owned_end_; ++i)  // half rows: each partner j is above i
       for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
         const Vec3 s = list_.history(e);  // of i relative to j
@@ -115,7 +117,8 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
         const PairHistory h = a < b ? PairHistory{a, b, s} : PairHistory{b, a, -s};
         const std::int64_t z = cell[cell[i] <= cell[j] ? i : j] / layer_cells;
         for (int q = 0; q < ranks; ++q)
-          if (parts[q].first_slab + parts[q].row_slab_begin <= z && z < parts[q].first_slab + parts[q].row_slab_end)
+          if (q != me && parts[q].first_slab + parts[q].row_slab_begin <= z &&
+              z < parts[q].first_slab + parts[q].row_slab_end)
             pairs_to[q].push_back(h);
       }
   std::vector<std::vector<Vec3>> plane_history(planes);
@@ -160,7 +163,6 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
         for (std::size_t p = 0; p < planes; ++p) window_plane_history[p].push_back(plane_history[p][i]);
         window_cylinder_history.push_back(cylinder_history[i]);
       }
-      for (const PairHistory& h : pairs_to[static_cast<std::size_t>(me)]) histories.insert(h);
       continue;
     }
     ByteReader r(in[static_cast<std::size_t>(q)]);
@@ -194,6 +196,13 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   for (auto& h : window_plane_history) trim(h);
   trim(window_cylinder_history);
 
+  // Each body's index in the old list, where this rank held it.
+  std::vector<std::uint32_t> old_index(extra.size(), HistorySource::kNotListed);
+  for (std::size_t k = 0; k < extra.size(); ++k)
+    if (const std::uint64_t g = extra[k].old_index; listed && g >= first_index_ && g < first_index_ + n)
+      old_index[k] = static_cast<std::uint32_t>(g - first_index_);
+  const HistorySource history_source{old_index, listed ? owned_begin_ : 0, listed ? owned_end_ : 0, &histories};
+
   bodies_ = std::move(window);
   const std::size_t m = bodies_.size();
   parts_ = std::move(parts);
@@ -202,7 +211,7 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   owned_end_ = part.owned_end - part.window_begin;
   list_.buildWindow(bodies_, grid,
                     {part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end, owned_begin_, owned_end_},
-                    histories, model_.skin, model_.contact_skin, threads_);
+                    history_source, model_.skin, model_.contact_skin, threads_);
   std::vector<std::uint16_t> window_touch(m);
   std::vector<double> mobility(m);
   Rebuilt rebuilt{std::vector<std::uint64_t>(m), std::vector<std::uint8_t>(m)};

@@ -150,9 +150,19 @@ TEST_CASE("A rank's part of a saved list is the list its own build makes", "[ran
       const ListWindow w{part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end,
                          part.owned_begin - part.window_begin, part.owned_end - part.window_begin};
       NeighborList built;
-      built.buildWindow(window, grid, w, histories, skin, contact_skin);
+      built.buildWindow(window, grid, w, HistorySource{{}, 0, 0, &histories}, skin, contact_skin);
       const NeighborListState cut = NeighborList::windowOf(job.saved(), part.window_begin, part.window_end, w);
       CHECK(cut.partners.size() > 0);
+      CHECK(cut == built.saved());
+      // Built again on the same bodies, the pairs of its own rows come from its first list
+      // (by index), the others (the rows below its own bodies) by ids from a table that lacks
+      // its own rows' pairs.
+      PairHistoryTable others;
+      for (const PairHistory& h : job.exportHistories(bodies.id, part.window_begin, part.owned_begin)) others.insert(h);
+      std::vector<std::uint32_t> same(window.size());
+      std::iota(same.begin(), same.end(), 0u);
+      const HistorySource carried{same, w.owned_begin, w.owned_end, &others};
+      built.buildWindow(window, grid, w, carried, skin, contact_skin);
       CHECK(cut == built.saved());
     }
   }

@@ -61,6 +61,17 @@ class PairHistoryTable {
   std::unordered_map<std::pair<std::int64_t, std::int64_t>, Vec3, KeyHash> map_;
 };
 
+// Where a rank's build (NeighborList::buildWindow) finds its pairs' histories: a pair that the
+// list it replaces held in the rows [rows_begin, rows_end) (that rank's own rows then) by its
+// bodies' indices in that list (old_index, per body of the build; kNotListed for a body the list
+// did not hold; empty where the rows are), every other pair in `received` by ids (none where null).
+struct HistorySource {
+  static constexpr std::uint32_t kNotListed = UINT32_MAX;
+  std::span<const std::uint32_t> old_index;
+  std::size_t rows_begin = 0, rows_end = 0;
+  const PairHistoryTable* received = nullptr;
+};
+
 // The cell grid of a build: cubic cells of edge at least 2 r_max + skin over the bodies' box,
 // numbered x fastest, z slowest; a z layer of cells is a slab. Made from the box alone, so the
 // ranks of a job that agree on the box agree on every body's cell.
@@ -121,7 +132,7 @@ class NeighborList {
   // A build of one rank's part (ListWindow) on the job's grid: `bodies` are in cell order
   // already, and the histories come from `histories`. Requires 0 <= contact_skin <= skin [m].
   void buildWindow(const BodyStore& bodies, const CellGrid& grid, const ListWindow& window,
-                   const PairHistoryTable& histories, double skin, double contact_skin, int threads = 1);
+                   const HistorySource& histories, double skin, double contact_skin, int threads = 1);
 
   // Remakes the contact list from the candidates at the bodies' current positions (same
   // storage order as the build), keeping histories; returns false, changing nothing, where the
@@ -166,8 +177,9 @@ class NeighborList {
  private:
   // Keeps the candidates closer than r_i + r_j + contact_skin_ as the contact list; histories
   // come from the list it replaces, whose body k is now body (*order)[k] (null: the same order).
-  void makeContactList(const BodyStore& bodies, const std::vector<std::uint32_t>* order, int threads,
-                       const PairHistoryTable* histories = nullptr);
+  // The contact list from the candidates; the histories from the list it replaces, on the same
+  // bodies in the same order where `histories` is null.
+  void makeContactList(const BodyStore& bodies, int threads, const HistorySource* histories = nullptr);
   // The slabs and the candidates of bodies in cell order on `grid` (the others' rows empty).
   void listCandidates(const BodyStore& bodies, const CellGrid& grid, const ListWindow& window, int threads);
   void setSkins(double skin, double contact_skin);
