@@ -8,6 +8,7 @@ add_library(triax_granular
   src/Simulation.cpp
   src/BodyContactPass.cpp
   src/SimulationRanks.cpp
+  src/SimulationRebuild.cpp
   src/SimulationRankState.cpp
   src/Decomposition.cpp
   src/ReferenceSimulation.cpp

@@ -231,6 +231,10 @@ class Simulation {
     std::vector<std::uint8_t> row_left;
   };
   Rebuilt redistribute(const std::vector<std::uint8_t>& row_left);
+  struct JobPlan;
+  JobPlan planJob();  // the job's grid and new parts (collective)
+  // Per rank, the histories of this rank's owned rows that its new rows need (none for itself).
+  std::vector<std::vector<PairHistory>> historiesForOthers(const JobPlan& plan) const;
   // The ranks' shares of the bodies for the next plan, from their work since the last (empty:
   // too little of it timed, shares by bodies). Collective.
   std::vector<double> workShares();

@@ -1,0 +1,265 @@
+// The distributed rebuild of Simulation (Decomposition.hpp): the job's new parts, what each rank
+// sends the others (bodies with what they take along, and the pairs' histories), and each rank's
+// new window with its part of the lists.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <span>
+#include <stdexcept>
+#include <string>
+
+#include "ByteStream.hpp"
+#include "triax/granular/Simulation.hpp"
+
+namespace triax {
+namespace {
+
+using detail::ByteReader;
+using detail::ByteWriter;
+using detail::kCylinderBit;
+
+// What a body takes with it to another rank besides its BodyStore row.
+struct Migrant {
+  double mobility = 0.0;          // the damping mobility of this step (KinematicRecord)
+  std::uint64_t old_index = 0;    // its job storage index before the rebuild
+  std::uint8_t row_left = 0;      // its row's contacts wait for the new list
+  std::uint16_t touch = 0;        // bit per wall it touched (WallContactList's per-body form)
+};
+
+// A rank's bodies as the rebuild starts, each with what it takes along.
+struct DepartingRows {
+  const BodyStore& bodies;
+  std::vector<Migrant> migrant;
+  std::vector<std::vector<Vec3>> plane_history;  // per plane, per body
+  std::vector<Vec3> cylinder_history;
+};
+
+// Rows `rows` of `from` for another rank (ArrivingRows::read).
+void writeRows(const DepartingRows& from, std::span<const std::uint32_t> rows, ByteWriter& w) {
+  w.put(static_cast<std::uint64_t>(rows.size()));
+  detail::putRows(from.bodies, rows, w);
+  for (const std::uint32_t i : rows) {
+    w.put(from.migrant[i]);
+    for (const auto& h : from.plane_history) w.put(h[i]);
+    w.put(from.cylinder_history[i]);
+  }
+}
+
+// A rank's new window as its bodies come in, each with what it brought.
+struct ArrivingRows {
+  BodyStore bodies;
+  std::vector<Migrant> migrant;
+  std::vector<std::vector<Vec3>> plane_history;  // per plane, per body
+  std::vector<Vec3> cylinder_history;
+
+  explicit ArrivingRows(std::size_t planes) : plane_history(planes) {}
+
+  // Rows that stay on this rank: the same, in the same order, as writeRows then read.
+  void keep(const DepartingRows& from, std::span<const std::uint32_t> rows) {
+    detail::appendRows(from.bodies, rows, bodies);
+    for (const std::uint32_t i : rows) {
+      migrant.push_back(from.migrant[i]);
+      for (std::size_t p = 0; p < plane_history.size(); ++p) plane_history[p].push_back(from.plane_history[p][i]);
+      cylinder_history.push_back(from.cylinder_history[i]);
+    }
+  }
+  void read(ByteReader& r) {
+    const auto count = static_cast<std::size_t>(r.get<std::uint64_t>());
+    detail::getRows(bodies, count, r);
+    for (std::size_t k = 0; k < count; ++k) {
+      migrant.push_back(r.get<Migrant>());
+      for (auto& h : plane_history) h.push_back(r.get<Vec3>());
+      cylinder_history.push_back(r.get<Vec3>());
+    }
+  }
+  // Into `order` (new row k holds row order[k]), less the first `skip` rows.
+  void reorderAndDrop(std::span<const std::uint32_t> order, std::size_t skip) {
+    bodies.permute(order);
+    detail::keepRows(bodies, skip, bodies.size());
+    const auto apply = [&](auto& values) {
+      applyOrder(values, order);
+      values.erase(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(skip));
+    };
+    apply(migrant);
+    for (auto& h : plane_history) apply(h);
+    apply(cylinder_history);
+  }
+};
+
+std::vector<std::uint64_t> slabStarts(std::span<const std::uint64_t> slab_bodies) {
+  std::vector<std::uint64_t> first(slab_bodies.size() + 1, 0);
+  for (std::size_t z = 0; z < slab_bodies.size(); ++z) first[z + 1] = first[z] + slab_bodies[z];
+  return first;
+}
+
+}  // namespace
+
+// The job's grid and its new parts, the same on every rank, with the cells of this rank's bodies.
+struct Simulation::JobPlan {
+  CellGrid grid;
+  std::vector<std::int64_t> cell;  // per body of this rank's window
+  std::vector<std::uint64_t> slab_bodies;
+  std::vector<RankPart> parts;
+  std::int64_t slabOf(std::size_t i) const { return cell[i] / (grid.nx * grid.ny); }
+};
+
+Simulation::JobPlan Simulation::planJob() {
+  // The job's grid, from its box and largest radius over every rank's owned bodies.
+  std::array<double, 7> box{-INFINITY, -INFINITY, -INFINITY, -INFINITY, -INFINITY, -INFINITY, 0.0};  // -lo, hi, r_max
+  for (std::size_t i = owned_begin_; i < owned_end_; ++i) {
+    const Vec3& p = bodies_.position[i];
+    box = {std::max(box[0], -p.x), std::max(box[1], -p.y), std::max(box[2], -p.z), std::max(box[3], p.x),
+           std::max(box[4], p.y), std::max(box[5], p.z), std::max(box[6], bodies_.radius[i])};
+  }
+  link_->maxOver(box);
+  std::array<double, 1> total{static_cast<double>(owned_end_ - owned_begin_)};
+  link_->sumCounts(total);
+  JobPlan plan;
+  plan.grid = CellGrid::spanning({-box[0], -box[1], -box[2]}, {box[3], box[4], box[5]}, box[6],
+                                 static_cast<std::size_t>(total[0]), model_.skin);
+  // The job's bodies per slab, and the new parts.
+  plan.cell.resize(bodies_.size());
+  for (std::size_t i = 0; i < bodies_.size(); ++i) plan.cell[i] = plan.grid.cellOf(bodies_.position[i]);
+  std::vector<double> per_slab(static_cast<std::size_t>(plan.grid.nz), 0.0);
+  for (std::size_t i = owned_begin_; i < owned_end_; ++i) per_slab[static_cast<std::size_t>(plan.slabOf(i))] += 1.0;
+  link_->sumCounts(per_slab);
+  plan.slab_bodies.assign(per_slab.begin(), per_slab.end());
+  plan.parts = planRanks(plan.slab_bodies, link_->size(), kBlock, workShares());
+  return plan;
+}
+
+std::vector<double> Simulation::workShares() {
+  // Each rank's bodies and own work since the last plan, to every rank (the same plan on each).
+  const std::vector<double> mine{static_cast<double>(owned_end_ - owned_begin_), busy_seconds_};
+  const std::vector<double> all = link_->gatherAll(mine, std::vector<int>(static_cast<std::size_t>(link_->size()), 2));
+  busy_seconds_ = 0.0;
+  std::vector<double> shares;
+  double bodies = 0.0, busy = 0.0;
+  for (std::size_t r = 0; r + 1 < all.size(); r += 2) bodies += all[r], busy += all[r + 1];
+  if (!(busy > kMinBusySeconds * static_cast<double>(link_->size()))) return shares;  // too little timed: by bodies
+  // A rank's speed is its bodies over its work: at that speed, the bodies that take the mean work,
+  // halfway from its present share (the timings are noisy, the cut is whole blocks), and within
+  // half and twice the equal share.
+  const double equal = bodies / static_cast<double>(link_->size()), mean_busy = busy / static_cast<double>(link_->size());
+  for (std::size_t r = 0; r + 1 < all.size(); r += 2) {
+    const double owned = all[r], work = std::max(all[r + 1], 1e-9);
+    const double balanced = owned * mean_busy / work;
+    shares.push_back(std::clamp(0.5 * (owned + balanced), 0.5 * equal, 2.0 * equal));
+  }
+  return shares;
+}
+
+std::vector<std::vector<PairHistory>> Simulation::historiesForOthers(const JobPlan& plan) const {
+  // Each owned row's pairs to every other rank that runs the pair's new row (that of its body
+  // first in the new order); this rank's new list finds its own in its old list.
+  const int ranks = link_->size(), me = link_->rank();
+  std::vector<std::vector<PairHistory>> to(static_cast<std::size_t>(ranks));
+  if (ranks == 1 || list_.offsets.size() != bodies_.size() + 1) return to;  // no other rank, or no list yet
+  for (std::size_t i = owned_begin_; i < owned_end_; ++i)  // half rows: each partner j is above i
+    for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
+      const Vec3 s = list_.history(e);  // of i relative to j
+      if (s == Vec3{}) continue;
+      const std::size_t j = list_.partners[e];
+      const std::int64_t a = bodies_.id[i], b = bodies_.id[j];
+      const PairHistory h = a < b ? PairHistory{a, b, s} : PairHistory{b, a, -s};
+      const std::int64_t z = plan.slabOf(plan.cell[i] <= plan.cell[j] ? i : j);
+      for (int q = 0; q < ranks; ++q) {
+        const RankPart& p = plan.parts[q];
+        if (q != me && p.first_slab + p.row_slab_begin <= z && z < p.first_slab + p.row_slab_end) to[q].push_back(h);
+      }
+    }
+  return to;
+}
+
+Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& row_left) {
+  syncBodies();
+  const int ranks = link_->size(), me = link_->rank();
+  const std::size_t n = bodies_.size();
+  JobPlan plan = planJob();
+
+  // Each owned body to every rank whose window holds its slab, with what it takes along.
+  std::vector<std::vector<std::uint32_t>> rows_to(static_cast<std::size_t>(ranks));
+  for (std::size_t i = owned_begin_; i < owned_end_; ++i)
+    for (int q = 0; q < ranks; ++q)
+      if (plan.parts[q].first_slab <= plan.slabOf(i) && plan.slabOf(i) <= plan.parts[q].lastSlab())
+        rows_to[q].push_back(static_cast<std::uint32_t>(i));
+  DepartingRows departing{bodies_, {}, std::vector<std::vector<Vec3>>(planes_.size()), {}};
+  std::vector<std::uint16_t> touch;
+  wall_contacts_.toPerBody(departing.plane_history, departing.cylinder_history, touch, kCylinderBit);
+  for (std::size_t i = 0; i < n; ++i)
+    departing.migrant.push_back({kin_[i].mobility, first_index_ + i, row_left.empty() ? std::uint8_t{0} : row_left[i], touch[i]});
+  const std::vector<std::vector<PairHistory>> pairs_to = historiesForOthers(plan);
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
+  for (int q = 0; q < ranks; ++q) {
+    if (q == me) continue;
+    ByteWriter w(out[q]);
+    writeRows(departing, rows_to[q], w);
+    w.put(static_cast<std::uint64_t>(pairs_to[q].size()));
+    for (const PairHistory& h : pairs_to[q]) w.put(h);
+  }
+  const std::vector<std::vector<std::byte>> in = link_->exchange(out);
+
+  // This rank's window: every body of its slabs, its own and the others', sorted as one rank
+  // sorts the job, less the lowest ones below its first block.
+  ArrivingRows window(planes_.size());
+  PairHistoryTable histories;  // the pairs of other ranks' old rows
+  for (int q = 0; q < ranks; ++q) {
+    if (q == me) {
+      window.keep(departing, rows_to[q]);
+      continue;
+    }
+    ByteReader r(in[static_cast<std::size_t>(q)]);
+    window.read(r);
+    const auto pair_count = static_cast<std::size_t>(r.get<std::uint64_t>());
+    for (std::size_t k = 0; k < pair_count; ++k) histories.insert(r.get<PairHistory>());
+    if (!r.done()) throw std::logic_error("Simulation::redistribute: a message from another rank is too long");
+  }
+  const RankPart part = plan.parts[me];
+  const std::uint64_t received_first = slabStarts(plan.slab_bodies)[static_cast<std::size_t>(part.first_slab)];
+  if (window.bodies.size() != part.window_end - received_first)
+    throw std::logic_error("Simulation::redistribute: rank " + std::to_string(me) + " received " +
+                           std::to_string(window.bodies.size()) + " bodies for a window of " +
+                           std::to_string(part.window_end - received_first));
+  window.reorderAndDrop(NeighborList::cellOrder(window.bodies, plan.grid), part.window_begin - received_first);
+
+  // Each body's index in the old list, where this rank held it: its own old rows' pairs keep
+  // their histories by index.
+  const bool listed = list_.offsets.size() == n + 1;
+  const std::size_t m = window.bodies.size();
+  std::vector<std::uint32_t> old_index(m, HistorySource::kNotListed);
+  for (std::size_t k = 0; k < m; ++k)
+    if (const std::uint64_t g = window.migrant[k].old_index; listed && g >= first_index_ && g < first_index_ + n)
+      old_index[k] = static_cast<std::uint32_t>(g - first_index_);
+  const HistorySource history_source{old_index, listed ? owned_begin_ : 0, listed ? owned_end_ : 0, &histories};
+
+  bodies_ = std::move(window.bodies);
+  parts_ = std::move(plan.parts);
+  first_index_ = part.window_begin;
+  owned_begin_ = part.owned_begin - part.window_begin;
+  owned_end_ = part.owned_end - part.window_begin;
+  list_.buildWindow(bodies_, plan.grid,
+                    {part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end, owned_begin_, owned_end_},
+                    history_source, model_.skin, model_.contact_skin, threads_);
+  std::vector<std::uint16_t> window_touch(m);
+  std::vector<double> mobility(m);
+  Rebuilt rebuilt{std::vector<std::uint64_t>(m), std::vector<std::uint8_t>(m)};
+  for (std::size_t k = 0; k < m; ++k) {
+    const Migrant& g = window.migrant[k];
+    window_touch[k] = g.touch, mobility[k] = g.mobility, rebuilt.old_index[k] = g.old_index, rebuilt.row_left[k] = g.row_left;
+  }
+  wall_contacts_.reset(m, kBlock);
+  wall_contacts_.fromPerBody(window.plane_history, window.cylinder_history, window_touch, kCylinderBit);
+  kin_.resize(m + 1);
+  spin_.resize(m + 1);
+  orientation_.resize(m);
+  kin_[m] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record (allocate)
+  packRecords(&mobility);
+  displacement_bound_ = 0.0;
+  if (membrane_.nodeCount() > 0) {
+    indexNodes();
+    gatherNodes(0, m);  // this step's, which the old owner gathered: the new one shares them
+  }
+  return rebuilt;
+}
+
+}  // namespace triax
