@@ -64,7 +64,8 @@ class PairHistoryTable {
 // Where a rank's build (NeighborList::buildWindow) finds its pairs' histories: a pair that the
 // list it replaces held in the rows [rows_begin, rows_end) (that rank's own rows then) by its
 // bodies' indices in that list (old_index, per body of the build; kNotListed for a body the list
-// did not hold; empty where the rows are), every other pair in `received` by ids (none where null).
+// did not hold; may be empty where the row range is), every other pair in `received` by ids (none
+// where null). A one-rank build passes its sort's order and every old row.
 struct HistorySource {
   static constexpr std::uint32_t kNotListed = UINT32_MAX;
   std::span<const std::uint32_t> old_index;
@@ -176,9 +177,8 @@ class NeighborList {
 
  private:
   // Keeps the candidates closer than r_i + r_j + contact_skin_ as the contact list; histories
-  // come from the list it replaces, whose body k is now body (*order)[k] (null: the same order).
-  // The contact list from the candidates; the histories from the list it replaces, on the same
-  // bodies in the same order where `histories` is null.
+  // come as `histories` says, or, where it is null, from the list it replaces, on the same
+  // bodies in the same order.
   void makeContactList(const BodyStore& bodies, int threads, const HistorySource* histories = nullptr);
   // The slabs and the candidates of bodies in cell order on `grid` (the others' rows empty).
   void listCandidates(const BodyStore& bodies, const CellGrid& grid, const ListWindow& window, int threads);
