@@ -29,6 +29,11 @@ triax_test_executable(triax_tests_physics
   granular/test_restart.cpp
   granular/test_decomposition.cpp
 )
+# The kernels' stores inside their arrays, on a guarded build of the kernels.
+set(TRIAX_CATCH_MAIN Catch2::Catch2WithMain)
+include(kernels/bounds.cmake)
+catch_discover_tests(triax_tests_bounds PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+
 triax_test_executable(triax_tests_io
   formats/test_config.cpp
   formats/test_particle_csv.cpp

@@ -21,7 +21,13 @@ add_library(triax_packing_file STATIC ${triax_root}/formats/src/PackingFile.cpp)
 target_include_directories(triax_packing_file PUBLIC ${triax_root}/formats/include)
 target_link_libraries(triax_packing_file PUBLIC triax_granular PRIVATE triax_warnings)
 
+add_library(triax_catch_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/catch_main.cpp)
 file(GLOB physics_tests ${triax_root}/tests/granular/test_*.cpp)
-add_executable(triax_tests_granular ${CMAKE_CURRENT_SOURCE_DIR}/catch_main.cpp ${physics_tests})
+add_executable(triax_tests_granular ${physics_tests})
+target_link_libraries(triax_tests_granular PRIVATE triax_catch_main)
 target_link_libraries(triax_tests_granular PRIVATE triax_granular triax_packing_file triax_warnings)
 target_compile_definitions(triax_tests_granular PRIVATE TRIAX_TEST_DATA="${triax_root}/tests/data")
+
+# The kernels' stores inside their arrays (tests/kernels), on their guarded build.
+set(TRIAX_CATCH_MAIN triax_catch_main)
+include(${triax_root}/tests/kernels/bounds.cmake)

@@ -17,6 +17,16 @@
 
 #include <hwy/highway.h>
 
+// The grain-grain loop's phases (collection, law, forces) are inlined; scripts/count-instructions
+// builds them apart (TRIAX_COUNT_PHASES) to count each one's instructions per target.
+#ifndef TRIAX_PHASE
+#ifdef TRIAX_COUNT_PHASES
+#define TRIAX_PHASE HWY_NOINLINE
+#else
+#define TRIAX_PHASE HWY_INLINE
+#endif
+#endif
+
 #include "triax/granular/ContactLaw.hpp"
 #include "triax/granular/detail/WallContacts.hpp"
 
@@ -29,11 +39,13 @@ HWY_INLINE V dot3(V ax, V ay, V az, V bx, V by, V bz) {
   return hn::MulAdd(ax, bx, hn::MulAdd(ay, by, hn::Mul(az, bz)));
 }
 
-// The law for lanes [k, k + Lanes(d)) of the batch. Lanes past its size read finite leftovers
-// (the batch starts zeroed) and are ignored by the caller.
+// The law for lanes [k, k + Lanes(d)) of the batch, k below its size. Lanes past its size read
+// finite leftovers (the batch starts zeroed), are stored in the arrays' room past the last
+// contact (BatchArray) and ignored by the caller.
 template <class D>
-HWY_INLINE void contactLawLanes(D d, const ContactParams& p, double dt, double dt_history, ContactBatch& b,
+TRIAX_PHASE void contactLawLanes(D d, const ContactParams& p, double dt, double dt_history, ContactBatch& b,
                                 std::size_t k) {
+  static_assert(hn::MaxLanes(D()) <= kMaxLanes, "a batch array has room for a vector of kMaxLanes past its contacts");
   using V = hn::Vec<D>;
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0), tiny = hn::Set(d, 1e-300);
   const V nx = hn::Load(d, b.nx + k), ny = hn::Load(d, b.ny + k), nz = hn::Load(d, b.nz + k);

@@ -55,7 +55,7 @@ HWY_INLINE V distance(D d, V d2) {
 // Entries [e, e + Lanes(d)): their geometry; the touching pairs appended to the batch with their
 // tangential displacements; the others' displacements zeroed.
 template <class D>
-HWY_INLINE void collectPairs(D d, const PairContext& c, const PairRange& r, std::size_t e, ContactBatch& b) {
+TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std::size_t e, ContactBatch& b) {
   using V = hn::Vec<D>;
   constexpr std::size_t kLanes = hn::MaxLanes(D());
   const std::size_t lanes = hn::Lanes(d);
@@ -107,16 +107,18 @@ HWY_INLINE void collectPairs(D d, const PairContext& c, const PairRange& r, std:
   b.size = m;
 }
 
-// Each wrench gets (force, torque, 1 contact, 0): records of eight fields (Wrench).
+// Each wrench gets (force, torque, 1 contact, 0): records of eight fields (Wrench), added a
+// vector at a time. The vector's lanes must divide 8: they do on the fixed-width targets (1, 2,
+// 4, 8), and SVE's at most 4 do (2 or 4), where 8 of them could be 6 (384-bit vectors).
 HWY_INLINE void addWrenchRecord(double* to, const double* record) {
-  const hn::CappedTag<double, 8> d8;
-  for (std::size_t f = 0; f < 8; f += hn::Lanes(d8))
-    hn::StoreU(hn::Add(hn::LoadU(d8, to + f), hn::Load(d8, record + f)), d8, to + f);
+  const hn::CappedTag<double, HWY_HAVE_SCALABLE ? 4 : 8> d;
+  for (std::size_t f = 0; f < 8; f += hn::Lanes(d))
+    hn::StoreU(hn::Add(hn::LoadU(d, to + f), hn::Load(d, record + f)), d, to + f);
 }
 
 // The forces of the batch's pairs [k, k + Lanes(d)) on their bodies.
 template <class D>
-HWY_INLINE void applyPairForces(D d, const ContactBatch& b, std::size_t k, Wrench* wrench) {
+TRIAX_PHASE void applyPairForces(D d, const ContactBatch& b, std::size_t k, Wrench* wrench) {
   using V = hn::Vec<D>;
   constexpr std::size_t kLanes = hn::MaxLanes(D());
   const std::size_t lanes = std::min(hn::Lanes(d), b.size - k);
@@ -148,6 +150,7 @@ inline void flushPairs(const PairContext& c, const PairRange& r, ContactBatch& b
     const std::uint32_t e = b.entry[k];
     r.sx[e] = b.sx[k], r.sy[e] = b.sy[k], r.sz[e] = b.sz[k];
   }
+  b.checkGuards();  // the bounds tests' layout only: a no-op in the engine's
   b.size = 0;
 }
 

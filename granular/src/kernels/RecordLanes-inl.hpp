@@ -16,6 +16,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "triax/granular/detail/WallContacts.hpp"
+
 HWY_BEFORE_NAMESPACE();
 namespace triax::detail::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
@@ -30,6 +32,21 @@ HWY_INLINE void transpose4x4(D4 d, V& a, V& b, V& c, V& e) {
   b = hn::ConcatLowerLower(d, t3, t1);
   c = hn::ConcatUpperUpper(d, t2, t0);
   e = hn::ConcatUpperUpper(d, t3, t1);
+}
+
+// Four fields of eight records (at(l): record l's first) as four vectors of eight lanes: each
+// vector loaded with two records, then two rounds of taking the even and the odd lanes sort the
+// lanes by field: 4 joins and 8 two-vector permutes, where two 4x4 transposes and their joins
+// take 20 shuffles. For vectors of 8 lanes.
+template <class D, class At, class V = hn::Vec<D>>
+HWY_INLINE void loadEightRecords4(D d, const At& at, V& f0, V& f1, V& f2, V& f3) {
+  const hn::Half<D> dh;
+  const auto two = [&](std::size_t l) { return hn::Combine(d, hn::LoadU(dh, at(l + 1)), hn::LoadU(dh, at(l))); };
+  const V r01 = two(0), r23 = two(2), r45 = two(4), r67 = two(6);  // f0 f1 f2 f3 of record l, then of l + 1
+  const V even03 = hn::ConcatEven(d, r23, r01), odd03 = hn::ConcatOdd(d, r23, r01);  // f0 f2 / f1 f3, records 0-3
+  const V even47 = hn::ConcatEven(d, r67, r45), odd47 = hn::ConcatOdd(d, r67, r45);
+  f0 = hn::ConcatEven(d, even47, even03), f2 = hn::ConcatOdd(d, even47, even03);
+  f1 = hn::ConcatEven(d, odd47, odd03), f3 = hn::ConcatOdd(d, odd47, odd03);
 }
 #endif
 
@@ -51,13 +68,12 @@ HWY_INLINE void loadFields4(D d, const double* records, std::size_t stride, std:
     f0 = hn::LoadU(d, at(0)), f1 = hn::LoadU(d, at(1)), f2 = hn::LoadU(d, at(2)), f3 = hn::LoadU(d, at(3));
     transpose4x4(d, f0, f1, f2, f3);
   } else if constexpr (!HWY_HAVE_SCALABLE && kLanes == 8) {
-    const hn::Half<D> dh;
-    hn::Vec<hn::Half<D>> l0, l1, l2, l3, u0, u1, u2, u3;
-    loadFields4(dh, records, stride, offset, idx, l0, l1, l2, l3);
-    loadFields4(dh, records, stride, offset, idx + 4, u0, u1, u2, u3);
-    f0 = hn::Combine(d, u0, l0), f1 = hn::Combine(d, u1, l1), f2 = hn::Combine(d, u2, l2), f3 = hn::Combine(d, u3, l3);
+    loadEightRecords4(d, at, f0, f1, f2, f3);
 #endif
   } else {
+#if HWY_HAVE_SCALABLE
+    if (hn::Lanes(d) == 8) return loadEightRecords4(d, at, f0, f1, f2, f3);  // SVE at 512 bits
+#endif
     HWY_ALIGN double buf[4][kLanes];
     for (std::size_t l = 0; l < hn::Lanes(d); ++l)
       for (std::size_t k = 0; k < 4; ++k) buf[k][l] = at(l)[k];
@@ -133,51 +149,54 @@ HWY_INLINE void storeConsecutive4(D d, double* records, std::size_t stride, std:
              [](auto dr, double* p, auto v) { hn::StoreU(v, dr, p); });
 }
 
-// Packing the chosen lanes of vectors to the front, in lane order (Highway's CompressStore), for
-// many vectors with one choice: the permutation is looked up once. Targets with a compress
-// instruction (AVX-512, SVE) or one lane use it; the others a table of permutations by mask bits
-// (Highway 1.0's CompressStore rebuilds its table on the stack at every call).
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_HAVE_SCALABLE || HWY_TARGET == HWY_SCALAR
-#define TRIAX_NATIVE_COMPRESS 1
-#else
-#define TRIAX_NATIVE_COMPRESS 0
-#endif
+// Packing the chosen lanes of vectors to the front, in lane order, for many vectors with one
+// choice, the choice worked out once. SVE compresses natively (COMPACT). The fixed-width targets
+// permute by a table of lane indices per mask, one permute a vector: AVX-512's compress, as
+// Highway 1.0's CompressStore issues it, is the memory form, microcoded on AMD's Zen 4 (its
+// optimisation guide: avoid it), and Highway 1.0's table-based CompressStore rebuilds its table
+// at every call. A vector of one lane is stored whole: kept if chosen, else overwritten next.
+// Every form stores one whole vector (ContactBatch's arrays have room for it past the last contact).
 
-#if !TRIAX_NATIVE_COMPRESS
-// Row b: the lanes whose bit is set in b, in order, then zeros.
+// Row b: the lanes whose bit is set in b, in order, then zeros (8 lanes: 2 KiB).
 template <std::size_t kLanes>
 constexpr auto compressTable() {
-  std::array<std::array<std::int64_t, kLanes>, (std::size_t{1} << kLanes)> table{};
+  std::array<std::array<std::uint8_t, kLanes>, (std::size_t{1} << kLanes)> table{};
   for (std::size_t b = 0; b < table.size(); ++b)
     for (std::size_t l = 0, j = 0; l < kLanes; ++l)
-      if (b >> l & 1u) table[b][j++] = static_cast<std::int64_t>(l);
+      if (b >> l & 1u) table[b][j++] = static_cast<std::uint8_t>(l);
   return table;
 }
-#endif
 
 // What packLanes needs for the lanes of `keep`.
 template <class D, class M>
 HWY_INLINE auto packing(D d, M keep) {
-#if TRIAX_NATIVE_COMPRESS
-  (void)d;
-  return keep;
-#else
   constexpr std::size_t kLanes = hn::MaxLanes(D());
-  static constexpr auto kTable = compressTable<kLanes>();
-  std::uint8_t bits[8] = {};
-  hn::StoreMaskBits(d, keep, bits);
-  return hn::SetTableIndices(d, kTable[bits[0]].data());
-#endif
+  if constexpr (kLanes == 1 || HWY_HAVE_SCALABLE) {
+    (void)d;
+    return keep;
+  } else {
+    static constexpr auto kTable = compressTable<kLanes>();
+    std::uint8_t bits[8] = {};
+    hn::StoreMaskBits(d, keep, bits);
+    const hn::Rebind<std::uint8_t, D> d8;
+    const hn::Rebind<std::int32_t, D> d32;
+    const hn::RebindToSigned<D> d64;
+    return hn::IndicesFromVec(d, hn::PromoteTo(d64, hn::PromoteTo(d32, hn::LoadU(d8, kTable[bits[0]].data()))));
+  }
 }
 
-// The lanes of v that `how` (packing) keeps, to to[0], to[1], ...; writes a whole vector.
+// The lanes of v that `how` (packing) keeps, to to[0], to[1], ...; stores a whole vector.
 template <class D, class P, class V>
 HWY_INLINE void packLanes(D d, const P& how, double* to, V v) {
-#if TRIAX_NATIVE_COMPRESS
-  hn::CompressStore(v, how, d, to);
-#else
-  hn::StoreU(hn::TableLookupLanes(v, how), d, to);
-#endif
+  static_assert(hn::MaxLanes(D()) <= kMaxLanes, "a batch array has room for a vector of kMaxLanes past its contacts");
+  if constexpr (hn::MaxLanes(D()) == 1) {
+    (void)how;
+    hn::StoreU(v, d, to);
+  } else if constexpr (HWY_HAVE_SCALABLE) {
+    hn::CompressStore(v, how, d, to);
+  } else {
+    hn::StoreU(hn::TableLookupLanes(v, how), d, to);
+  }
 }
 
 }  // namespace triax::detail::HWY_NAMESPACE

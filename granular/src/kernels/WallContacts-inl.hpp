@@ -143,6 +143,7 @@ inline void applyWallForces(const ContactBatch& b, const KinematicRecord* kin, W
   const hn::ScalableTag<double> d;
   using V = hn::Vec<decltype(d)>;
   constexpr std::size_t kLanes = hn::MaxLanes(decltype(d)());
+  static_assert(kLanes <= kMaxLanes, "a batch array has room for a vector of kMaxLanes past its contacts");
   const V one = hn::Set(d, 1.0), zero = hn::Zero(d);
   for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) {
     const std::size_t lanes = std::min(hn::Lanes(d), b.size - k);

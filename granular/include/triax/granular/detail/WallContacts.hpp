@@ -5,8 +5,12 @@
 // is what a contact-by-contact loop waits on), and the forces are then applied in collection
 // order, so the sums do not depend on how many lanes the law ran at once. The loops are the
 // kernels of KernelSet.hpp. Internal to the granular library.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
+#include <stdexcept>
+#include <string>
 
 #include "triax/granular/Vec3.hpp"
 #include "triax/granular/Walls.hpp"
@@ -14,25 +18,77 @@
 
 namespace triax::detail {
 
+// TRIAX_BATCH_GUARD_SLOTS: the layout of a test build (tests/CMakeLists.txt, triax_tests_bounds):
+// that many guard values after each of a batch's arrays, set when the batch is made and checked
+// after every flush (ContactBatch::checkGuards). 0, the engine's build: no guards, no checks.
+#ifndef TRIAX_BATCH_GUARD_SLOTS
+#define TRIAX_BATCH_GUARD_SLOTS 0
+#endif
+
+// The widest vector of doubles of any target the kernels are built for: SVE's 2048 bits. Each
+// kernel checks its own width against it (static_assert in src/kernels).
+inline constexpr std::size_t kMaxLanes = 32;
+
+// One array of a batch: a slot per contact, and kMaxLanes more that only the lanes of a vector
+// past the last contact reach. A kernel stores into it a whole vector at a time, starting below
+// the batch's capacity (hasRoomFor, and the law's loop over the batch's size), and a vector is at
+// most kMaxLanes lanes: so every store lands inside the array, on any target and lane count, and
+// whatever an instruction set's store does with lanes past a partial vector's end. The padding
+// starts zeroed, so the lanes the law reads past the last contact are finite.
+template <class T, std::size_t kContacts>
+struct BatchArray {
+  static constexpr std::size_t kSlots = kContacts + kMaxLanes;
+  alignas(64) T slot[kSlots] = {};
+#if TRIAX_BATCH_GUARD_SLOTS > 0
+  static constexpr T kGuard = static_cast<T>(0x5eedfa11u);
+  T guard[TRIAX_BATCH_GUARD_SLOTS];
+  BatchArray() { std::fill(std::begin(guard), std::end(guard), kGuard); }
+  bool guardIntact() const {
+    return std::all_of(std::begin(guard), std::end(guard), [](T g) { return g == kGuard; });
+  }
+#endif
+  operator T*() { return slot; }
+  operator const T*() const { return slot; }
+};
+
 struct ContactBatch {
-  // A multiple of every target's lane count, with room for a vector more than a loop fills.
+  // A batch's contacts: the loops fill it to at most kCapacity, a vector at a time.
   static constexpr std::size_t kCapacity = 64;
-  static constexpr std::size_t kMaxLanes = 32;  // SVE's widest vector of doubles
+  template <class T>
+  using Array = BatchArray<T, kCapacity>;
   std::size_t size = 0;
   // In: the geometry, lane by lane: unit normal towards body i, overlap [m], velocity of i
   // relative to the other side at the contact point [m/s], mobility of the dashpot [1/kg].
-  alignas(64) double nx[kCapacity] = {}, ny[kCapacity] = {}, nz[kCapacity] = {}, overlap[kCapacity] = {};
-  alignas(64) double vx[kCapacity] = {}, vy[kCapacity] = {}, vz[kCapacity] = {}, mobility[kCapacity] = {};
+  Array<double> nx, ny, nz, overlap;
+  Array<double> vx, vy, vz, mobility;
   // In and out: the tangential displacement of i relative to the other side [m].
-  alignas(64) double sx[kCapacity] = {}, sy[kCapacity] = {}, sz[kCapacity] = {};
+  Array<double> sx, sy, sz;
   // Out: the normal force and the tangential force on i [N].
-  alignas(64) double fn[kCapacity] = {}, ftx[kCapacity] = {}, fty[kCapacity] = {}, ftz[kCapacity] = {};
+  Array<double> fn, ftx, fty, ftz;
   // Where the force goes: body i and its lever arm to the contact point [m]; for a pair also
   // body j, its lever arm, and the pair's neighbour-list entry.
-  alignas(64) double lever_i[kCapacity] = {}, lever_j[kCapacity] = {};
-  alignas(64) std::uint32_t body[kCapacity] = {}, partner[kCapacity] = {}, entry[kCapacity] = {};
+  Array<double> lever_i, lever_j;
+  Array<std::uint32_t> body, partner, entry;
 
   bool hasRoomFor(std::size_t lanes) const { return size + lanes <= kCapacity; }
+
+#if TRIAX_BATCH_GUARD_SLOTS > 0
+  // Throws std::logic_error naming each array whose guard a store overwrote.
+  void checkGuards() const {
+    std::string broken;
+    const auto check = [&](const char* name, bool intact) { broken += intact ? "" : std::string(" ") + name; };
+    check("nx", nx.guardIntact()), check("ny", ny.guardIntact()), check("nz", nz.guardIntact());
+    check("overlap", overlap.guardIntact()), check("vx", vx.guardIntact()), check("vy", vy.guardIntact());
+    check("vz", vz.guardIntact()), check("mobility", mobility.guardIntact()), check("sx", sx.guardIntact());
+    check("sy", sy.guardIntact()), check("sz", sz.guardIntact()), check("fn", fn.guardIntact());
+    check("ftx", ftx.guardIntact()), check("fty", fty.guardIntact()), check("ftz", ftz.guardIntact());
+    check("lever_i", lever_i.guardIntact()), check("lever_j", lever_j.guardIntact());
+    check("body", body.guardIntact()), check("partner", partner.guardIntact()), check("entry", entry.guardIntact());
+    if (!broken.empty()) throw std::logic_error("ContactBatch: a store wrote past the arrays" + broken);
+  }
+#else
+  void checkGuards() const {}
+#endif
 };
 
 // The bodies of a block that may touch a wall, in body order, with their screen bits
