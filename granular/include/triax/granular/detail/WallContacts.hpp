@@ -25,9 +25,15 @@ namespace triax::detail {
 #define TRIAX_BATCH_GUARD_SLOTS 0
 #endif
 
-// The widest vector of doubles of any target the kernels are built for: SVE's 2048 bits. Each
-// kernel checks its own width against it (static_assert in src/kernels).
+// The widest vector of doubles of any target the kernels are built for on this architecture:
+// AVX-512's 512 bits on x86, SVE's 2048 bits on ARM. Each kernel checks its own width against it
+// (static_assert in src/kernels). No wider than needed: a batch lives on the stack of the
+// contact loop, beside the records it streams through the first-level cache.
+#if defined(__x86_64__) || defined(__i386__)
+inline constexpr std::size_t kMaxLanes = 8;
+#else
 inline constexpr std::size_t kMaxLanes = 32;
+#endif
 
 // One array of a batch: a slot per contact, and kMaxLanes more that only the lanes of a vector
 // past the last contact reach. A kernel stores into it a whole vector at a time, starting below
