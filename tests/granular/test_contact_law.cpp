@@ -2,6 +2,8 @@
 // no force without overlap, Newton's third law, the Coulomb cap, objectivity, and agreement
 // with the reference's law (ReferenceContacts.hpp).
 #include <catch2/catch.hpp>
+#include <cfenv>
+#include <limits>
 #include <random>
 
 #include "TestSystems.hpp"
@@ -163,4 +165,35 @@ TEST_CASE("The batched law of every instruction set equals the reference's law o
       CHECK(norm(Vec3{b.sx[k], b.sy[k], b.sz[k]} - s) <= 1e-13 * norm(s) + 1e-30);
     }
   }
+}
+
+TEST_CASE("The batched law reads zeros past the batch's contacts, whatever its slots held", "[contact]") {
+  // Every slot a signalling NaN: were the law's last vector to read one past the last contact,
+  // it would raise FE_INVALID (and a run with trapping enabled would die) and its clips would
+  // branch on garbage. A partial vector on every target: sizes 1 to 9.
+  const ContactParams p;
+  const double dt = 1e-6;
+  const double garbage = std::numeric_limits<double>::signaling_NaN();
+  for (std::size_t size = 1; size <= 9; ++size)
+    for (const KernelTarget kernel : availableKernels()) {
+      INFO(kernelName(kernel) << " loops, " << size << " contacts");
+      detail::ContactBatch b;
+      for (detail::ContactBatch::Array<double>* a : {&b.nx, &b.ny, &b.nz, &b.overlap, &b.vx, &b.vy, &b.vz, &b.mobility,
+                                                     &b.sx, &b.sy, &b.sz, &b.fn, &b.ftx, &b.fty, &b.ftz})
+        std::fill(std::begin(a->slot), std::end(a->slot), garbage);
+      for (std::size_t k = 0; k < size; ++k) {
+        b.nx[k] = 0.0, b.ny[k] = 0.6, b.nz[k] = 0.8, b.overlap[k] = 1e-6 * static_cast<double>(k + 1);
+        b.vx[k] = 0.01, b.vy[k] = -0.02, b.vz[k] = 0.0, b.mobility[k] = 1e4;
+        b.sx[k] = b.sy[k] = b.sz[k] = 0.0;
+      }
+      b.size = size;
+      std::feclearexcept(FE_ALL_EXCEPT);
+      detail::kernelSet(kernel).contact_law(p, dt, dt, b);
+      CHECK(std::fetestexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW) == 0);
+      for (std::size_t k = 0; k < size; ++k) {
+        Vec3 s{};
+        const ContactForce f = referenceLaw(p, dt, dt, {{0.0, 0.6, 0.8}, b.overlap[k], {0.01, -0.02, 0.0}, 1e4}, s);
+        CHECK(std::abs(b.fn[k] - f.normal) <= 1e-13 * f.normal);
+      }
+    }
 }

@@ -17,6 +17,8 @@
 
 #include <hwy/highway.h>
 
+#include <initializer_list>
+
 // The grain-grain loop's phases (collection, law, forces) are inlined; scripts/count-instructions
 // builds them apart (TRIAX_COUNT_PHASES) to count each one's instructions per target.
 #ifndef TRIAX_PHASE
@@ -40,8 +42,8 @@ HWY_INLINE V dot3(V ax, V ay, V az, V bx, V by, V bz) {
 }
 
 // The law for lanes [k, k + Lanes(d)) of the batch, k below its size. Lanes past its size read
-// finite leftovers (the batch starts zeroed), are stored in the arrays' room past the last
-// contact (BatchArray) and ignored by the caller.
+// zeros (contactLaw), are stored in the arrays' room past the last contact (BatchArray) and
+// ignored by the caller.
 template <class D>
 TRIAX_PHASE void contactLawLanes(D d, const ContactParams& p, double dt, double dt_history, ContactBatch& b,
                                 std::size_t k) {
@@ -89,9 +91,16 @@ TRIAX_PHASE void contactLawLanes(D d, const ContactParams& p, double dt, double 
   hn::Store(ftx, d, b.ftx + k), hn::Store(fty, d, b.fty + k), hn::Store(ftz, d, b.ftz + k);
 }
 
-// The law for every contact of the batch.
+// The law for every contact of the batch. Its last vector reads up to Lanes(d) - 1 slots past the
+// last contact: a vector of zeros there first, whatever the slots held (a batch's slots start
+// uninitialised, and a flush leaves the last batch's), so those lanes compute finite forces,
+// raise no floating-point exception and send no clip down its branch.
 inline void contactLaw(const ContactParams& p, double dt, double dt_history, ContactBatch& b) {
   const hn::ScalableTag<double> d;
+  static_assert(hn::MaxLanes(decltype(d)()) <= kMaxLanes, "a batch array has room for a vector of kMaxLanes past its contacts");
+  for (ContactBatch::Array<double>* in : {&b.nx, &b.ny, &b.nz, &b.overlap, &b.vx, &b.vy, &b.vz, &b.mobility, &b.sx,
+                                          &b.sy, &b.sz})
+    hn::StoreU(hn::Zero(d), d, in->slot + b.size);
   for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) contactLawLanes(d, p, dt, dt_history, b, k);
 }
 
