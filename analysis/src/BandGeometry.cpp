@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <vector>
 
@@ -80,14 +81,20 @@ Profile profileAcross(const Grains& g, const Distance& distance, double search_h
   const double background = far[far.size() / 2];
   if (!(mean[peak] > 1.5 * background)) return {};
   const double half = 0.5 * (background + mean[peak]);
-  // Walk out from the peak to where the profile first falls below half; interpolate there.
+  // Walk out from the peak to where the profile first falls below half; interpolate there
+  // between the last bin above and that one, passing over bins too sparse for a mean (a layer
+  // of grains parallel to the surface leaves every other bin nearly empty).
   auto edge = [&](int step) {
-    int k = peak;
-    while (k + step >= 0 && k + step < bins && !(mean[k + step] < half)) k += step;
-    if (k + step < 0 || k + step >= bins) return centreOf(k) + 0.5 * step * bin;
-    const double a = mean[k], b = mean[k + step];
-    const double f = std::isfinite(b) && a != b ? (a - half) / (a - b) : 0.5;
-    return centreOf(k) + step * f * bin;
+    int k = peak;  // the last bin with a mean at or above half
+    for (int j = peak + step; j >= 0 && j < bins; j += step) {
+      if (!std::isfinite(mean[j])) continue;
+      if (mean[j] < half) {
+        const double f = (mean[k] - half) / (mean[k] - mean[j]);
+        return centreOf(k) + step * f * std::abs(j - k) * bin;
+      }
+      k = j;
+    }
+    return centreOf(k) + 0.5 * step * bin;
   };
   const double low = edge(-1), high = edge(+1);
   return {high - low, 0.5 * (high + low)};
@@ -296,8 +303,232 @@ ConeFit fitCone(const Grains& g, const BandOptions& o) {
   return fit;
 }
 
+// ---- the horizontal zone: the plane z = height ----
+
+struct Level {
+  double z;
+  double operator()(const Vec3& x) const { return x.z - z; }
+};
+
+HorizontalFit fitHorizontal(const Grains& g, const BandOptions& o) {
+  const double half = 0.5 * o.search_width * g.d;
+  Level best{0.0};
+  double best_excess = -1.0;
+  for (double z = g.z_low; z <= g.z_high; z += 0.5 * g.d) {
+    const auto [explained, chance] = sharesWithin(g, Level{z}, 0.0, half);
+    if (explained - chance > best_excess) best_excess = explained - chance, best = Level{z};
+  }
+  HorizontalFit fit;
+  if (best_excess < 0.0) return fit;
+  // The mean height of the high-S grains within the shell whose mirror image lies in the sample.
+  for (int k = 0; k < 8; ++k) {
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < g.x.size(); ++i)
+      if (const double d = best(g.x[i]); g.high[i] && std::abs(d) <= half && g.inside(g.x[i] - Vec3{0, 0, 2.0 * d}))
+        sum += g.x[i].z, ++n;
+    if (n < 3) return fit;
+    best.z = sum / static_cast<double>(n);
+  }
+  double shift = 0.0;
+  measureShell(g, best, half, fit, shift);
+  fit.found = true;
+  fit.z = best.z + shift;
+  return fit;
+}
+
+// ---- the hourglass: two single cones on the axis, through the top and bottom edges ----
+
+struct Hourglass {
+  Cone upper, lower;
+  // Apexes [m] and generator dips [rad].
+  Hourglass(const Grains& g, double upper_apex, double upper_dip, double lower_apex, double lower_dip)
+      : upper{g.cx, g.cy, upper_apex, 0.5 * std::numbers::pi - upper_dip, ConeNappes::Upper},
+        lower{g.cx, g.cy, lower_apex, 0.5 * std::numbers::pi - lower_dip, ConeNappes::Lower} {}
+  // Through the top and the bottom edge of the grains.
+  Hourglass(const Grains& g, double upper_dip, double lower_dip)
+      : Hourglass(g, g.z_high - g.rho_max * std::tan(upper_dip), upper_dip, g.z_low + g.rho_max * std::tan(lower_dip),
+                  lower_dip) {}
+  // The signed distance to the nearer of the two surfaces.
+  double operator()(const Vec3& x) const {
+    const double a = upper(x), b = lower(x);
+    return std::abs(a) <= std::abs(b) ? a : b;
+  }
+};
+
+HourglassFit fitHourglass(const Grains& g, const BandOptions& o) {
+  const double half = 0.5 * o.search_width * g.d;
+  // The share of high-S and of all grains within the shell of the two cones of generator dips
+  // (dips[u], dips[l]), each grain's distance to each cone computed once per dip.
+  auto search = [&](const std::vector<double>& dips, double& upper_dip, double& lower_dip) {
+    std::vector<std::vector<std::uint8_t>> near_upper(dips.size()), near_lower(dips.size());
+    for (std::size_t k = 0; k < dips.size(); ++k) {
+      const Hourglass h(g, dips[k], dips[k]);
+      near_upper[k].resize(g.x.size()), near_lower[k].resize(g.x.size());
+      for (std::size_t i = 0; i < g.x.size(); ++i)
+        near_upper[k][i] = std::abs(h.upper(g.x[i])) <= half, near_lower[k][i] = std::abs(h.lower(g.x[i])) <= half;
+    }
+    double best_excess = -1.0;
+    for (std::size_t u = 0; u < dips.size(); ++u)
+      for (std::size_t l = 0; l < dips.size(); ++l) {
+        std::size_t high = 0, all = 0;
+        for (std::size_t i = 0; i < g.x.size(); ++i)
+          if (near_upper[u][i] | near_lower[l][i]) ++all, high += g.high[i];
+        const double excess = static_cast<double>(high) / static_cast<double>(g.high_count) -
+                              static_cast<double>(all) / static_cast<double>(g.x.size());
+        if (excess > best_excess) best_excess = excess, upper_dip = dips[u], lower_dip = dips[l];
+      }
+    return best_excess;
+  };
+  // Dips 10-80 degrees, 2 apart, then half a degree apart about the best.
+  std::vector<double> coarse, fine;
+  for (double dip = 10.0; dip <= 80.0 + 1e-9; dip += 2.0) coarse.push_back(dip * kDegree);
+  double upper_dip = 0.0, lower_dip = 0.0;
+  HourglassFit fit;
+  if (search(coarse, upper_dip, lower_dip) < 0.0) return fit;
+  // Least squares, a cone at a time, as for the free cone (its high-S grains within a window
+  // of it, nearer to it than to the other, weighted by 1 / rho), over its apex and dip: the
+  // search alone favours the shallower cones once the shell holds the band (their shells are
+  // smaller), and a dead cone need not start at the very edge.
+  double upper_apex = g.z_high - g.rho_max * std::tan(upper_dip), lower_apex = g.z_low + g.rho_max * std::tan(lower_dip);
+  for (const double window : {3.0, 2.0, 1.0})
+    for (int side = 0; side < 2; ++side) {
+      const Hourglass start(g, upper_apex, upper_dip, lower_apex, lower_dip);
+      std::vector<const Vec3*> near;
+      for (std::size_t i = 0; i < g.x.size(); ++i) {
+        const double a = start.upper(g.x[i]), b = start.lower(g.x[i]);
+        const double mine = side == 0 ? a : b, other = side == 0 ? b : a;
+        if (g.high[i] && std::abs(mine) <= window * half && std::abs(mine) <= std::abs(other)) near.push_back(&g.x[i]);
+      }
+      if (near.size() < 8) break;
+      double& dip = side == 0 ? upper_dip : lower_dip;
+      double& apex = side == 0 ? upper_apex : lower_apex;
+      double best_cost = -1.0, best_dip = dip, best_apex = apex;
+      for (double trial = dip - 6.0 * kDegree; trial <= dip + 6.0 * kDegree + 1e-12; trial += 0.5 * kDegree)
+        for (double z0 = apex - 4.0 * g.d; z0 <= apex + 4.0 * g.d + 1e-12; z0 += 0.25 * g.d) {
+          if (trial < 5.0 * kDegree || trial > 85.0 * kDegree) continue;
+          const Cone c{g.cx, g.cy, z0, 0.5 * std::numbers::pi - trial, side == 0 ? ConeNappes::Upper : ConeNappes::Lower};
+          double cost = 0.0;
+          for (const Vec3* x : near) cost += c(*x) * c(*x) / std::max(std::hypot(x->x - c.x0, x->y - c.y0), g.d);
+          if (best_cost < 0.0 || cost < best_cost) best_cost = cost, best_dip = trial, best_apex = z0;
+        }
+      dip = best_dip, apex = best_apex;
+    }
+  const Hourglass best(g, upper_apex, upper_dip, lower_apex, lower_dip);
+  double shift = 0.0;
+  measureShell(g, best, half, fit, shift);
+  fit.found = true;
+  fit.axis_x = g.cx, fit.axis_y = g.cy;
+  fit.upper_dip_deg = upper_dip / kDegree, fit.lower_dip_deg = lower_dip / kDegree;
+  fit.upper_apex_z = best.upper.z0, fit.lower_apex_z = best.lower.z0;
+  return fit;
+}
+
+// ---- which geometry is the band ----
+
+// A geometry's band: the grains whose distance lies within half of centre.
+struct Band {
+  BandType type;
+  const SurfaceFit* fit;
+  std::function<double(const Vec3&)> distance;
+  double centre = 0.0;
+  bool counts = false;
+  bool holds(const Grains& g, const Vec3& x) const { return std::abs(distance(x) - centre) <= 0.5 * std::max(fit->thickness, g.d); }
+};
+
+// The share of the high-S grains of band a that band b holds too.
+double sharedShare(const Grains& g, const Band& a, const Band& b) {
+  std::size_t in_a = 0, both = 0;
+  for (std::size_t i = 0; i < g.x.size(); ++i)
+    if (g.high[i] && a.holds(g, g.x[i])) ++in_a, both += b.holds(g, g.x[i]);
+  return in_a > 0 ? static_cast<double>(both) / static_cast<double>(in_a) : 0.0;
+}
+
+// Fewer parameters first: a height; a plane's three; two cones' dips and apexes; a cone's five.
+int simplicity(BandType t) {
+  switch (t) {
+    case BandType::Horizontal: return 0;
+    case BandType::Planar: return 1;
+    case BandType::Hourglass: return 2;
+    default: return 3;
+  }
+}
+
+// The name of the band `lead` fits: the simplest geometry whose shell holds same_band of lead's
+// high-S grains with an excess within min_margin of lead's (a cone of nearly flat generators on
+// a horizontal zone is that zone); lead's own where none does.
+const Band& nameOf(const Grains& g, const BandOptions& o, const std::vector<Band>& bands, const Band& lead) {
+  const Band* named = &lead;
+  for (const Band& b : bands)
+    if (&b != &lead && simplicity(b.type) < simplicity(named->type) && b.fit->excess() >= lead.fit->excess() - o.min_margin &&
+        sharedShare(g, lead, b) >= o.same_band)
+      named = &b;
+  return *named;
+}
+
 bool counts(const SurfaceFit& f, const BandOptions& o) {
   return f.found && f.thickness > 0.0 && f.explained >= o.min_explained && f.explained >= o.min_lift * f.chance;
+}
+
+struct Fits {
+  PlaneFit plane;
+  ConeFit cone;
+  HorizontalFit horizontal;
+  HourglassFit hourglass;
+};
+
+Fits fitAll(const Grains& g, const BandOptions& o) {
+  return {fitPlane(g, o), fitCone(g, o), fitHorizontal(g, o), fitHourglass(g, o)};
+}
+
+// The geometries found, by decreasing excess, each with its band.
+std::vector<Band> bandsOf(const Grains& g, const BandOptions& o, const Fits& f) {
+  const double search_half = 0.5 * o.search_width * g.d;
+  // The cones' shells are centred where their profiles peak (the cones are not moved there).
+  const auto centreOf = [&](const auto& distance) {
+    double shift = 0.0;
+    SurfaceFit scratch;
+    measureShell(g, distance, search_half, scratch, shift);
+    return shift;
+  };
+  const Cone cone{f.cone.axis_x, f.cone.axis_y, f.cone.apex_z, f.cone.half_angle_deg * kDegree, f.cone.nappes};
+  const Hourglass hourglass(g, f.hourglass.upper_apex_z, f.hourglass.upper_dip_deg * kDegree, f.hourglass.lower_apex_z,
+                            f.hourglass.lower_dip_deg * kDegree);
+  std::vector<Band> bands;
+  if (f.plane.found) bands.push_back({BandType::Planar, &f.plane, Plane{f.plane.point, f.plane.normal}, 0.0});
+  if (f.cone.found) bands.push_back({BandType::Conical, &f.cone, cone, centreOf(cone)});
+  if (f.horizontal.found) bands.push_back({BandType::Horizontal, &f.horizontal, Level{f.horizontal.z}, 0.0});
+  if (f.hourglass.found) bands.push_back({BandType::Hourglass, &f.hourglass, hourglass, centreOf(hourglass)});
+  std::erase_if(bands, [](const Band& b) { return !(b.fit->thickness > 0.0); });
+  for (Band& b : bands) b.counts = counts(*b.fit, o);
+  std::stable_sort(bands.begin(), bands.end(), [](const Band& a, const Band& b) { return a.fit->excess() > b.fit->excess(); });
+  return bands;
+}
+
+void classify(const Grains& g, const BandOptions& o, BandGeometry& out) {
+  const Fits fits{out.plane, out.cone, out.horizontal, out.hourglass};
+  const std::vector<Band> bands = bandsOf(g, o, fits);
+  const auto best = std::find_if(bands.begin(), bands.end(), [](const Band& b) { return b.counts; });
+  if (best == bands.end()) return;  // diffuse
+  // The rival: every geometry fitted again to the high-S grains outside the band (their shares
+  // still of all the high-S grains), the best of them found.
+  Grains rest = g;
+  for (std::size_t i = 0; i < g.x.size(); ++i)
+    if (g.high[i] && best->holds(g, g.x[i])) rest.high[i] = 0;
+  const Fits others = fitAll(rest, o);
+  const std::vector<Band> rivals = bandsOf(rest, o, others);
+  const Band* rival = rivals.empty() ? nullptr : &nameOf(rest, o, rivals, rivals.front());
+  const Band& named = nameOf(g, o, bands, *best);
+  out.best = named.type;
+  out.rival = rival ? rival->type : BandType::Diffuse;
+  out.margin = best->fit->excess() - (rival ? rival->fit->excess() : 0.0);
+  out.type = out.margin >= o.min_margin ? named.type : BandType::Unresolved;
+  switch (named.type) {
+    case BandType::Planar: out.generator_dip_deg = out.plane.dip_deg; break;
+    case BandType::Conical: out.generator_dip_deg = out.cone.dip_deg(); break;
+    case BandType::Hourglass: out.generator_dip_deg = out.hourglass.dip_deg(); break;
+    default: out.generator_dip_deg = 0.0;
+  }
 }
 
 }  // namespace
@@ -334,11 +565,9 @@ BandGeometry fitBandGeometry(std::span<const Vec3> position, std::span<const dou
   out.grains = g.x.size();
   out.high_grains = g.high_count;
   out.mean_diameter = mean_diameter;
-  out.plane = fitPlane(g, o);
-  out.cone = fitCone(g, o);
-  const bool planar = counts(out.plane, o), conical = counts(out.cone, o);
-  if (planar && (!conical || out.plane.excess() >= out.cone.excess())) out.type = BandType::Planar;
-  else if (conical) out.type = BandType::Conical;
+  const Fits fits = fitAll(g, o);
+  out.plane = fits.plane, out.cone = fits.cone, out.horizontal = fits.horizontal, out.hourglass = fits.hourglass;
+  classify(g, o, out);
   return out;
 }
 

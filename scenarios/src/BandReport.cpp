@@ -1,6 +1,7 @@
 #include "triax/scenarios/BandReport.hpp"
 
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -58,8 +59,26 @@ std::string formatBandJson(const BandGeometry& g, const GrainAnalysis& a) {
   cone["axis_xy_m"] = {g.cone.axis_x, g.cone.axis_y};
   cone["apex_z_m"] = g.cone.apex_z;
   cone["nappes"] = analysis::kConeNappesName[static_cast<int>(g.cone.nappes)];
+  json horizontal = surfaceJson(g.horizontal, d);
+  horizontal["z_m"] = g.horizontal.z;
+  json hourglass = surfaceJson(g.hourglass, d);
+  hourglass["axis_xy_m"] = {g.hourglass.axis_x, g.hourglass.axis_y};
+  hourglass["upper_dip_deg"] = g.hourglass.upper_dip_deg;
+  hourglass["lower_dip_deg"] = g.hourglass.lower_dip_deg;
+  hourglass["upper_apex_z_m"] = g.hourglass.upper_apex_z;
+  hourglass["lower_apex_z_m"] = g.hourglass.lower_apex_z;
+  hourglass["dip_deg"] = g.hourglass.dip_deg();
+  const auto name = [](BandType t) { return analysis::kBandTypeName[static_cast<int>(t)]; };
+  // Each geometry's score: its excess (explained less chance), 0 where none was fitted.
+  const auto score = [](const analysis::SurfaceFit& f) { return f.found ? f.excess() : 0.0; };
   json out = {{"format", "triax-bands-1"},
-              {"type", analysis::kBandTypeName[static_cast<int>(g.type)]},
+              {"type", name(g.type)},
+              {"best", name(g.best)},
+              {"rival", name(g.rival)},
+              {"margin", g.margin},
+              {"generator_dip_deg", g.generator_dip_deg},
+              {"scores", {{"planar", score(g.plane)}, {"conical", score(g.cone)}, {"horizontal", score(g.horizontal)},
+                          {"hourglass", score(g.hourglass)}}},
               {"reference", a.reference.source},
               {"current", a.current.source},
               {"reference_strain", number(a.reference.axial_strain)},
@@ -68,20 +87,27 @@ std::string formatBandJson(const BandGeometry& g, const GrainAnalysis& a) {
               {"high_grains", g.high_grains},
               {"mean_diameter_m", d},
               {"plane", plane},
-              {"cone", cone}};
-  // The classified band's figures at the top level, as the issue of its format asks.
-  const json& band = g.type == BandType::Planar ? plane : cone;
+              {"cone", cone},
+              {"horizontal", horizontal},
+              {"hourglass", hourglass}};
+  // The classified band's figures at the top level.
   if (g.type == BandType::Planar)
-    for (const char* key : {"dip_deg", "azimuth_deg", "thickness_d", "explained", "chance"}) out[key] = band[key];
+    for (const char* key : {"dip_deg", "azimuth_deg", "thickness_d", "explained", "chance"}) out[key] = plane[key];
   if (g.type == BandType::Conical)
     for (const char* key : {"apex_deg", "axis_xy_m", "apex_z_m", "nappes", "dip_deg", "thickness_d", "explained", "chance"})
-      out[key] = band[key];
+      out[key] = cone[key];
+  if (g.type == BandType::Horizontal)
+    for (const char* key : {"z_m", "thickness_d", "explained", "chance"}) out[key] = horizontal[key];
+  if (g.type == BandType::Hourglass)
+    for (const char* key : {"upper_dip_deg", "lower_dip_deg", "upper_apex_z_m", "lower_apex_z_m", "dip_deg", "thickness_d",
+                            "explained", "chance"})
+      out[key] = hourglass[key];
   return out.dump(2) + "\n";
 }
 
 std::string formatBandLine(const BandGeometry& g) {
   const double d = g.mean_diameter;
-  char line[400];
+  char line[600];
   if (g.type == BandType::Planar) {
     std::snprintf(line, sizeof line,
                   "planar band: dip %.1f deg, azimuth %.1f deg, %.1f grain diameters thick, holds %.0f %% of the "
@@ -96,11 +122,32 @@ std::string formatBandLine(const BandGeometry& g) {
                   g.cone.nappes == ConeNappes::Both ? "s" : "", g.cone.apex_deg(), 1e3 * g.cone.axis_x,
                   1e3 * g.cone.axis_y, 1e3 * g.cone.apex_z, g.cone.thickness / d, 100 * g.cone.explained,
                   100 * g.cone.chance);
+  } else if (g.type == BandType::Horizontal) {
+    std::snprintf(line, sizeof line,
+                  "horizontal zone: at z = %.2f mm, %.1f grain diameters thick, holds %.0f %% of the high-S grains "
+                  "(%.0f %% by chance)",
+                  1e3 * g.horizontal.z, g.horizontal.thickness / d, 100 * g.horizontal.explained, 100 * g.horizontal.chance);
+  } else if (g.type == BandType::Hourglass) {
+    std::snprintf(line, sizeof line,
+                  "hourglass: generators dipping %.1f deg (upper cone, apex at z = %.2f mm) and %.1f deg (lower, "
+                  "%.2f mm), %.1f grain diameters thick, holds %.0f %% of the high-S grains (%.0f %% by chance)",
+                  g.hourglass.upper_dip_deg, 1e3 * g.hourglass.upper_apex_z, g.hourglass.lower_dip_deg,
+                  1e3 * g.hourglass.lower_apex_z, g.hourglass.thickness / d, 100 * g.hourglass.explained,
+                  100 * g.hourglass.chance);
+  } else if (g.type == BandType::Unresolved) {
+    std::snprintf(line, sizeof line, "unresolved: %s leads %s by %.3f of the high-S grains",
+                  analysis::kBandTypeName[static_cast<int>(g.best)], analysis::kBandTypeName[static_cast<int>(g.rival)],
+                  g.margin);
   } else {
     std::snprintf(line, sizeof line,
-                  "diffuse: neither a plane nor a cone holds the shear (best plane %.0f %% of the high-S grains, "
-                  "%.0f %% by chance; best cone %.0f %%, %.0f %% by chance)",
+                  "diffuse: no geometry holds the shear (best plane %.0f %% of the high-S grains, %.0f %% by "
+                  "chance; best cone %.0f %%, %.0f %% by chance)",
                   100 * g.plane.explained, 100 * g.plane.chance, 100 * g.cone.explained, 100 * g.cone.chance);
+  }
+  if (g.type != BandType::Diffuse && g.type != BandType::Unresolved) {
+    const std::size_t used = std::strlen(line);
+    std::snprintf(line + used, sizeof line - used, "; margin %.3f over %s", g.margin,
+                  analysis::kBandTypeName[static_cast<int>(g.rival)]);
   }
   return line;
 }
@@ -139,6 +186,32 @@ BandGeometry readBandJson(const std::string& path) {
     g.cone.axis_y = axis[1];
     g.cone.apex_z = c.at("apex_z_m").get<double>();
     g.cone.nappes = byName<ConeNappes>(c.at("nappes").get<std::string>(), analysis::kConeNappesName, path, "nappes");
+    // The horizontal zone, the hourglass and the margin: absent from files older than them.
+    if (j.contains("horizontal")) {
+      const json& h = j.at("horizontal");
+      surface(h, g.horizontal);
+      g.horizontal.z = h.at("z_m").get<double>();
+    }
+    if (j.contains("hourglass")) {
+      const json& h = j.at("hourglass");
+      surface(h, g.hourglass);
+      const auto hourglass_axis = h.at("axis_xy_m").get<std::vector<double>>();
+      if (hourglass_axis.size() != 2) throw InputError(path + ": hourglass axis_xy_m needs 2 numbers");
+      g.hourglass.axis_x = hourglass_axis[0], g.hourglass.axis_y = hourglass_axis[1];
+      g.hourglass.upper_dip_deg = h.at("upper_dip_deg").get<double>();
+      g.hourglass.lower_dip_deg = h.at("lower_dip_deg").get<double>();
+      g.hourglass.upper_apex_z = h.at("upper_apex_z_m").get<double>();
+      g.hourglass.lower_apex_z = h.at("lower_apex_z_m").get<double>();
+    }
+    if (j.contains("margin")) {
+      g.best = byName<BandType>(j.at("best").get<std::string>(), analysis::kBandTypeName, path, "band type");
+      g.rival = byName<BandType>(j.at("rival").get<std::string>(), analysis::kBandTypeName, path, "band type");
+      g.margin = j.at("margin").get<double>();
+      g.generator_dip_deg = j.at("generator_dip_deg").get<double>();
+    } else {
+      g.best = g.type;
+      g.generator_dip_deg = g.type == BandType::Planar ? g.plane.dip_deg : g.type == BandType::Conical ? g.cone.dip_deg() : 0.0;
+    }
     return g;
   } catch (const json::exception& e) {
     throw InputError(path + ": " + e.what());

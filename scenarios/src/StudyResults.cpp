@@ -57,11 +57,18 @@ std::vector<std::string> bandCells(const analysis::BandGeometry& g) {
           cell(g.plane.dip_deg), cell(g.plane.azimuth_deg), cell(g.plane.thickness / d), cell(g.plane.explained),
           cell(g.plane.chance), cell(g.cone.apex_deg()), cell(g.cone.dip_deg()), cell(g.cone.axis_x),
           cell(g.cone.axis_y), cell(g.cone.apex_z), analysis::kConeNappesName[static_cast<int>(g.cone.nappes)],
-          cell(g.cone.thickness / d), cell(g.cone.explained), cell(g.cone.chance)};
+          cell(g.cone.thickness / d), cell(g.cone.explained), cell(g.cone.chance),
+          cell(g.generator_dip_deg), cell(g.margin), analysis::kBandTypeName[static_cast<int>(g.rival)],
+          cell(g.horizontal.z), cell(g.horizontal.thickness / d), cell(g.horizontal.explained), cell(g.horizontal.chance),
+          cell(g.hourglass.upper_dip_deg), cell(g.hourglass.lower_dip_deg), cell(g.hourglass.thickness / d),
+          cell(g.hourglass.explained), cell(g.hourglass.chance)};
 }
 const char* kBandHeader =
     "band_type,plane_dip_deg,plane_azimuth_deg,plane_thickness_d,plane_explained,plane_chance,cone_apex_deg,"
-    "cone_dip_deg,cone_axis_x_m,cone_axis_y_m,cone_apex_z_m,cone_nappes,cone_thickness_d,cone_explained,cone_chance";
+    "cone_dip_deg,cone_axis_x_m,cone_axis_y_m,cone_apex_z_m,cone_nappes,cone_thickness_d,cone_explained,cone_chance,"
+    "band_generator_dip_deg,band_margin,band_rival,horizontal_z_m,horizontal_thickness_d,horizontal_explained,"
+    "horizontal_chance,hourglass_upper_dip_deg,hourglass_lower_dip_deg,hourglass_thickness_d,hourglass_explained,"
+    "hourglass_chance";
 
 void writeSummary(const StudyPlan& plan, const std::string& dir) {
   std::string text = "run,sample,test,grains,seed,velocity_m_s,tilt,prepared_height_m,solid_fraction,sigma0_Pa,"

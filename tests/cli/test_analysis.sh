@@ -48,9 +48,9 @@ expect_error "an unknown fit is refused" badfit.log corr3/fit.txt "--fit must be
 # --- bands -----------------------------------------------------------------------------------
 run bands.log bands --reference run@0.1% --current run@0.3% --out bands.json
 expect_ok "bands" bands.log
-check "bands prints one line naming the geometry" bash -c "test \$(grep -c . bands.log) -eq 1 && grep -qE '^(planar band|conical band|diffuse)' bands.log"
+check "bands prints one line naming the geometry" bash -c "test \$(grep -c . bands.log) -eq 1 && grep -qE '^(planar band|conical band|horizontal zone|hourglass|unresolved|diffuse)' bands.log"
 check "the JSON has the type and both fits" \
-  bash -c "'$python' -c \"import json, sys; j = json.load(open('bands.json')); sys.exit(not (j['type'] in ('planar', 'conical', 'diffuse') and 'dip_deg' in j['plane'] and 'apex_deg' in j['cone'] and len(j['cone']['axis_xy_m']) == 2))\""
+  bash -c "'$python' -c \"import json, sys; j = json.load(open('bands.json')); sys.exit(not (j['type'] in ('planar', 'conical', 'horizontal', 'hourglass', 'unresolved', 'diffuse') and 'dip_deg' in j['plane'] and 'apex_deg' in j['cone'] and len(j['cone']['axis_xy_m']) == 2 and 'z_m' in j['horizontal'] and 'upper_dip_deg' in j['hourglass'] and 'margin' in j and 'generator_dip_deg' in j and set(j['scores']) == {'planar', 'conical', 'horizontal', 'hourglass'}))\""
 run bands2.log bands --reference run@0.1% --current run@0.3% --out bands.json
 expect_error "an existing JSON is kept" bands2.log nothing "--force"
 

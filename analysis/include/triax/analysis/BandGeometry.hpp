@@ -17,8 +17,17 @@
 //      half a grain diameter, the background the median of the mean S farther than 6 diameters);
 //   4. explained: the share of the high-S grains within half the thickness of the surface; chance:
 //      the share of all grains there. A geometry counts if explained >= min_explained and
-//      explained >= min_lift x chance; of two that count, the one with the larger excess
-//      (explained - chance) is the band. Neither: diffuse.
+//      explained >= min_lift x chance. None: diffuse.
+//   5. beside the free plane and cone, two restricted ones: a horizontal zone (a plane of dip 0,
+//      searched by height) and the hourglass of two cones from the platens' rims (the sample's
+//      top and bottom edges), each opening towards its platen, their generators' dips searched.
+//   6. of the geometries that count, the one of the largest excess is the band. A simpler
+//      geometry (horizontal, planar, hourglass, conical) whose shell holds same_band of the band's
+//      high-S grains, its excess within min_margin of the band's, names it: a cone of nearly flat
+//      generators on a horizontal zone is that zone. The rival: the four geometries fitted again
+//      to the high-S grains outside the band, the one of the largest excess (its shares still of
+//      all the high-S grains), named the same way. The margin: the band's excess less the
+//      rival's; below min_margin the band is unresolved.
 #include <cstddef>
 #include <random>
 #include <span>
@@ -32,6 +41,8 @@ struct BandOptions {
   double search_width = 4.0;   // shell width of the search [mean grain diameters]
   double min_explained = 0.4;  // a geometry counts if it holds this share of the high-S grains ...
   double min_lift = 2.0;       // ... and this many times its share by chance
+  double min_margin = 0.05;    // below this margin over another band: unresolved
+  double same_band = 0.7;      // a geometry holding this share of a band's high-S grains fits that band
   int plane_trials = 4000;     // random triples for the plane
   std::uint64_t seed = 1;      // of those triples (the result is reproducible)
 };
@@ -66,13 +77,34 @@ struct ConeFit : SurfaceFit {
   double dip_deg() const { return 90.0 - half_angle_deg; }  // of the generators from the horizontal
 };
 
-enum class BandType { Planar, Conical, Diffuse };
-inline constexpr const char* kBandTypeName[3] = {"planar", "conical", "diffuse"};
+// A horizontal zone: the plane z = height.
+struct HorizontalFit : SurfaceFit {
+  double z = 0.0;  // [m]
+};
+
+// Two cones on the sample's axis, through the top and the bottom edge of the grains, the upper
+// opening upwards (apex below the top platen), the lower downwards: the dead cones of locked
+// platens, whose surfaces are the paper's hourglass.
+struct HourglassFit : SurfaceFit {
+  double axis_x = 0.0, axis_y = 0.0;                // [m]
+  double upper_dip_deg = 0.0, lower_dip_deg = 0.0;  // the generators' dips from the horizontal [degrees]
+  double upper_apex_z = 0.0, lower_apex_z = 0.0;    // [m]
+  double dip_deg() const { return 0.5 * (upper_dip_deg + lower_dip_deg); }
+};
+
+enum class BandType { Planar, Conical, Diffuse, Horizontal, Hourglass, Unresolved };
+inline constexpr const char* kBandTypeName[6] = {"planar", "conical", "diffuse", "horizontal", "hourglass", "unresolved"};
 
 struct BandGeometry {
   BandType type = BandType::Diffuse;
+  BandType best = BandType::Diffuse;  // the band's geometry, as named (type, unless unresolved)
+  BandType rival = BandType::Diffuse; // the best geometry of the grains outside the band (Diffuse: none)
+  double margin = 0.0;                // best's excess less rival's
+  double generator_dip_deg = 0.0;     // of best: the plane's dip, the cones' generators', 0 for a horizontal zone
   PlaneFit plane;
   ConeFit cone;
+  HorizontalFit horizontal;
+  HourglassFit hourglass;
   std::size_t grains = 0, high_grains = 0;
   double mean_diameter = 0.0;  // [m]
 };
