@@ -52,24 +52,28 @@ Runner addAnalyzeCommand(CLI::App& app) {
 
 Runner addBandsCommand(CLI::App& app) {
   struct Options {
-    std::string reference, current, out;
+    std::string reference, current, out, measure = "S";
     bool force = false;
   };
   auto o = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand(
-      "bands", "Classify and measure the shear band between two states: planar (dip, azimuth, thickness), conical or diffuse");
+  auto* cmd = app.add_subcommand("bands",
+                                 "Classify and measure the shear band between two states: planar, conical, a horizontal "
+                                 "zone, an hourglass, unresolved or diffuse");
   cmd->add_option("--reference", o->reference, "Reference state: RUNDIR@9%, a snapshot .h5 or a particle CSV")->required();
   cmd->add_option("--current", o->current, "Current state, the same kinds")->required();
   cmd->add_option("--out", o->out, "JSON file to write (docs/formats.md, \"Band geometry\")");
+  cmd->add_option("--measure", o->measure, "The field the band is fitted to: S (the paper's) or max_shear ((e1 - e3) / 2)")
+      ->check(CLI::IsMember({"S", "max_shear"}));
   cmd->add_flag("--force", o->force, "Overwrite an existing output file");
   return [o]() {
     if (!o->out.empty() && !o->force && std::filesystem::exists(o->out))
       throw InputError("'" + o->out + "' exists; pass --force to overwrite it");
     const GrainAnalysis a = analyzeStates(o->reference, o->current);
-    const analysis::BandGeometry g = fitBands(a);
+    const ShearMeasure measure = o->measure == "S" ? ShearMeasure::Intensity : ShearMeasure::MaximumShear;
+    const analysis::BandGeometry g = fitBands(a, measure);
     if (!o->out.empty()) {
       AtomicFile json(o->out, o->force);
-      json.stream() << formatBandJson(g, a);
+      json.stream() << formatBandJson(g, a, measure);
       json.commit();
     }
     std::fprintf(stdout, "%s\n", formatBandLine(g).c_str());

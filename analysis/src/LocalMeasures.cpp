@@ -41,15 +41,25 @@ void adjugate(const Vec3& a, const Vec3& b, const Vec3& c, double adj[3][3]) {
   }
 }
 
-}  // namespace
-
-double shearIntensity(const double g[3][3]) {
+// The principal strains of a displacement gradient's symmetric part, ascending.
+Eigen::Vector3d principalStrains(const double g[3][3]) {
   Eigen::Matrix3d eps;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) eps(i, j) = 0.5 * (g[i][j] + g[j][i]);
-  const Eigen::Vector3d k = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(eps, Eigen::EigenvaluesOnly).eigenvalues();
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(eps, Eigen::EigenvaluesOnly).eigenvalues();
+}
+
+}  // namespace
+
+double shearIntensity(const double g[3][3]) {
+  const Eigen::Vector3d k = principalStrains(g);
   const double mean = k.sum() / 3.0;
   return std::max({std::abs(k[0] - mean), std::abs(k[1] - mean), std::abs(k[2] - mean)});
+}
+
+double maximumShear(const double g[3][3]) {
+  const Eigen::Vector3d k = principalStrains(g);
+  return 0.5 * (k[2] - k[0]);
 }
 
 namespace {
@@ -168,6 +178,7 @@ LocalMeasures computeLocalMeasures(const GrainState& ref, std::span<const Vec3> 
   LocalMeasures out;
   static_cast<PowerCells&>(out) = powerCellsOf(rt, ref);
   out.shear_intensity.assign(n, 0.0);
+  out.maximum_shear.assign(n, 0.0);
   // S: per grain, the sum over its incident tetrahedra of V_T grad(u)_T = U adj(D) / 6 (no
   // division, so flat tetrahedra do no harm), over the sum of their volumes det(D) / 6.
   std::vector<double> gradient(9 * n, 0.0), volume(n, 0.0);
@@ -203,6 +214,7 @@ LocalMeasures computeLocalMeasures(const GrainState& ref, std::span<const Vec3> 
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) g[a][b] = gradient[9 * i + 3 * a + b] / volume[i];
     out.shear_intensity[i] = shearIntensity(g);
+    out.maximum_shear[i] = maximumShear(g);
   }
 
   return out;

@@ -34,7 +34,7 @@ Enum byName(const std::string& name, const char* const (&names)[N], const std::s
 
 }  // namespace
 
-BandGeometry fitBands(const GrainAnalysis& a, const analysis::BandOptions& options) {
+BandGeometry fitBands(const GrainAnalysis& a, ShearMeasure measure, const analysis::BandOptions& options) {
   std::vector<std::uint8_t> use(a.measures.boundary.size());
   double diameter = 0.0;
   for (std::size_t i = 0; i < use.size(); ++i) {
@@ -42,10 +42,12 @@ BandGeometry fitBands(const GrainAnalysis& a, const analysis::BandOptions& optio
     diameter += 2.0 * a.reference.radius[i];
   }
   diameter /= static_cast<double>(use.size());
-  return analysis::fitBandGeometry(a.reference.position, a.measures.shear_intensity, use, diameter, options);
+  const std::vector<double>& field =
+      measure == ShearMeasure::Intensity ? a.measures.shear_intensity : a.measures.maximum_shear;
+  return analysis::fitBandGeometry(a.reference.position, field, use, diameter, options);
 }
 
-std::string formatBandJson(const BandGeometry& g, const GrainAnalysis& a) {
+std::string formatBandJson(const BandGeometry& g, const GrainAnalysis& a, ShearMeasure measure) {
   const double d = g.mean_diameter;
   json plane = surfaceJson(g.plane, d);
   plane["dip_deg"] = g.plane.dip_deg;
@@ -73,6 +75,7 @@ std::string formatBandJson(const BandGeometry& g, const GrainAnalysis& a) {
   const auto score = [](const analysis::SurfaceFit& f) { return f.found ? f.excess() : 0.0; };
   json out = {{"format", "triax-bands-1"},
               {"type", name(g.type)},
+              {"measure", kShearMeasureName[static_cast<int>(measure)]},
               {"best", name(g.best)},
               {"rival", name(g.rival)},
               {"margin", g.margin},

@@ -33,7 +33,8 @@ GrainAnalysis analyzeStates(const std::string& reference, const std::string& cur
 
 namespace {
 
-constexpr const char* kAnalysisHeader = "id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount";
+constexpr const char* kAnalysisHeader =
+    "id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear";
 
 }  // namespace
 
@@ -44,9 +45,10 @@ void writeAnalysisCsv(const std::string& path, const GrainAnalysis& a, bool over
   const analysis::LocalMeasures& m = a.measures;
   for (std::size_t k = 0; k < a.reference.id.size(); ++k) {
     const double all = a.current.all_contacts.empty() ? std::nan("") : a.current.all_contacts[k];
-    std::snprintf(line, sizeof line, "%lld,%.9g,%.9g,%d,%.9g,%d,%d,%.9g,%.9g,%d\n", static_cast<long long>(a.reference.id[k]),
-                  m.shear_intensity[k], a.current_cells.void_ratio[k], a.coordination(k), a.spin[k],
-                  static_cast<int>(m.boundary[k]), static_cast<int>(a.interior(k)), m.void_ratio[k], all, a.recount[k]);
+    std::snprintf(line, sizeof line, "%lld,%.9g,%.9g,%d,%.9g,%d,%d,%.9g,%.9g,%d,%.9g\n",
+                  static_cast<long long>(a.reference.id[k]), m.shear_intensity[k], a.current_cells.void_ratio[k],
+                  a.coordination(k), a.spin[k], static_cast<int>(m.boundary[k]), static_cast<int>(a.interior(k)),
+                  m.void_ratio[k], all, a.recount[k], m.maximum_shear[k]);
     csv.stream() << line;
   }
   csv.commit();
@@ -59,6 +61,7 @@ void addAnalysisToSnapshot(const GrainAnalysis& a) {
   std::vector<std::int32_t> z(m.boundary.size());
   for (std::size_t k = 0; k < z.size(); ++k) z[k] = a.coordination(k);
   h5.write("analysis/S", m.shear_intensity);
+  h5.write("analysis/max_shear", m.maximum_shear);
   h5.write("analysis/void_ratio", a.current_cells.void_ratio);
   h5.write("analysis/Z", z);
   h5.write("analysis/R", a.spin);

@@ -299,16 +299,23 @@ class StudyRunner {
     // The files name the states relative to the study folder, which may then move.
     for (GrainSnapshot* state : {&a.reference, &a.current})
       state->source = fs::path(state->source).lexically_relative(dir_).string();
+    // The band fitted to S (strain-<p>.bands.json) and to the maximum shear
+    // (strain-<p>.max_shear.bands.json).
     std::string band_line;
-    try {
-      const analysis::BandGeometry bands = fitBands(a);
-      AtomicFile json(out + ".bands.json", true);
-      json.stream() << formatBandJson(bands, a);
-      json.commit();
-      band_line = formatBandLine(bands);
-    } catch (const InputError& e) {  // too few grains with an S: no band geometry, said so
-      fs::remove(out + ".bands.json");
-      band_line = std::string("no band geometry: ") + e.what();
+    for (const ShearMeasure measure : {ShearMeasure::Intensity, ShearMeasure::MaximumShear}) {
+      const std::string path = out + bandSuffix(measure);
+      try {
+        const analysis::BandGeometry bands = fitBands(a, measure);
+        AtomicFile json(path, true);
+        json.stream() << formatBandJson(bands, a, measure);
+        json.commit();
+        band_line += std::string(band_line.empty() ? "" : "; ") + kShearMeasureName[static_cast<int>(measure)] + ": " +
+                     formatBandLine(bands);
+      } catch (const InputError& e) {  // too few grains with an S: no band geometry, said so
+        fs::remove(path);
+        band_line = std::string("no band geometry: ") + e.what();
+        break;
+      }
     }
     writeAnalysisCsv(out + ".csv", a, true);  // last: its presence marks the analysis done
     log("analysed " + r.name + " at " + strainLabel(strain) + ": " + band_line);

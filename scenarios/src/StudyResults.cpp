@@ -104,29 +104,32 @@ void writeSummary(const StudyPlan& plan, const std::string& dir) {
     for (const double v : {m.slope_15_25, m.tilt_rad, m.peak_friction_deg, m.dilatancy_at_peak_deg,
                            45.0 + 0.5 * m.peak_friction_deg, 45.0 + 0.5 * m.dilatancy_at_peak_deg})
       cells.push_back(cell(v));
-    const std::string bands = analysisPath(dir, r, plan.band_at) + ".bands.json";
+    const std::string bands = analysisPath(dir, r, plan.band_at) + bandSuffix(ShearMeasure::Intensity);
     cells.push_back(cell(plan.band_at));
     if (plan.band_at > 0.0 && fs::exists(bands)) {
       const std::vector<std::string> b = bandCells(readBandJson(bands));
       cells.insert(cells.end(), b.begin(), b.end());
     } else {
-      cells.insert(cells.end(), 15, "nan");
+      cells.insert(cells.end(), bandCells(analysis::BandGeometry{}).size(), "nan");
     }
     text += join(cells);
   }
   writeCsv(dir + "/summary.csv", text);
 
-  std::string bands = std::string("run,strain,") + kBandHeader + "\n";
-  for (const StudyRun& r : plan.runs)
-    for (const double a : plan.analyse_at) {
-      const std::string path = analysisPath(dir, r, a) + ".bands.json";
-      if (!fs::exists(path)) continue;
-      std::vector<std::string> cells = {r.name, cell(a)};
-      const std::vector<std::string> b = bandCells(readBandJson(path));
-      cells.insert(cells.end(), b.begin(), b.end());
-      bands += join(cells);
-    }
-  writeCsv(dir + "/bands.csv", bands);
+  // bands.csv: the bands fitted to S; bands-max_shear.csv: to the maximum shear.
+  for (const ShearMeasure measure : {ShearMeasure::Intensity, ShearMeasure::MaximumShear}) {
+    std::string bands = std::string("run,strain,") + kBandHeader + "\n";
+    for (const StudyRun& r : plan.runs)
+      for (const double a : plan.analyse_at) {
+        const std::string path = analysisPath(dir, r, a) + bandSuffix(measure);
+        if (!fs::exists(path)) continue;
+        std::vector<std::string> cells = {r.name, cell(a)};
+        const std::vector<std::string> b = bandCells(readBandJson(path));
+        cells.insert(cells.end(), b.begin(), b.end());
+        bands += join(cells);
+      }
+    writeCsv(dir + (measure == ShearMeasure::Intensity ? "/bands.csv" : "/bands-max_shear.csv"), bands);
+  }
 }
 
 // The variants of the correlation's method (docs/model.md, "The analysis"): the former reading,

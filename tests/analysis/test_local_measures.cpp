@@ -58,6 +58,36 @@ GrainState lattice(const std::vector<Vec3>& basis, double cell, double r, int si
 
 }  // namespace
 
+TEST_CASE("S and the maximum shear of simple shear and of axisymmetric strain", "[analysis]") {
+  // Simple shear u_x = gamma y: principal strains -gamma/2, 0, gamma/2.
+  const double gamma = 0.03;
+  const double shear[3][3] = {{0.0, gamma, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+  CHECK(maximumShear(shear) == Approx(gamma / 2).epsilon(1e-12));
+  CHECK(shearIntensity(shear) == Approx(gamma / 2).epsilon(1e-12));
+  // Axisymmetric compression along z with lateral swelling: -e, e/2, e/2, plus a volume change
+  // (which neither measure sees).
+  const double e = 0.02, v = 0.004;
+  const double axisymmetric[3][3] = {{e / 2 + v, 0.0, 0.0}, {0.0, e / 2 + v, 0.0}, {0.0, 0.0, -e + v}};
+  CHECK(maximumShear(axisymmetric) == Approx(0.75 * e).epsilon(1e-12));
+  CHECK(shearIntensity(axisymmetric) == Approx(e).epsilon(1e-12));
+  CHECK(shearIntensity(axisymmetric) / maximumShear(axisymmetric) == Approx(4.0 / 3.0).epsilon(1e-12));
+  // Any gradient: the deviatoric principal strains d1 <= d2 <= d3 sum to 0, so S = max(-d1, d3)
+  // lies between (d3 - d1) / 2 (d2 = 0) and 4/3 of it (d2 = d1 or d3).
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> entry(-0.02, 0.02);
+  for (int trial = 0; trial < 1000; ++trial) {
+    double g[3][3];
+    for (auto& row : g)
+      for (double& component : row) component = entry(random);
+    const double m = maximumShear(g), S = shearIntensity(g);
+    REQUIRE(S >= m * (1 - 1e-12));
+    REQUIRE(S <= 4.0 / 3.0 * m * (1 + 1e-12));
+  }
+  // A rotation alone strains nothing.
+  const double spin[3][3] = {{0.0, -0.01, 0.0}, {0.01, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+  CHECK(std::abs(maximumShear(spin)) < 1e-15);
+}
+
 TEST_CASE("An affine displacement gives every interior grain the S of that field", "[analysis]") {
   const GrainState s = jitteredGrains(8, 1);
   std::mt19937_64 random(2);
@@ -66,15 +96,17 @@ TEST_CASE("An affine displacement gives every interior grain the S of that field
   for (auto& row : a)
     for (double& v : row) v = entry(random);
   const LocalMeasures m = computeLocalMeasures(s, moved(s, a, {3e-4, -1e-4, 2e-4}));
-  const double exact = shearIntensity(a);
+  const double exact = shearIntensity(a), exact_shear = maximumShear(a);
   REQUIRE(exact > 1e-3);
   REQUIRE(interiorCount(m) > 200);
   for (std::size_t i = 0; i < s.position.size(); ++i) {
     if (m.boundary[i]) {
       REQUIRE(m.shear_intensity[i] == 0.0);
+      REQUIRE(m.maximum_shear[i] == 0.0);
       continue;
     }
     REQUIRE(m.shear_intensity[i] == Approx(exact).margin(1e-10));
+    REQUIRE(m.maximum_shear[i] == Approx(exact_shear).margin(1e-10));
   }
 }
 

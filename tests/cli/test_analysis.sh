@@ -17,7 +17,9 @@ expect_ok "a short test C with snapshots every 0.1 %" run.log
 run analyze.log analyze --reference run@0.1% --current run@0.3% --out a.csv
 expect_ok "analyze between 0.1 % and 0.3 %" analyze.log
 check "the CSV has its header and one row per grain" \
-  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
+  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
+check "each interior grain's maximum shear lies between 3/4 of S and S" \
+  bash -c "awk -F, 'NR > 1 && \$6 == 0 && (\$11 > \$2 * (1 + 1e-7) || \$11 < 0.75 * \$2 * (1 - 1e-7)) { bad = 1 } END { exit bad }' a.csv"
 check "interior grains have S > 0, boundary grains S = 0" \
   bash -c "awk -F, 'NR > 1 && \$6 == 0 && \$2 <= 0 { bad = 1 } NR > 1 && \$6 == 1 && \$2 != 0 { bad = 1 } END { exit bad }' a.csv"
 check "interior grains are off the hull and have both void ratios" \

@@ -25,12 +25,14 @@ ref=kill/ref
 order() { grep -E '^\[study\] (run|continuing run|starting run|preparing|prepared)' kill/ref.log | sed 's/:.*//' | tr '\n' ';'; }
 check "the sample first, then both runs to 1 %, then both on to 2 %" test "$(order)" = \
   "[study] preparing sample tiny;[study] prepared sample tiny;[study] starting run tiny-tilt to axial strain 0.010000;[study] run tiny-tilt at axial strain 0.010000;[study] starting run tiny-locked to axial strain 0.010000;[study] run tiny-locked at axial strain 0.010000;[study] continuing run tiny-tilt to axial strain 0.020000;[study] run tiny-tilt at axial strain 0.020000;[study] continuing run tiny-locked to axial strain 0.020000;[study] run tiny-locked at axial strain 0.020000;"
-for f in study.toml summary.csv bands.csv samples/tiny/grains.csv runs/tiny-tilt/series.csv runs/tiny-locked/series.csv \
+for f in study.toml summary.csv bands.csv bands-max_shear.csv samples/tiny/grains.csv runs/tiny-tilt/series.csv runs/tiny-locked/series.csv \
   analysis/tiny-tilt/strain-1.0.csv analysis/tiny-locked/strain-2.0.csv correlation/strain-2.0/variants.csv \
   figures/fig4-stress-strain.png figures/fig2-tiny-tilt-strain-2.0.png; do
   check "the study folder has $f" test -s "$ref/$f"
 done
 check "summary.csv has a line per run" test "$(tail -n +2 "$ref/summary.csv" | grep -c .)" -eq 2
+check "summary.csv's lines have as many cells as its header" \
+  bash -c "awk -F, 'NR == 1 { n = NF } NR > 1 && NF != n { bad = 1 } END { exit bad }' '$ref/summary.csv'"
 check "both runs reached 2 %" bash -c "awk -F, 'NR > 1 && (\$11 < 0.02 || \$11 > 0.0201) { bad = 1 } END { exit bad }' '$ref/summary.csv'"
 check "the tilting run tilts, the locked one does not" \
   bash -c "awk -F, 'NR > 1 && \$1 == \"tiny-tilt\" && \$30 > 0 { t = 1 } NR > 1 && \$1 == \"tiny-locked\" && \$30 == 0 { l = 1 } END { exit !(t && l) }' '$ref/summary.csv'"

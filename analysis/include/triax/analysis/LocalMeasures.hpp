@@ -41,6 +41,7 @@ struct PowerCells {
 // S between two states, with the reference state's power cells.
 struct LocalMeasures : PowerCells {
   std::vector<double> shear_intensity;  // S per grain (0 for boundary grains)
+  std::vector<double> maximum_shear;    // (eps1 - eps3) / 2 per grain, from the same local strain (0 likewise)
 };
 
 // Throws InputError when the radii do not match the positions or a radius is not positive.
@@ -52,5 +53,10 @@ LocalMeasures computeLocalMeasures(const GrainState& reference, std::span<const 
 // The symmetric part's largest deviatoric eigenvalue magnitude of a displacement gradient
 // (G_ij = du_i / dx_j), the definition of S for one grain.
 double shearIntensity(const double gradient[3][3]);
+
+// The local maximum shear strain (eps1 - eps3) / 2 of the same symmetric part, eps1 and eps3 its
+// largest and smallest principal strains. S is 4/3 of it in axisymmetric strain (eps, -eps/2,
+// -eps/2) and equal to it in simple shear: S favours zones strained axisymmetrically.
+double maximumShear(const double gradient[3][3]);
 
 }  // namespace triax::analysis
