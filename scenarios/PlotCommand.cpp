@@ -10,7 +10,9 @@
 #include <sys/wait.h>
 
 #include "Commands.hpp"
+#include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
+#include "triax/scenarios/BandReport.hpp"
 #include "triax/scenarios/GrainAnalysis.hpp"
 #include "triax/scenarios/RunFiles.hpp"
 
@@ -49,15 +51,23 @@ Runner addPlotCommand(CLI::App& app) {
       checked.emplace_back(run, run + "/" + snapshots.back().file);
     }
     std::filesystem::create_directories(o->out);
-    std::vector<std::string> analyses;
+    std::vector<std::string> analyses, band_files;
     for (const auto& [run, last] : checked) {
       const std::vector<SnapshotEntry> snapshots = listSnapshots(run);
       const GrainAnalysis a = analyzeStates(run + "/" + snapshots[snapshots.size() - 2].file, last);
-      const std::string csv =
-          o->out + "/" + std::filesystem::path(run).lexically_normal().filename().string() + "-analysis.csv";
-      writeAnalysisCsv(csv, a, true);
+      const std::string stem = o->out + "/" + std::filesystem::path(run).lexically_normal().filename().string();
+      writeAnalysisCsv(stem + "-analysis.csv", a, true);
       addAnalysisToSnapshot(a);
-      analyses.push_back(csv);
+      analyses.push_back(stem + "-analysis.csv");
+      // The band, whose plane's azimuth the vertical slice follows (none: too few grains with an S).
+      band_files.push_back(stem + "-bands.json");
+      try {
+        AtomicFile json(band_files.back(), true);
+        json.stream() << formatBandJson(fitBands(a), a);
+        json.commit();
+      } catch (const InputError&) {
+        std::filesystem::remove(band_files.back());
+      }
     }
     const analysis::Correlation c = analysis::correlate(readAnalysisCsv(analyses));
     writeCorrelation(o->out, c, true);
@@ -66,7 +76,9 @@ Runner addPlotCommand(CLI::App& app) {
     const char* python = std::getenv("TRIAX_PYTHON");
     std::string command = std::string(python ? python : "/usr/bin/python3") + " " + shellQuoted(TRIAX_PLOT_SCRIPT) +
                           " --out " + shellQuoted(o->out) + " --quantity " + o->quantity;
-    for (const auto& [run, last] : checked) command += " --run " + shellQuoted(run) + " " + shellQuoted(last);
+    for (std::size_t k = 0; k < checked.size(); ++k)
+      command += " --run " + shellQuoted(checked[k].first) + " " + shellQuoted(checked[k].second) + " " +
+                 shellQuoted(band_files[k]);
     const int status = std::system(command.c_str());
     if (status != 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
       throw std::runtime_error("drawing the figures failed (" + command +

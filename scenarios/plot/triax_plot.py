@@ -2,15 +2,17 @@
 """The paper's figures from triax runs (called by `triax plot`, which first writes the analysis).
 
   stress_strain.png          sigma/sigma0 against axial strain for every run, inset for low strains
-  cross_sections_<run>.png   a vertical slice through the axis with the velocity field, and
-                             horizontal slices close to the top, in between and in the middle,
-                             grains as discs coloured by a per-grain quantity (S by default)
+  cross_sections_<run>.png   a vertical slice through the axis along the band plane's dip
+                             direction, with the velocity field, and horizontal slices at five
+                             heights, grains as discs coloured by a per-grain quantity (S by
+                             default)
   correlation.png            F(ln(X/X_av)) against ln(S/S_av) for the void ratio, Z and R
 
 Needs Debian's python3-matplotlib, python3-h5py and python3-numpy.
 """
 import argparse
 import csv
+import json
 import os
 import sys
 import tomllib
@@ -69,7 +71,18 @@ def discs(ax, centres, radii, values, norm, cmap):
     return collection
 
 
-def cross_sections(run, snapshot, quantity, out, path=None):
+def band_azimuth(bands_json):
+    """The azimuth of a band file's plane fit [degrees, from +x towards +y], 0 where it has none."""
+    if not bands_json or not os.path.exists(bands_json):
+        return 0.0
+    with open(bands_json) as f:
+        plane = json.load(f).get("plane", {})
+    return float(plane["azimuth_deg"]) if plane.get("found") else 0.0
+
+
+def cross_sections(run, snapshot, quantity, out, path=None, azimuth_deg=0.0):
+    """The vertical slice through the axis along azimuth_deg (a band's dip direction: a plane cut
+    along its strike looks horizontal), and horizontal slices at five heights."""
     name = os.path.basename(os.path.normpath(run))
     with h5py.File(snapshot, "r") as h5:
         x = h5["grains/position"][:]
@@ -86,26 +99,32 @@ def cross_sections(run, snapshot, quantity, out, path=None):
     cmap.set_bad("lightgrey")
     z0, z1 = x[:, 2].min(), x[:, 2].max()
     fig = plt.figure(figsize=(11, 10), layout="constrained")
-    grid = fig.add_gridspec(3, 2, width_ratios=[1.3, 1])
-    # The vertical slice through the axis (plane y = 0): each grain it cuts is a disc.
+    heights = [(0.9, "near the top"), (0.7, ""), (0.5, "the middle"), (0.3, ""), (0.1, "near the bottom")]
+    grid = fig.add_gridspec(len(heights), 2, width_ratios=[1.3, 1])
+    # The vertical slice through the axis along the azimuth: s along it, n across; each grain
+    # the slice cuts is a disc.
+    a = np.radians(azimuth_deg)
+    along = np.cos(a) * x[:, 0] + np.sin(a) * x[:, 1]
+    across = -np.sin(a) * x[:, 0] + np.cos(a) * x[:, 1]
+    v_along = np.cos(a) * v[:, 0] + np.sin(a) * v[:, 1]
     ax = fig.add_subplot(grid[:, 0])
-    cut = np.abs(x[:, 1]) < r
-    rad = np.sqrt(r[cut] ** 2 - x[cut, 1] ** 2)
-    collection = discs(ax, x[cut][:, [0, 2]], rad, q[cut], norm, cmap)
-    speed = np.hypot(v[cut, 0], v[cut, 2]).max()
-    ax.quiver(x[cut, 0], x[cut, 2], v[cut, 0], v[cut, 2], color="red", width=0.003, scale_units="xy", angles="xy",
+    cut = np.abs(across) < r
+    rad = np.sqrt(r[cut] ** 2 - across[cut] ** 2)
+    collection = discs(ax, np.column_stack([along[cut], x[cut, 2]]), rad, q[cut], norm, cmap)
+    speed = np.hypot(v_along[cut], v[cut, 2]).max()
+    ax.quiver(along[cut], x[cut, 2], v_along[cut], v[cut, 2], color="red", width=0.003, scale_units="xy", angles="xy",
               scale=speed / (4 * r.mean()) if speed > 0 else 1.0)
-    ax.set_title(f"vertical slice y = 0, velocities (red, longest {1e3 * speed:.3g} mm/s)")
-    ax.set_xlabel("x [mm]")
+    ax.set_title(f"vertical slice along azimuth {azimuth_deg:.0f}°, velocities (red, longest {1e3 * speed:.3g} mm/s)")
+    ax.set_xlabel(f"distance along azimuth {azimuth_deg:.0f}° [mm]")
     ax.set_ylabel("z [mm]")
-    # Horizontal slices close to the top, in between and in the middle.
-    for k, (fraction, where) in enumerate([(0.9, "close to the top"), (0.7, "in between"), (0.5, "in the middle")]):
+    # Horizontal slices from near the top to near the bottom (the paper's h-j).
+    for k, (fraction, where) in enumerate(heights):
         z = z0 + fraction * (z1 - z0)
         ax = fig.add_subplot(grid[k, 1])
         cut = np.abs(x[:, 2] - z) < r
         rad = np.sqrt(r[cut] ** 2 - (x[cut, 2] - z) ** 2)
         discs(ax, x[cut][:, [0, 1]], rad, q[cut], norm, cmap)
-        ax.set_title(f"z = {z:.1f} mm ({where})")
+        ax.set_title(f"z = {z:.1f} mm" + (f" ({where})" if where else ""), fontsize=9)
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
     bar = fig.colorbar(collection, ax=fig.axes, shrink=0.6)
@@ -143,11 +162,12 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", required=True)
     parser.add_argument("--quantity", default="S")
-    parser.add_argument("--run", action="append", nargs=2, metavar=("RUNDIR", "SNAPSHOT"), required=True)
+    parser.add_argument("--run", action="append", nargs=3, metavar=("RUNDIR", "SNAPSHOT", "BANDS_JSON"), required=True,
+                        help="a run, its analysed snapshot, and the band file whose plane's azimuth the slice follows")
     args = parser.parse_args()
-    stress_strain([run for run, _ in args.run], args.out)
-    for run, snapshot in args.run:
-        cross_sections(run, snapshot, args.quantity, args.out)
+    stress_strain([run for run, _, _ in args.run], args.out)
+    for run, snapshot, bands in args.run:
+        cross_sections(run, snapshot, args.quantity, args.out, azimuth_deg=band_azimuth(bands))
     correlation(args.out)
     return 0
 

@@ -108,7 +108,9 @@ def main():
             run = os.path.join(study, "runs", name)
             snapshot = nearest_snapshot(run, strain)
             if snapshot:
-                triax_plot.cross_sections(run, snapshot, "S", out, os.path.join(out, f"fig2-{name}-{label}.png"))
+                bands = os.path.join(study, "analysis", name, f"{label}.bands.json")
+                triax_plot.cross_sections(run, snapshot, "S", out, os.path.join(out, f"fig2-{name}-{label}.png"),
+                                          triax_plot.band_azimuth(bands))
     return 0
 
 
