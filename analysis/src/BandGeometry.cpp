@@ -157,6 +157,7 @@ PlaneFit fitPlane(const Grains& g, const BandOptions& o) {
   std::vector<std::size_t> high;
   for (std::size_t i = 0; i < g.x.size(); ++i)
     if (g.high[i]) high.push_back(i);
+  if (high.size() < 3) return {};  // no plane through fewer (the grains outside a band that holds all)
   std::mt19937_64 random(o.seed);
   std::uniform_int_distribution<std::size_t> pick(0, high.size() - 1);
   Plane best{};
@@ -380,8 +381,8 @@ HourglassFit fitHourglass(const Grains& g, const BandOptions& o) {
       }
     return best_excess;
   };
-  // Dips 10-80 degrees, 2 apart, then half a degree apart about the best.
-  std::vector<double> coarse, fine;
+  // Dips 10-80 degrees, 2 apart.
+  std::vector<double> coarse;
   for (double dip = 10.0; dip <= 80.0 + 1e-9; dip += 2.0) coarse.push_back(dip * kDegree);
   double upper_dip = 0.0, lower_dip = 0.0;
   HourglassFit fit;
