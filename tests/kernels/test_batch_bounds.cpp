@@ -122,6 +122,22 @@ void referencePairs(const ContactParams& p, double dt, const Chain& chain, std::
   }
 }
 
+// f(kernels, chain, list, entries, touches) for every target this CPU runs, every pattern and
+// every entry count from 0 to 2 x capacity + 1: a chain of entries + 1 bodies and its entries.
+template <class F>
+void forEveryChain(std::mt19937_64& rng, const F& f) {
+  for (const KernelTarget kernel : supportedKernelTargets()) {
+    const detail::KernelSet& kernels = detail::kernelSet(kernel);
+    for (const auto& [pattern, touches] : kPatterns)
+      for (std::size_t entries = 0; entries <= 2 * kCapacity + 1; ++entries) {
+        INFO(kernelTargetName(kernel) << " kernel, " << entries << " entries, " << pattern);
+        Chain chain(entries + 1, touches, rng);
+        ChainEntries list(entries);
+        f(kernels, chain, list, entries, touches);
+      }
+  }
+}
+
 }  // namespace
 
 TEST_CASE("The pair loop writes inside its batch and its range for every count of touching pairs", "[bounds]") {
@@ -129,73 +145,60 @@ TEST_CASE("The pair loop writes inside its batch and its range for every count o
   const double dt = 1e-6;
   std::mt19937_64 rng(29);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (const KernelTarget kernel : supportedKernelTargets()) {
-    const detail::KernelSet& kernels = detail::kernelSet(kernel);
-    for (const auto& [pattern, touches] : kPatterns)
-      for (std::size_t entries = 0; entries <= 2 * kCapacity + 1; ++entries) {
-        INFO(kernelTargetName(kernel) << " kernel, " << entries << " entries, " << pattern);
-        Chain chain(entries + 1, touches, rng);
-        ChainEntries list(entries);
-        Guarded<double> sx(entries, kGuardValue), sy(entries, kGuardValue), sz(entries, kGuardValue);
-        std::vector<Vec3> s(entries);
-        for (std::size_t e = 0; e < entries; ++e) {
-          s[e] = {1e-8 * u(rng), 1e-8 * u(rng), 1e-8 * u(rng)};
-          sx[e] = s[e].x, sy[e] = s[e].y, sz[e] = s[e].z;
-        }
-        std::vector<Wrench> expected(entries + 1);
-        referencePairs(p, dt, chain, entries, expected, s);
+  forEveryChain(rng, [&](const detail::KernelSet& kernels, Chain& chain, ChainEntries& list, std::size_t entries, const auto&) {
+    Guarded<double> sx(entries, kGuardValue), sy(entries, kGuardValue), sz(entries, kGuardValue);
+    std::vector<Vec3> s(entries);
+    for (std::size_t e = 0; e < entries; ++e) {
+      s[e] = {1e-8 * u(rng), 1e-8 * u(rng), 1e-8 * u(rng)};
+      sx[e] = s[e].x, sy[e] = s[e].y, sz[e] = s[e].z;
+    }
+    std::vector<Wrench> expected(entries + 1);
+    referencePairs(p, dt, chain, entries, expected, s);
 
-        // The range starts kGuard entries into the arrays, as a slab's does.
-        const detail::PairContext context{p, dt, dt, chain.kin.all.data(), chain.spin.all.data(), chain.wrench.all.data(), 0};
-        const detail::PairRange range{list.owner.all.data(), list.partner.all.data(), sx.all.data(), sy.all.data(),
-                                      sz.all.data(), kGuard, kGuard + entries};
-        REQUIRE_NOTHROW(kernels.pair_forces(context, range));  // the flushes check the batch's guards
-        REQUIRE(sx.intact());
-        REQUIRE(sy.intact());
-        REQUIRE(sz.intact());
-        REQUIRE(chain.wrench.intact());
-        REQUIRE(chain.kin.intact());
-        double scale = 1e-30;
-        for (const Wrench& w : expected) scale = std::max(scale, norm(w.force));
-        for (std::size_t k = 0; k <= entries; ++k) {
-          INFO("body " << k);
-          REQUIRE(chain.wrench[k].contacts == expected[k].contacts);
-          REQUIRE(close(chain.wrench[k].force, expected[k].force, kRoundOff * scale));
-          REQUIRE(close(chain.wrench[k].torque, expected[k].torque, kRoundOff * scale * 1e-3));
-        }
-        for (std::size_t e = 0; e < entries; ++e) {
-          INFO("entry " << e);
-          REQUIRE(close({sx[e], sy[e], sz[e]}, s[e], kRoundOff * norm(s[e]) + 1e-30));
-        }
-      }
-  }
+    // The range starts kGuard entries into the arrays, as a slab's does.
+    const detail::PairContext context{p, dt, dt, chain.kin.all.data(), chain.spin.all.data(), chain.wrench.all.data(), 0};
+    const detail::PairRange range{list.owner.all.data(), list.partner.all.data(), sx.all.data(), sy.all.data(),
+                                  sz.all.data(), kGuard, kGuard + entries};
+    REQUIRE_NOTHROW(kernels.pair_forces(context, range));  // the flushes check the batch's guards
+    REQUIRE(sx.intact());
+    REQUIRE(sy.intact());
+    REQUIRE(sz.intact());
+    REQUIRE(chain.wrench.intact());
+    REQUIRE(chain.kin.intact());
+    double scale = 1e-30;
+    for (const Wrench& w : expected) scale = std::max(scale, norm(w.force));
+    for (std::size_t k = 0; k <= entries; ++k) {
+      INFO("body " << k);
+      REQUIRE(chain.wrench[k].contacts == expected[k].contacts);
+      REQUIRE(close(chain.wrench[k].force, expected[k].force, kRoundOff * scale));
+      REQUIRE(close(chain.wrench[k].torque, expected[k].torque, kRoundOff * scale * 1e-3));
+    }
+    for (std::size_t e = 0; e < entries; ++e) {
+      INFO("entry " << e);
+      REQUIRE(close({sx[e], sy[e], sz[e]}, s[e], kRoundOff * norm(s[e]) + 1e-30));
+    }
+  });
 }
 
 TEST_CASE("The overlap loop writes the overlaps of its range and nothing past them", "[bounds]") {
   std::mt19937_64 rng(31);
-  for (const KernelTarget kernel : supportedKernelTargets()) {
-    const detail::KernelSet& kernels = detail::kernelSet(kernel);
-    for (const auto& [pattern, touches] : kPatterns)
-      for (std::size_t entries = 0; entries <= 2 * kCapacity + 1; ++entries) {
-        INFO(kernelTargetName(kernel) << " kernel, " << entries << " entries, " << pattern);
-        Chain chain(entries + 1, touches, rng);
-        ChainEntries list(entries);
-        Guarded<double> overlap(entries, kGuardValue);
-        const detail::PairContext context{{}, 1e-6, 1e-6, chain.kin.all.data(), chain.spin.all.data(), chain.wrench.all.data(), 0};
-        const detail::PairRange range{list.owner.all.data(), list.partner.all.data(), nullptr, nullptr, nullptr, kGuard,
-                                      kGuard + entries};
-        kernels.pair_overlaps(context, range, overlap.data());
-        REQUIRE(overlap.intact());
-        for (std::size_t e = 0; e < entries; ++e) {
-          reference::PlainContact c;
-          const bool touching =
-              reference::sphereContact(sideOf(chain.kin[e], chain.spin[e]), sideOf(chain.kin[e + 1], chain.spin[e + 1]), c);
-          INFO("entry " << e);
-          REQUIRE(touching == touches(e));
-          REQUIRE(overlap[e] == Approx(touching ? c.overlap : 0.0).margin(1e-18));
-        }
-      }
-  }
+  forEveryChain(rng, [&](const detail::KernelSet& kernels, Chain& chain, ChainEntries& list, std::size_t entries,
+                         const auto& touches) {
+    Guarded<double> overlap(entries, kGuardValue);
+    const detail::PairContext context{{}, 1e-6, 1e-6, chain.kin.all.data(), chain.spin.all.data(), chain.wrench.all.data(), 0};
+    const detail::PairRange range{list.owner.all.data(), list.partner.all.data(), nullptr, nullptr, nullptr, kGuard,
+                                  kGuard + entries};
+    kernels.pair_overlaps(context, range, overlap.data());
+    REQUIRE(overlap.intact());
+    for (std::size_t e = 0; e < entries; ++e) {
+      reference::PlainContact c;
+      const bool touching =
+          reference::sphereContact(sideOf(chain.kin[e], chain.spin[e]), sideOf(chain.kin[e + 1], chain.spin[e + 1]), c);
+      INFO("entry " << e);
+      REQUIRE(touching == touches(e));
+      REQUIRE(overlap[e] == Approx(touching ? c.overlap : 0.0).margin(1e-18));
+    }
+  });
 }
 
 TEST_CASE("The wall collectors and the wall forces write inside the batch for every count of contacts", "[bounds]") {
