@@ -17,7 +17,7 @@ void BodyStore::add(const SphereSpec& s) {
   if (!isFinite(s.position) || !isFinite(s.velocity) || !isFinite(s.angular_velocity))
     throw InputError(who + ": position, velocity and angular velocity must be finite");
 
-  const double m = s.density * 4.0 / 3.0 * std::numbers::pi * s.radius * s.radius * s.radius;
+  const double m = sphereMass(s.radius, s.density);
   const double inertia = 0.4 * m * s.radius * s.radius;  // solid sphere
   id.push_back(s.id);
   position.push_back(s.position);

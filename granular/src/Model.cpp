@@ -28,6 +28,7 @@ void Model::validate() const {
   requirePositive(contact.kt, "contact.kt");
   requireNonNegative(contact.gamma_t, "contact.gamma_t");
   requireNonNegative(contact.mu, "contact.mu");
+  if (plane_friction) requireNonNegative(*plane_friction, "test.platen_friction");
   requirePositive(dt, "time.dt");
   requireNonNegative(skin, "neighbor.skin");
   requireNonNegative(contact_skin, "neighbor.contact_skin");

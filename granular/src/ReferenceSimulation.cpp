@@ -84,7 +84,9 @@ void ReferenceSimulation::computeForces(double dt_history) {
     const auto key = std::make_pair(wall, b.id[i]);
     const auto old = wall_history_.find(key);
     Vec3 s = old == wall_history_.end() ? Vec3{} : old->second;
-    const PlainForce f = reference::contactLaw(model_.contact, model_.dt, c, mobility[i], dt_history, s);
+    ContactParams law = model_.contact;  // the planes' own friction where the model gives one
+    if (wall < planes_.size() && model_.plane_friction) law.mu = *model_.plane_friction;
+    const PlainForce f = reference::contactLaw(law, model_.dt, c, mobility[i], dt_history, s);
     if (s != Vec3{}) wall_history[key] = s;
     apply(i, c, f);
     return f;

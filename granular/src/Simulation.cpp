@@ -41,7 +41,7 @@ bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes
          r.plane_loads.size() == planes && r.plane_contact_loads.size() == planes &&
          r.plane_histories.size() == planes && std::all_of(r.plane_histories.begin(), r.plane_histories.end(), per_body) &&
          r.cylinder_history.size() == n && r.wall_touch.size() == n && r.carried_by.size() == nodes &&
-         r.carried_offsets.size() == nodes && std::all_of(b.position.begin(), b.position.end(), finite) &&
+         r.carried_offsets.size() == nodes && r.carried_velocities.size() == nodes && std::all_of(b.position.begin(), b.position.end(), finite) &&
          std::all_of(b.velocity.begin(), b.velocity.end(), finite) &&
          std::all_of(b.angular_velocity.begin(), b.angular_velocity.end(), finite) &&
          std::all_of(b.wrench.begin(), b.wrench.end(), [](const Wrench& w) { return isFinite(w.force) && isFinite(w.torque); });
@@ -98,6 +98,7 @@ void Simulation::restore(SimulationState r, Membrane membrane, int threads, Kern
   if (membrane.nodeCount() > 0) {
     attachMembrane(std::move(membrane), std::move(r.carried_by));
     carried_offset_ = std::move(r.carried_offsets);
+    carried_velocity_ = std::move(r.carried_velocities);
   }
 }
 
@@ -124,7 +125,7 @@ SimulationState Simulation::state() const {
   if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
   SimulationState r{bodies(), time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
                     cylinder_load_, std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(),
-                    carried_by_, carried_offset_};
+                    carried_by_, carried_offset_, carried_velocity_};
   wall_contacts_.toPerBody(r.plane_histories, r.cylinder_history, r.wall_touch, kCylinderBit);
   return r;
 }
@@ -185,7 +186,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     bodyContactPass(true, model_.dt);
     time_ = time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * model_.dt;
     ++step_;
-    addMembraneForces(s + 1 < steps && between ? &between : nullptr);
+    addMembraneForces(s + 1 < steps && between ? &between : nullptr, true);
     const double took = detail::secondsSince(t0);
     tuner_.stepTook(took);
     if (link_) busy_seconds_ += took - (link_->secondsInside() - inside0);
@@ -198,12 +199,13 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   if (membrane_.nodeCount() > 0) throw InputError("the simulation already has a membrane");
   attachMembrane(std::move(membrane), std::move(carried_by));
   carried_offset_.assign(node_index_.size(), Vec3{});
+  carried_velocity_.assign(node_index_.size(), Vec3{});
   for (std::size_t k = 0; k < node_index_.size(); ++k)
     if (const int w = carried_by_[k]; w >= 0 && node_index_[k] != kAbsentNode)
       carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kin_[node_index_[k]]) - planes_[w].point);
   if (link_) shareNodeValues(owned_nodes_, carried_offset_, carried_offset_);
   gatherNodes(0, bodies_.size());
-  addMembraneForces(nullptr);
+  addMembraneForces(nullptr, false);
 }
 
 void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
@@ -291,7 +293,7 @@ void Simulation::gatherNodes(std::size_t begin, std::size_t end) {
   }
 }
 
-void Simulation::addMembraneForces(const std::function<void()>* between) {
+void Simulation::addMembraneForces(const std::function<void()>* between, bool step) {
   if (node_index_.empty()) {
     if (between) (*between)();
     return;
@@ -312,10 +314,25 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
       carried_at_[m] = positionOf(kin_[i]);
     }
   if (link_) shareNodeValues(owned_carried_, carried_force_, carried_at_);
+  // A sliding node pushes on its plane along the normal alone; the in-plane part moves it in the
+  // plane's frame, at the pose it has now (the leap-frog of the bodies: what acts at a step's end
+  // moves it in the next). Every rank steps every node alike from the shared forces.
+  const MembraneParams& params = membrane_.params();
+  const double step_over_mass = model_.dt / sphereMass(0.5 * params.node_diameter, params.node_density);
   for (std::size_t m = 0; m < carried_nodes_.size(); ++m) {
-    const int w = carried_by_[carried_nodes_[m]];
-    plane_loads_[w].force += carried_force_[m];
-    plane_loads_[w].torque += cross(carried_at_[m] - planes_[w].point, carried_force_[m]);
+    const std::uint32_t k = carried_nodes_[m];
+    const int w = carried_by_[k];
+    const PlaneWall& p = planes_[w];
+    Vec3 f = carried_force_[m];
+    if (carried_slide_) {
+      f = dot(f, p.normal) * p.normal;
+      if (step) {
+        carried_velocity_[k] += step_over_mass * rotate(conjugate(plane_rotation_[w]), carried_force_[m] - f);
+        carried_offset_[k] += model_.dt * carried_velocity_[k];
+      }
+    }
+    plane_loads_[w].force += f;
+    plane_loads_[w].torque += cross(carried_at_[m] - p.point, f);
   }
   // The loads are complete: `between` runs on thread 0 while the others scatter the membrane's
   // forces into the bodies' wrenches, in storage order (the nodes lie scattered among the
@@ -343,12 +360,14 @@ void Simulation::addMembraneForces(const std::function<void()>* between) {
   if (failure) std::rethrow_exception(failure);
 }
 
-// A carried node moves with its plane's velocity at its place (the contact law sees it), ...
+// A carried node moves with its plane's velocity at its place, and its sliding velocity (the
+// contact law sees it), ...
 void Simulation::moveCarriedNodes() {
   for (const std::uint32_t k : carried_by_body_) {
     const PlaneWall& p = planes_[carried_by_[k]];
-    const Vec3 place = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
-    const Vec3 v = p.velocity + cross(p.angular_velocity, place - p.point);
+    const Quaternion& turn = plane_rotation_[carried_by_[k]];
+    const Vec3 place = p.point + rotate(turn, carried_offset_[k]);
+    const Vec3 v = p.velocity + cross(p.angular_velocity, place - p.point) + rotate(turn, carried_velocity_[k]);
     detail::KinematicRecord& r = kin_[node_index_[k]];
     r.vx = v.x, r.vy = v.y, r.vz = v.z;
   }
@@ -445,7 +464,9 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
   detail::ContactBatch batch;
   // One wall at a time, in wall order: a body's wrench gets its walls' forces in wall order and
   // a wall's load its bodies' in body order, whatever the batches.
-  const auto contactsWith = [&](std::uint32_t w, const auto& collect, const Vec3& reference, WallLoad& load) {
+  const ContactParams plane_law = model_.planeContact();
+  const auto contactsWith = [&](std::uint32_t w, const auto& collect, const ContactParams& law, const Vec3& reference,
+                                WallLoad& load) {
     for (std::size_t first = 0; first < candidates.count;) {
       first = collect(first);
       const std::size_t slot = next.size();
@@ -456,27 +477,27 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
         batch.sx[k] = s.x, batch.sy[k] = s.y, batch.sz[k] = s.z;
         next.push_back({s, i, w});
       }
-      applyWallContacts(batch, next.data() + slot, reference, load, dt_history);
+      applyWallContacts(batch, next.data() + slot, law, reference, load, dt_history);
     }
   };
   for (std::uint32_t w = 0; w < planes_.size(); ++w)
     contactsWith(
         w, [&](std::size_t first) { return kernels.collect_plane(candidates, first, planes_[w], 1u << w, batch); },
-        planes_[w].point, plane_loads[w]);
+        plane_law, planes_[w].point, plane_loads[w]);
   if (model_.cylinder)
     contactsWith(
         static_cast<std::uint32_t>(planes_.size()),
         [&](std::size_t first) { return kernels.collect_cylinder(candidates, first, *model_.cylinder, batch); },
-        model_.cylinder->center, cylinder_load);
+        model_.contact, model_.cylinder->center, cylinder_load);
   wall_contacts_.commit(block);
 }
 
 // The law over the batch (one wall's contacts), then each contact's force, torque and count into
 // its body's wrench and the wall's load, in the order they were collected; their displacements
 // into `contacts`, one per batch entry.
-void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts,
+void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const ContactParams& law,
                                    const Vec3& reference, WallLoad& load, double dt_history) {
-  kernels_->contact_law(model_.contact, model_.dt, dt_history, batch);
+  kernels_->contact_law(law, model_.dt, dt_history, batch);
   kernels_->apply_wall_forces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
   for (std::size_t k = 0; k < batch.size; ++k) contacts[k].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
   batch.size = 0;

@@ -315,6 +315,7 @@ MembraneSystem withMembrane(const PreparedSample& sample) {
   s.model = c.model;
   s.model.gravity = {};
   s.model.cylinder.reset();
+  s.model.plane_friction = c.test.platen_friction;
   s.model.planes = {{"bottom", {0, 0, sample.bottom_z}, {0, 0, 1}, {}}, {"top", {0, 0, sample.top_z}, {0, 0, -1}, {}}};
   s.bodies = sample.grains;
   const std::int64_t first_id = static_cast<std::int64_t>(sample.grains.size());

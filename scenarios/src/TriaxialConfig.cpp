@@ -47,6 +47,10 @@ void readMembrane(const toml::table& root, const std::string& source, MembranePa
   }
 }
 
+const char* membraneEndsName(TestParams::MembraneEnds e) {
+  return e == TestParams::MembraneEnds::Sliding ? "sliding" : "fixed";
+}
+
 const char* relaxationName(PreparationParams::Relaxation r) {
   return r == PreparationParams::Relaxation::Fire ? "fire" : r == PreparationParams::Relaxation::Quench ? "quench" : "none";
 }
@@ -106,6 +110,14 @@ void readTest(const toml::table& root, const std::string& source, TestParams& t)
   t.snapshot_every = r.positive("snapshot_every", t.snapshot_every);
   t.series_every = r.integer("series_every", t.series_every);
   t.checkpoint_every = r.integer("checkpoint_every", t.checkpoint_every);
+  if (r.has("platen_friction")) {
+    t.platen_friction = r.number("platen_friction", 0.0);
+    if (!(*t.platen_friction >= 0.0)) throw r.fail("platen_friction", "must be zero or positive");
+  }
+  const std::string ends = r.text("membrane_ends", membraneEndsName(t.membrane_ends));
+  if (ends == "fixed") t.membrane_ends = TestParams::MembraneEnds::Fixed;
+  else if (ends == "sliding") t.membrane_ends = TestParams::MembraneEnds::Sliding;
+  else throw r.fail("membrane_ends", "must be \"fixed\" or \"sliding\", got \"" + ends + "\"");
   r.finish();
   if (!(t.to_strain < 1.0)) throw r.fail("to_strain", "must be below 1 (the platens would meet)");
   if (t.settle_steps < 0) throw r.fail("settle_steps", "must be zero or positive");
@@ -222,7 +234,9 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << "\ntilt_inertia = " << number(t.tilt_inertia) << "\nsettle_steps = " << t.settle_steps
     << "\nto_strain = " << number(t.to_strain)
     << "\nsnapshot_every = " << number(t.snapshot_every) << "\nseries_every = " << t.series_every
-    << "\ncheckpoint_every = " << t.checkpoint_every << "\n";
+    << "\ncheckpoint_every = " << t.checkpoint_every
+    << (t.platen_friction ? "\nplaten_friction = " + number(*t.platen_friction) : std::string())
+    << "\nmembrane_ends = \"" << membraneEndsName(t.membrane_ends) << "\"\n";
   return o.str();
 }
 

@@ -59,6 +59,7 @@ coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, 
                                                   RankLink* link) {
   if (!saved) {
     Simulation sim = startJob(system.model, system.bodies, link, threads, kernel);
+    sim.setCarriedNodesSlide(params.membrane_ends == TestParams::MembraneEnds::Sliding);
     sim.setMembrane(system.membrane, system.carried_by);
     sim.advance(params.settle_steps);  // the platens are still planes that do not move
     rigid::PlatenSystem platen(platenSpec(system, params, sim.time()));
@@ -66,6 +67,7 @@ coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, 
   }
   Simulation sim = link ? Simulation(system.model, saved->granular, system.membrane, *link, threads, kernel)
                         : Simulation(system.model, saved->granular, system.membrane, threads, kernel);
+  sim.setCarriedNodesSlide(params.membrane_ends == TestParams::MembraneEnds::Sliding);
   rigid::PlatenSystem platen(platenSpec(system, params, static_cast<double>(saved->first_step) * system.model.dt));
   platen.restore(saved->platen);
   return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));

@@ -155,3 +155,101 @@ TEST_CASE("A platen free to tilt on the ring's springs alone swings at their ana
   CHECK(time_of_highest == Approx(period / 2).epsilon(3e-3));
   CHECK(std::abs(lowest_after) < 2e-3 * highest);  // back at rest after a whole period
 }
+
+TEST_CASE("Sliding end rings: held on their planes, they contract to the springs' analytic ring and load the planes along the normal alone",
+          "[coupler][membrane]") {
+  // Springs alone (L0 = 0, no pressure) and their dashpots; every node fixed but the two end
+  // rings, which slide. Ring 0 lies in z = 0 and ring 1 a row above, turned by half a spacing
+  // delta / 2. On a node of ring 0 at radius r the in-plane pull of its two ring neighbours is
+  // 2 k r (cos delta - 1) and that of its two neighbours in ring 1 (radius r1) 2 k (r1 cos(delta/2) - r),
+  // both radial: the ring rests at r = r1 cos(delta/2) / (2 - cos delta).
+  MembraneParams params = springsOnly();
+  params.damping = MembraneParams{}.damping;
+  const RingSetup r = ringSetup(params, {}, Quaternion{}, Quaternion{});
+  const int per_ring = r.lattice.nodes_per_ring;
+  const double delta = 2 * std::numbers::pi / per_ring;
+  const Vec3 above = r.bodies.position[per_ring];  // a node of ring 1
+  const double r1 = std::hypot(above.x, above.y);
+  const double rest = r1 * std::cos(delta / 2) / (2 - std::cos(delta));
+  INFO("ring 1 at " << r1 << " m, ring 0 rests at " << rest << " m");
+  REQUIRE(r1 - rest > 1e-5);  // a contraction of more than 10 um
+
+  Simulation sim(r.model, r.bodies);
+  sim.setCarriedNodesSlide(true);
+  sim.setMembrane(r.lattice.membrane, r.carried_by);
+  sim.advance(20000);
+  const BodyStore& b = sim.bodies();
+  const std::vector<std::size_t>& index = sim.membraneNodeIndex();
+  double worst_radius = 0.0, worst_turn = 0.0, speed = 0.0;
+  for (int k = 0; k < per_ring; ++k) {
+    const Vec3 x = b.position[index[k]], x0 = r.bodies.position[k];
+    REQUIRE(x.z == 0.0);  // on its plane, exactly
+    worst_radius = std::max(worst_radius, std::abs(std::hypot(x.x, x.y) - rest));
+    worst_turn = std::max(worst_turn, std::abs(std::remainder(std::atan2(x.y, x.x) - std::atan2(x0.y, x0.x), 2 * std::numbers::pi)));
+    speed = std::max(speed, norm(b.velocity[index[k]]));
+  }
+  INFO("radius off by " << worst_radius << " m, turned by " << worst_turn << " rad, fastest " << speed << " m/s");
+  CHECK(worst_radius <= 1e-9);
+  CHECK(worst_turn <= 1e-9);
+  CHECK(speed <= 1e-9);
+  // The planes take the normal part alone: nothing in-plane, however the rings pull.
+  for (const WallLoad& load : sim.planeLoads()) {
+    CHECK(load.force.x == 0.0);
+    CHECK(load.force.y == 0.0);
+    CHECK(load.force.z != 0.0);
+  }
+  // Fixed, the same rings stay where they are and pull their planes in-plane when one is shifted.
+  const RingSetup shifted = ringSetup(springsOnly(), {3e-4, 0, 0}, Quaternion{}, Quaternion{});
+  Simulation fixed(shifted.model, shifted.bodies);
+  fixed.setMembrane(shifted.lattice.membrane, shifted.carried_by);
+  fixed.advance(10);
+  CHECK(std::abs(fixed.planeLoads()[1].force.x) > 1e-6);
+  CHECK(fixed.bodies().position[fixed.membraneNodeIndex()[0]] == shifted.bodies.position[0]);
+}
+
+TEST_CASE("A sliding ring stays on its plane as the plane turns, and a restart goes on bit for bit", "[coupler][membrane][restart]") {
+  const MembraneParams params = springsOnly();
+  const RingSetup r = ringSetup(params, {}, Quaternion{}, Quaternion{});
+  Simulation sim(r.model, r.bodies);
+  sim.setCarriedNodesSlide(true);
+  sim.setMembrane(r.lattice.membrane, r.carried_by);
+  const Vec3 axis = (1.0 / norm(Vec3{1.0, 0.4, 0.0})) * Vec3{1.0, 0.4, 0.0};
+  const double rate = 20.0;  // [rad/s] about axis through the face's centre
+  const auto turnTo = [&](Simulation& s, std::int64_t step) {
+    const double angle = rate * static_cast<double>(step) * r.model.dt;
+    const PlanePose pose{{0, 0, kHeight}, {std::cos(angle / 2), std::sin(angle / 2) * axis.x, std::sin(angle / 2) * axis.y, 0.0},
+                         {}, rate * axis};
+    s.setPlanePose(1, pose);
+  };
+  const int top = (r.lattice.rings - 1) * r.lattice.nodes_per_ring;
+  const auto worstOffPlane = [&](const Simulation& s) {
+    double worst = 0.0;
+    const PlaneWall& face = s.planes()[1];
+    for (int k = top; k < top + r.lattice.nodes_per_ring; ++k)
+      worst = std::max(worst, std::abs(dot(s.bodies().position[s.membraneNodeIndex()[k]] - face.point, face.normal)));
+    return worst;
+  };
+  for (std::int64_t n = 1; n <= 1000; ++n) {
+    turnTo(sim, sim.stepCount() + 1);
+    sim.advance(1);
+  }
+  const PlaneWall& face = sim.planes()[1];
+  REQUIRE(std::abs(face.normal.z) < std::cos(0.015));  // turned by more than 0.015 rad
+  CHECK(worstOffPlane(sim) <= 1e-15);
+  const WallLoad& load = sim.planeLoads()[1];
+  CHECK(norm(load.force - dot(load.force, face.normal) * face.normal) <= 1e-12 * norm(load.force));
+
+  Simulation resumed(r.model, sim.state(), r.lattice.membrane);
+  resumed.setCarriedNodesSlide(true);
+  for (std::int64_t n = 1; n <= 300; ++n) {
+    turnTo(sim, sim.stepCount() + 1);
+    sim.advance(1);
+    turnTo(resumed, resumed.stepCount() + 1);
+    resumed.advance(1);
+  }
+  const SimulationState a = sim.state(), b = resumed.state();
+  CHECK(a.carried_velocities == b.carried_velocities);
+  CHECK(a.carried_offsets == b.carried_offsets);
+  CHECK(a.bodies.position == b.bodies.position);
+  CHECK(std::any_of(a.carried_velocities.begin(), a.carried_velocities.end(), [](const Vec3& v) { return norm(v) > 0.0; }));
+}

@@ -155,7 +155,7 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   // Everything the packing test above leaves out: gravity off the axis, every seventh grain fixed
   // (moving on with its velocity), every fifth without rotation (keeping its spin), some spinning
   // grains, the bottom plane tilted and its surface turning about its point (a moving belt), the
-  // top plane coming down.
+  // top plane coming down, and the planes' friction other than the grains' (a lubricated belt).
   const KernelTarget kernel = GENERATE(from_range(availableKernels()));
   INFO(kernelName(kernel) << " contact loop");
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
@@ -164,6 +164,8 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   REQUIRE(bottom.normal == Vec3{0, 0, 1});
   bottom.normal = (1.0 / norm(Vec3{0.02, -0.01, 1})) * Vec3{0.02, -0.01, 1};
   bottom.angular_velocity = {0, 0, 30};
+  sys.model.plane_friction = 0.2;
+  REQUIRE(sys.model.contact.mu == 0.5);
   BodyStore bodies;
   for (std::size_t i = 0; i < sys.bodies.size(); ++i) {
     SphereSpec s;

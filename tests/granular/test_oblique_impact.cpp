@@ -3,6 +3,8 @@
 // mu x the normal one and the rebound spin 2.5 mu (1 + e) v_n / r (solid sphere, I = 2/5 m r^2).
 #include <catch2/catch.hpp>
 
+#include <optional>
+
 #include "TestSystems.hpp"
 
 using namespace triax;
@@ -15,8 +17,9 @@ struct Rebound {
   double energy_before, energy_after;
 };
 
-Rebound impactOnFloor(double vt, double vn) {
+Rebound impactOnFloor(double vt, double vn, std::optional<double> floor_friction = {}) {
   Model model;
+  model.plane_friction = floor_friction;
   model.planes = {PlaneWall{"floor", {0, 0, 0}, {0, 0, 1}, {}}};
   BodyStore b;
   const Vec3 v0{vt, 0, -vn};
@@ -48,6 +51,20 @@ TEST_CASE("A sliding oblique impact: tangential impulse mu x normal, rebound spi
   CHECK(r.spin_after.y == Approx(2.5 * mu * (1 + e) * vn / kRadius).epsilon(0.01));
   CHECK(r.spin_after.x == 0.0);
   CHECK(r.energy_after < r.energy_before);
+}
+
+TEST_CASE("A floor of its own friction: the sliding impulse takes the floor's mu, none without friction", "[impact]") {
+  const double vn = 0.01, vt = 5.0 * vn;
+  REQUIRE(Model{}.contact.mu == 0.5);
+  const double floor_mu = 0.2;
+  const Rebound r = impactOnFloor(vt, vn, floor_mu);
+  const double e = r.velocity_after.z / vn;
+  const double normal_impulse = r.velocity_after.z - r.velocity_before.z;
+  CHECK(r.velocity_before.x - r.velocity_after.x == Approx(floor_mu * normal_impulse).epsilon(0.01));
+  CHECK(r.spin_after.y == Approx(2.5 * floor_mu * (1 + e) * vn / kRadius).epsilon(0.01));
+  const Rebound lubricated = impactOnFloor(vt, vn, 0.0);
+  CHECK(lubricated.velocity_after.x == lubricated.velocity_before.x);
+  CHECK(lubricated.spin_after == Vec3{});
 }
 
 TEST_CASE("A near-normal impact sticks: less than the Coulomb impulse", "[impact]") {

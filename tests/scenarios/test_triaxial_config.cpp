@@ -30,6 +30,8 @@ TEST_CASE("Config defaults are the paper's", "[config]") {
   CHECK(c.test.velocity == 0.01);  // u1 of tests A and B
   CHECK(c.test.tilt);
   CHECK(c.test.tilt_inertia == 1e-7);
+  CHECK(!c.test.platen_friction);  // the grains' mu on the platens too
+  CHECK(c.test.membrane_ends == TestParams::MembraneEnds::Fixed);
   // The stabilising force: sigma_c on the platen's area.
   CHECK(c.stabilisingForce() == Approx(500.0 * std::numbers::pi * 0.011 * 0.011).epsilon(1e-15));
 }
@@ -54,6 +56,8 @@ velocity = 0.02
 tilt = false
 to_strain = 0.05
 series_every = 7
+platen_friction = 0
+membrane_ends = "sliding"
 )", "custom.toml");
   c.sample.diameter = 0.1 / 3.0;  // a value with no short decimal form
   const TriaxialConfig back = readTriaxialConfigText(writeTriaxialConfigText(c), "written.toml");
@@ -73,6 +77,8 @@ series_every = 7
   CHECK(!back.test.tilt);
   CHECK(back.test.to_strain == 0.05);
   CHECK(back.test.series_every == 7);
+  CHECK(back.test.platen_friction == 0.0);
+  CHECK(back.test.membrane_ends == TestParams::MembraneEnds::Sliding);
 }
 
 TEST_CASE("Config errors name the key", "[config]") {
@@ -97,6 +103,8 @@ TEST_CASE("Config errors name the key", "[config]") {
   CHECK_THAT(error("[test]\nvelocity = -0.01\n"), Catch::Contains("test.velocity"));
   CHECK_THAT(error("[test]\nto_strain = 1.5\n"), Catch::Contains("test.to_strain"));
   CHECK_THAT(error("[test]\ntilted = true\n"), Catch::Contains("test.tilted"));
+  CHECK_THAT(error("[test]\nplaten_friction = -0.1\n"), Catch::Contains("test.platen_friction"));
+  CHECK_THAT(error("[test]\nmembrane_ends = \"glued\"\n"), Catch::Contains("test.membrane_ends") && Catch::Contains("glued"));
 }
 
 TEST_CASE("Fewer grains: the same shape, scaled", "[config]") {

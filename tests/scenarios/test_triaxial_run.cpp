@@ -191,7 +191,13 @@ TEST_CASE("Tilt off keeps the platen level; tilt on lets it turn", "[run]") {
 TEST_CASE("A stopped and resumed run ends bit for bit as the uninterrupted one", "[run]") {
   test::TempDir tmp;
   const SampleFolder sample = smallSample();
-  const TestParams params = shortTest(true);
+  TestParams params = shortTest(true);
+  // The ends as the paper's, and lubricated: frictionless platens, the membrane sliding on them.
+  if (GENERATE(false, true)) {
+    params.platen_friction = 0.0;
+    params.membrane_ends = TestParams::MembraneEnds::Sliding;
+  }
+  INFO("membrane ends " << (params.membrane_ends == TestParams::MembraneEnds::Sliding ? "sliding" : "fixed"));
   const std::string straight = tmp.file("straight"), stopped = tmp.file("stopped");
   REQUIRE(startRun(sample, params, quietRun(straight), false) == RunOutcome::Finished);
 
@@ -385,6 +391,6 @@ TEST_CASE("The field lists' member count follows the structs", "[checkpoint]") {
   };
   STATIC_REQUIRE(detail::aggregateMemberCount<Probe>() == 3);
   STATIC_REQUIRE(detail::aggregateMemberCount<BodyStore>() == 15);
-  STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 14);
+  STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 15);
   STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 5);
 }

@@ -13,6 +13,7 @@
 // Forces and torques of a body sit in one 64-byte record (Wrench), so a vector contact loop
 // adds a pair's contribution with one load and one store.
 #include <cstdint>
+#include <numbers>
 #include <span>
 #include <vector>
 
@@ -30,6 +31,11 @@ struct alignas(64) Wrench {
   double unused = 0.0;  // padding, which a vector loop may write
   bool operator==(const Wrench& o) const { return force == o.force && torque == o.torque && contacts == o.contacts; }
 };
+
+// Mass of a solid sphere [kg] of radius [m] and density [kg/m^3].
+inline double sphereMass(double radius, double density) {
+  return density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+}
 
 struct SphereSpec {
   std::int64_t id = 0;

@@ -31,6 +31,16 @@ struct Model {
   double contact_skin = 1e-5;  // skin of the contact list the force loop walks [m], <= skin
   std::vector<PlaneWall> planes;
   std::optional<CylinderWall> cylinder;
+  // Friction coefficient of a body on a plane (lubricated platens: 0); none: contact.mu, the
+  // grains' own. The cylinder always takes contact.mu.
+  std::optional<double> plane_friction;
+
+  // The law of a body on a plane: contact with plane_friction as its mu where one is given.
+  ContactParams planeContact() const {
+    ContactParams law = contact;
+    if (plane_friction) law.mu = *plane_friction;
+    return law;
+  }
 
   // Throws InputError naming the first impossible value.
   void validate() const;

@@ -155,6 +155,11 @@ class Simulation {
   // springs, pressure) goes to the plane's load. Adds the membrane's forces of the current state
   // at once. Set once.
   void setMembrane(Membrane membrane, std::vector<int> carried_by);
+  // Whether the carried nodes slide on their planes instead: held along the plane's normal
+  // alone (a frictionless face), they move in its frame under the in-plane part of what acts on
+  // them, with the mass the membrane's params give a node, and only the normal part goes to the
+  // plane's load (docs/model.md, "The membrane's ends"). Not state: a restart sets it again.
+  void setCarriedNodesSlide(bool slide) { carried_slide_ = slide; }
   const Membrane& membrane() const { return membrane_; }
   // Body index of each membrane node (changes when the bodies are re-sorted); on a rank of a job,
   // kAbsentNode for the nodes outside its window.
@@ -208,8 +213,8 @@ class Simulation {
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
   std::vector<double> pairOverlaps(std::size_t begin, std::size_t end) const;
-  void applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const Vec3& reference,
-                         WallLoad& load, double dt_history);
+  void applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const ContactParams& law,
+                         const Vec3& reference, WallLoad& load, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
   void sumWallLoads(std::span<const WallLoad> block_loads);  // the job's blocks' wall loads, in block order
@@ -244,7 +249,9 @@ class Simulation {
   void remakeContactList(bool slabs_left, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
   double uncheckedSpeed2(bool integrate) const;
-  void addMembraneForces(const std::function<void()>* between);
+  // The membrane's forces into the bodies' wrenches and the carrying planes' loads; step: the
+  // sliding carried nodes move on by them (not when a state is only being completed).
+  void addMembraneForces(const std::function<void()>* between, bool step);
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
@@ -315,6 +322,8 @@ class Simulation {
   std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
   std::vector<std::uint32_t> carried_by_body_;  // the same in the order of their body indices
   std::vector<Vec3> carried_offset_;     // per membrane node: its place in the carrying plane's frame [m]
+  std::vector<Vec3> carried_velocity_;   // per membrane node: its sliding velocity in that frame [m/s]
+  bool carried_slide_ = false;
   std::vector<Vec3> node_x_, node_v_, node_f_;  // gathered positions, velocities, membrane forces, membrane order
   PhaseTimes times_;
 };

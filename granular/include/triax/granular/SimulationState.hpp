@@ -28,6 +28,7 @@ struct SimulationState {
   NeighborListState list;
   std::vector<int> carried_by;        // per membrane node: the plane carrying it, or -1
   std::vector<Vec3> carried_offsets;  // per membrane node: its place in the plane's frame [m]
+  std::vector<Vec3> carried_velocities;  // per membrane node: its sliding velocity in that frame [m/s]
   bool operator==(const SimulationState&) const = default;
 };
 
@@ -88,7 +89,8 @@ struct StateFields<SimulationState> {
                       StateField{"wall_touch", &S::wall_touch},
                       StateField{"neighbors", &S::list},
                       StateField{"carried_by", &S::carried_by},
-                      StateField{"carried_offsets", &S::carried_offsets}};
+                      StateField{"carried_offsets", &S::carried_offsets},
+                      StateField{"carried_velocities", &S::carried_velocities}};
   }
 };
 

@@ -61,6 +61,10 @@ struct TestParams {
   double snapshot_every = 0.01;            // axial strain between two snapshots
   std::int64_t series_every = 100;         // steps between two lines of series.csv
   std::int64_t checkpoint_every = 100000;  // steps between two checkpoints
+  // The ends of the sample (docs/model.md, "The platens' friction and the membrane's ends"):
+  std::optional<double> platen_friction;  // the grains' friction on both platens; none: [contact] mu
+  // The membrane's end rings fixed to the platens, or free to slide on their faces.
+  enum class MembraneEnds { Fixed, Sliding } membrane_ends = MembraneEnds::Fixed;
 };
 
 struct TriaxialConfig {
