@@ -52,6 +52,7 @@ triax_test_executable(triax_tests_scenarios
   scenarios/test_run_summary.cpp
   scenarios/test_sample_tiling.cpp
   scenarios/test_band_report.cpp
+  scenarios/test_study_plan.cpp
 )
 target_link_libraries(triax_tests_scenarios PRIVATE triax_scenarios)
 add_test(NAME cli_prepare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_prepare.sh $<TARGET_FILE:triax>

@@ -187,7 +187,12 @@ void readSamples(const toml::table& root, const std::string& source, const std::
     const bool has_grains = r.has("grains"), has_seed = r.has("seed");
     const std::int64_t grains = r.integer("grains", 0), seed = r.integer("seed", 0);
     sample.tests = names(*t, "tests", where);
-    const std::string tables = tablesText(*t, kSampleTables, {"name", "folder", "config", "grains", "seed", "tests"}, where);
+    if (r.has("to_strain")) {
+      sample.to_strain = r.positive("to_strain", 0.0);
+      if (!(*sample.to_strain < 1.0)) throw InputError(where + ": to_strain must lie in (0, 1)");
+    }
+    const std::string tables =
+        tablesText(*t, kSampleTables, {"name", "folder", "config", "grains", "seed", "tests", "to_strain"}, where);
     if (sample.tests.empty()) throw InputError(where + ": 'tests' must name at least one test");
     if (!folder.empty()) {
       if (!config.empty() || has_grains || has_seed || !tables.empty())
@@ -207,9 +212,6 @@ void readSamples(const toml::table& root, const std::string& source, const std::
     }
     plan.samples.push_back(sample);
   }
-  for (const std::string& name : plan.pool)
-    if (std::none_of(plan.samples.begin(), plan.samples.end(), [&](const StudySample& x) { return x.name == name; }))
-      throw InputError(source + ": study.pool names '" + name + "', which is not a sample");
 }
 
 // The runs: each sample with each of its tests, their snapshots on the analyses' strains.
@@ -225,7 +227,7 @@ void planRuns(const std::string& source, StudyPlan& plan) {
       run.sample = si;
       run.test = static_cast<std::size_t>(found - plan.tests.begin());
       TriaxialConfig c = sample.config;
-      c.test.to_strain = plan.to_strain;
+      c.test.to_strain = sample.to_strain.value_or(plan.to_strain);
       run.config = applyTriaxialConfigKeys(c, found->tables, source + ": test '" + test_name + "'");
       const TestParams& p = run.config.test;
       for (const double a : plan.analyse_at) {
@@ -253,7 +255,16 @@ StudyPlan readStudyText(const std::string& text, const std::string& source, cons
   readTests(root, source, plan);
   readSamples(root, source, base_dir, plan);
   planRuns(source, plan);
+  for (const std::string& name : plan.pool)
+    if (std::none_of(plan.samples.begin(), plan.samples.end(), [&](const StudySample& x) { return x.name == name; }) &&
+        std::none_of(plan.runs.begin(), plan.runs.end(), [&](const StudyRun& x) { return x.name == name; }))
+      throw InputError(source + ": study.pool names '" + name + "', which is neither a sample nor a run");
   return plan;
+}
+
+bool StudyPlan::pools(const StudyRun& run) const {
+  const auto named = [&](const std::string& name) { return std::find(pool.begin(), pool.end(), name) != pool.end(); };
+  return pool.empty() || named(run.name) || named(samples[run.sample].name);
 }
 
 StudyPlan readStudyFile(const std::string& path) {

@@ -169,8 +169,7 @@ void writePooledCorrelation(const StudyPlan& plan, const std::string& dir, doubl
   std::vector<std::string> inputs;
   std::string signature;
   for (const StudyRun& r : plan.runs) {
-    const std::string& sample = plan.samples[r.sample].name;
-    if (!plan.pool.empty() && std::find(plan.pool.begin(), plan.pool.end(), sample) == plan.pool.end()) continue;
+    if (!plan.pools(r)) continue;
     const std::string path = analysisPath(dir, r, strain) + ".csv";
     if (!fs::exists(path)) continue;
     inputs.push_back(path);

@@ -3,6 +3,7 @@
 // run to its target strain, analysed at given strains and pooled. Read from a study file (TOML);
 // every value is checked when read, and an error names the file and the key.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@ struct StudySample {
   TriaxialConfig config;      // what it is prepared with (its [test] the runs' defaults)
   std::string folder;         // a sample prepared already (triax prepare) instead; empty: prepare
   std::vector<std::string> tests;  // names of the tests run on it
+  std::optional<double> to_strain;  // its runs' end, unless their test gives one (none: the study's)
 };
 
 struct StudyTest {
@@ -37,10 +39,13 @@ struct StudyPlan {
   std::vector<double> analyse_at;    // strains at which each run is analysed (ascending)
   double analysis_interval = 0.01;   // S between analyse_at - interval and analyse_at
   double band_at = 0.0;              // the analysis whose band geometry summary.csv gives
-  std::vector<std::string> pool;     // samples whose runs are pooled for the correlation (all if empty)
+  std::vector<std::string> pool;     // samples (all their runs) and runs pooled for the correlation (all if empty)
   std::vector<StudySample> samples;
   std::vector<StudyTest> tests;      // A-D first, then the file's
   std::vector<StudyRun> runs;        // samples x their tests, in file order
+
+  // Whether the correlation pools this run: the pool is empty, or names it or its sample.
+  bool pools(const StudyRun& run) const;
 };
 
 // Throws InputError naming the file and the key.
