@@ -76,13 +76,17 @@ Series readSeries(const std::string& path) {
 
 double frictionAngleDeg(double s1, double s3) { return std::asin((s1 - s3) / (s1 + s3)) * 180.0 / std::numbers::pi; }
 
+double mohrCoulombDipDeg(double friction_deg) { return 45.0 + 0.5 * friction_deg; }
+double arthurDipDeg(double friction_deg, double dilatancy_deg) { return 45.0 + 0.25 * (friction_deg + dilatancy_deg); }
+double roscoeDipDeg(double dilatancy_deg) { return 45.0 + 0.5 * dilatancy_deg; }
+
 double dilatancyAngleDeg(double d_volumetric, double d_axial) {
   const double denominator = 2.0 * d_axial - d_volumetric;
   if (!(denominator != 0.0)) return kNaN;
   return std::asin(std::clamp(-d_volumetric / denominator, -1.0, 1.0)) * 180.0 / std::numbers::pi;
 }
 
-RunSummary summariseSeries(const Series& series, double confining_pressure) {
+RunSummary summariseSeries(const Series& series, double confining_pressure, double band_low, double band_high) {
   const std::vector<double>& strain = series["axial_strain"];
   const std::vector<double>& ratio = series["sigma_over_sigma0"];
   const std::vector<double>& sigma = series["sigma_Pa"];
@@ -114,6 +118,25 @@ RunSummary summariseSeries(const Series& series, double confining_pressure) {
   r.peak_friction_deg = frictionAngleDeg(meanAround(sigma, peak), confining_pressure);
   const double rate = slope(strain, volumetric, r.peak_strain - kDilatancyHalfWidth, r.peak_strain + kDilatancyHalfWidth);
   r.dilatancy_at_peak_deg = dilatancyAngleDeg(rate, 1.0);
+
+  const std::vector<double>* lateral = series.has("lateral_stress_Pa") ? &series["lateral_stress_Pa"] : nullptr;
+  const auto over = [&](double low, double high) {
+    WindowAngles w{low, high, kNaN, kNaN, kNaN, kNaN};
+    if (r.reached_strain < high - 1e-9) return w;
+    double n = 0.0, s1 = 0.0, s3 = 0.0;
+    for (std::size_t k = 0; k < strain.size(); ++k)
+      if (strain[k] >= low && strain[k] <= high) ++n, s1 += sigma[k], s3 += lateral ? (*lateral)[k] : kNaN;
+    if (n == 0.0) return w;
+    w.sigma1 = s1 / n, w.sigma3 = s3 / n;
+    w.friction_deg = frictionAngleDeg(w.sigma1, w.sigma3);
+    w.dilatancy_deg = dilatancyAngleDeg(slope(strain, volumetric, low, high), 1.0);
+    return w;
+  };
+  r.peak = {r.peak_strain - kDilatancyHalfWidth, r.peak_strain + kDilatancyHalfWidth, meanAround(sigma, peak),
+            lateral ? meanAround(*lateral, peak) : kNaN, kNaN, r.dilatancy_at_peak_deg};
+  r.peak.friction_deg = frictionAngleDeg(r.peak.sigma1, r.peak.sigma3);
+  r.band = over(band_low, band_high);
+  r.residual = over(kResidualLow, kResidualHigh);
   return r;
 }
 

@@ -75,7 +75,11 @@ void writeSummary(const StudyPlan& plan, const std::string& dir) {
                      "reached_strain,peak_ratio,peak_strain";
   for (const char* what : {"ratio", "ev", "area_ratio"})
     for (const double s : kSummaryStrains) text += std::string(",") + what + "_" + percent(s);
-  text += ",slope_15_25,tilt_rad,peak_friction_deg,dilatancy_at_peak_deg,mohr_coulomb_deg,roscoe_deg,band_strain,";
+  text += ",slope_15_25,tilt_rad,peak_friction_deg,dilatancy_at_peak_deg";
+  for (const char* at : {"peak", "band", "residual"})
+    for (const char* what : {"sigma3_Pa", "friction_deg", "dilatancy_deg", "mohr_coulomb_deg", "arthur_deg", "roscoe_deg"})
+      text += std::string(",") + at + "_" + what;
+  text += ",band_strain,";
   text += kBandHeader;
   text += "\n";
   for (const StudyRun& r : plan.runs) {
@@ -85,7 +89,8 @@ void writeSummary(const StudyPlan& plan, const std::string& dir) {
     if (series.size() < 2) continue;
     const StudySample& sample = plan.samples[r.sample];
     const SampleFolder folder = readSampleFolder(dir + "/samples/" + sample.name);
-    const RunSummary m = summariseSeries(series, r.config.membrane.pressure);
+    const RunSummary m =
+        summariseSeries(series, r.config.membrane.pressure, plan.band_at - plan.analysis_interval, plan.band_at);
     std::vector<std::string> cells = {r.name,
                                       sample.name,
                                       plan.tests[r.test].name,
@@ -101,9 +106,12 @@ void writeSummary(const StudyPlan& plan, const std::string& dir) {
                                       cell(m.peak_strain)};
     for (const auto* values : {&m.ratio, &m.volumetric, &m.area_ratio})
       for (const double v : *values) cells.push_back(cell(v));
-    for (const double v : {m.slope_15_25, m.tilt_rad, m.peak_friction_deg, m.dilatancy_at_peak_deg,
-                           45.0 + 0.5 * m.peak_friction_deg, 45.0 + 0.5 * m.dilatancy_at_peak_deg})
+    for (const double v : {m.slope_15_25, m.tilt_rad, m.peak_friction_deg, m.dilatancy_at_peak_deg})
       cells.push_back(cell(v));
+    for (const WindowAngles* w : {&m.peak, &m.band, &m.residual})
+      for (const double v : {w->sigma3, w->friction_deg, w->dilatancy_deg, mohrCoulombDipDeg(w->friction_deg),
+                             arthurDipDeg(w->friction_deg, w->dilatancy_deg), roscoeDipDeg(w->dilatancy_deg)})
+        cells.push_back(cell(v));
     const std::string bands = analysisPath(dir, r, plan.band_at) + bandSuffix(ShearMeasure::Intensity);
     cells.push_back(cell(plan.band_at));
     if (plan.band_at > 0.0 && fs::exists(bands)) {

@@ -158,6 +158,28 @@ TestMeasures TriaxialTest::measure() const {
   return m;
 }
 
+// The grains' contact forces on the membrane's nodes are each node's force less the membrane's
+// own (springs, dashpots, pressure: recomputed from the nodes' positions and velocities, as the
+// step computed them). Their radial parts, summed, over the grains' lateral surface 2 pi R_g H,
+// R_g the nodes' mean distance from the axis less d_m / 2 (where the nodes touch the grains).
+double TriaxialTest::lateralStress(const BodyStore& b, std::span<const std::size_t> node_index) const {
+  const Membrane& membrane = coupler_.granular().membrane();
+  std::vector<Vec3> x, v, own(node_index.size());
+  x.reserve(node_index.size());
+  v.reserve(node_index.size());
+  for (const std::size_t i : node_index) x.push_back(b.position[i]), v.push_back(b.velocity[i]);
+  membrane.calcForces(x, v, own);
+  double push = 0.0, radius = 0.0;  // [N], [m]
+  for (std::size_t k = 0; k < node_index.size(); ++k) {
+    const double r = std::hypot(x[k].x, x[k].y);
+    const Vec3 contact = b.wrench[node_index[k]].force - own[k];
+    push += (contact.x * x[k].x + contact.y * x[k].y) / r;
+    radius += r;
+  }
+  radius = radius / static_cast<double>(node_index.size()) - 0.5 * membrane.params().node_diameter;
+  return push / (2.0 * std::numbers::pi * radius * height());
+}
+
 TestMeasures TriaxialTest::measureBodies(const BodyStore& b, std::span<const std::size_t> node_index) const {
   const Simulation& sim = coupler_.granular();
   TestMeasures m;
@@ -171,6 +193,8 @@ TestMeasures TriaxialTest::measureBodies(const BodyStore& b, std::span<const std
   m.volumetric_strain = (initial_volume_ - m.volume) / initial_volume_;
   m.stress_area = m.stress * cross_section_ * height() / m.volume;
   m.friction_angle_deg = frictionAngleDeg(m.stress, confining_pressure_);
+  m.lateral_stress = lateralStress(b, node_index);
+  m.lateral_friction_angle_deg = frictionAngleDeg(m.stress, m.lateral_stress);
   m.tilt_x = platen().tilt.x();
   m.tilt_y = platen().tilt.y();
   std::vector<std::size_t> grains;

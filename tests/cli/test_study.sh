@@ -37,7 +37,7 @@ check "both runs reached 2 %" bash -c "awk -F, 'NR > 1 && (\$11 < 0.02 || \$11 >
 check "the tilting run tilts, the locked one does not" \
   bash -c "awk -F, 'NR > 1 && \$1 == \"tiny-tilt\" && \$30 > 0 { t = 1 } NR > 1 && \$1 == \"tiny-locked\" && \$30 == 0 { l = 1 } END { exit !(t && l) }' '$ref/summary.csv'"
 check "series.csv has the friction and dilatancy angles" \
-  bash -c "head -1 '$ref/runs/tiny-tilt/series.csv' | grep -q 'sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,steps_per_s'"
+  bash -c "head -1 '$ref/runs/tiny-tilt/series.csv' | grep -q 'sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,lateral_stress_Pa,lateral_friction_angle_deg,steps_per_s'"
 check "the locked run's last checkpoint is at 2 %" \
   bash -c "grep -q 'reached       axial strain 0.020' '$ref/runs/tiny-locked/report.txt'"
 

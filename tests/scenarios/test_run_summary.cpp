@@ -23,7 +23,7 @@ Series makeSeries(const std::function<double(double)>& ratio, const std::functio
                   double to_strain, double sigma0) {
   Series s;
   s.names = {"axial_strain", "sigma_Pa", "sigma_over_sigma0", "volumetric_strain", "tilt_x_rad", "tilt_y_rad",
-             "sigma_area_Pa"};
+             "sigma_area_Pa", "lateral_stress_Pa"};
   s.columns.resize(s.names.size());
   const int lines = static_cast<int>(std::lround(to_strain / 1e-5));
   for (int k = 0; k <= lines; ++k) {
@@ -36,6 +36,7 @@ Series makeSeries(const std::function<double(double)>& ratio, const std::functio
     s.columns[4].push_back(0.003);
     s.columns[5].push_back(-0.004);
     s.columns[6].push_back(2.0 * r * sigma0 * (1.0 - e));  // a cross-section growing as 1 / (1 - e)
+    s.columns[7].push_back(550.0 + 100.0 * e);             // the membrane's push rising as it stretches
   }
   return s;
 }
@@ -81,11 +82,31 @@ TEST_CASE("The summary of a series with a known curve", "[summary]") {
   // Around the peak eps_v falls at 0.3 per unit axial strain: psi = asin(0.3 / 2.3).
   CHECK(m.dilatancy_at_peak_deg == Approx(std::asin(0.3 / 2.3) / kDegree).epsilon(1e-6));
 
-  // A run that stopped at 12 %: the strains beyond are nan, and so is the slope.
+  // With the lateral stress the grains feel: at the peak, over the band's interval (9-10 %), and
+  // at the residual state (20-25 %), where sigma/sigma0 and sigma3 are linear in the strain (their
+  // means those at the window's middle) and eps_v falls at 0.3.
+  const double psi = std::asin(0.3 / 2.3) / kDegree;
+  CHECK(m.peak.sigma3 == Approx(552.0).epsilon(1e-4));  // the peak is found within the half window
+  CHECK(m.peak.friction_deg == Approx(frictionAngleDeg(1800.0, 552.0)).epsilon(1e-4));
+  CHECK(m.peak.dilatancy_deg == m.dilatancy_at_peak_deg);
+  CHECK(m.band.sigma1 == Approx(600.0 * ratio(0.095)).epsilon(1e-6));
+  CHECK(m.band.sigma3 == Approx(559.5).epsilon(1e-9));
+  CHECK(m.band.dilatancy_deg == Approx(psi).epsilon(1e-6));
+  CHECK(m.residual.sigma1 == Approx(600.0 * ratio(0.225)).epsilon(1e-6));
+  CHECK(m.residual.friction_deg == Approx(frictionAngleDeg(600.0 * ratio(0.225), 572.5)).epsilon(1e-6));
+  CHECK(m.residual.dilatancy_deg == Approx(psi).epsilon(1e-6));
+  // The dips of the three theories.
+  CHECK(mohrCoulombDipDeg(30.0) == 60.0);
+  CHECK(arthurDipDeg(30.0, 10.0) == 55.0);
+  CHECK(roscoeDipDeg(10.0) == 50.0);
+
+  // A run that stopped at 12 %: the strains beyond are nan, and so are the slope and the residual state.
   const RunSummary short_run = summariseSeries(makeSeries(ratio, volumetric, 0.12, 600.0), 500.0);
   CHECK(std::isfinite(short_run.ratio[1]));
   CHECK(std::isnan(short_run.ratio[2]));
   CHECK(std::isnan(short_run.slope_15_25));
+  CHECK(std::isfinite(short_run.band.friction_deg));
+  CHECK(std::isnan(short_run.residual.friction_deg));
 }
 
 TEST_CASE("series.csv is read by its column names", "[summary]") {

@@ -294,6 +294,31 @@ TEST_CASE("sigma is the grains' push on the platen over the sample's cross-secti
   CHECK(test.measure().stress_ratio == 1.0);
 }
 
+TEST_CASE("The lateral stress the grains feel: the membrane's pressure carried in to them and its hoop tension",
+          "[run][stress]") {
+  // After the settling the light nodes rest on the grains: the grains' radial push on them
+  // balances the pressure on the node surface (radius R_n) and the lattice's hoop tension
+  // sqrt(3) k_s per unit length, so over the grains' surface (radius R_g = R_n - d_m / 2) the
+  // confinement is (sigma_c R_n + sqrt(3) k_s) / R_g. The end rings are held: the platens take
+  // their half rows, one ring spacing of the height H. The lattice is a cylinder only roughly (a
+  // polygon of 40 nodes a ring here, dipping between the grains), hence the margin.
+  PreparedSample sample = smallSample().sample;
+  sample.config.test.tilt = false;
+  const TriaxialTest test(sample, 1);
+  const MembraneParams& m = sample.config.membrane;
+  const MembraneSystem layout = withMembrane(sample);
+  const double r_g = 0.5 * sample.config.sample.diameter, r_n = r_g + 0.5 * m.node_diameter;  // [m]
+  const double h = sample.top_z - sample.bottom_z, held = h / (layout.rings - 1);               // [m]
+  const double expected = (m.pressure * r_n + std::sqrt(3.0) * m.spring_stiffness) / r_g * (h - held) / h;  // [Pa]
+  const TestMeasures measures = test.measure();
+  INFO("lateral stress " << measures.lateral_stress << " Pa against " << expected << " Pa");
+  CHECK(measures.lateral_stress == Approx(expected).epsilon(0.04));
+  CHECK(measures.lateral_friction_angle_deg ==
+        Approx(std::asin((measures.stress - measures.lateral_stress) / (measures.stress + measures.lateral_stress)) * 180 /
+               std::numbers::pi)
+            .epsilon(1e-12));
+}
+
 TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumetric strain", "[run][stress]") {
   // The membrane's free nodes moved 1 % towards the axis (the end rings stay on their platens):
   // the enclosed volume falls by 1 - 0.99^2 over all but about half the two end bands of rings.

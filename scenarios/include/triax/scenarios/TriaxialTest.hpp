@@ -52,6 +52,8 @@ struct TestMeasures {
   double stress_ratio = 0.0;          // stress / sigma0
   double stress_area = 0.0;           // the same force over the current mean cross-section V / H [Pa]
   double friction_angle_deg = 0.0;    // mobilised: asin((s1 - s3) / (s1 + s3)), s1 = stress, s3 = sigma_c
+  double lateral_stress = 0.0;        // the membrane's push on the grains over their lateral surface [Pa]
+  double lateral_friction_angle_deg = 0.0;  // the same with s3 = lateral_stress, the confinement the grains feel
   double dilatancy_angle_deg = 0.0;   // from the strain rates over the last dilatancy window (TestRun.cpp)
   double volume = 0.0;                // enclosed by the membrane's node centres and the platens [m^3]
   double volumetric_strain = 0.0;     // (V0 - V) / V0
@@ -105,6 +107,7 @@ class TriaxialTest {
  private:
   static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
                                              const TestState* saved, int threads, KernelTarget kernel, RankLink* link);
+  double lateralStress(const BodyStore& b, std::span<const std::size_t> node_index) const;
   TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
   double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
 
