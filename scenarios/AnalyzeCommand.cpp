@@ -84,7 +84,8 @@ Runner addBandsCommand(CLI::App& app) {
 Runner addCorrelateCommand(CLI::App& app) {
   struct Options {
     std::vector<std::string> inputs;
-    std::string out, fit = "unweighted", void_ratio = "current", population = "interior", z = "engine";
+    std::string out, fit = "unweighted", void_ratio = "current", population = "interior", z = "engine", r = "spin",
+                bins = "all";
     analysis::CorrelationOptions correlation;
     bool force = false;
   };
@@ -100,6 +101,8 @@ Runner addCorrelateCommand(CLI::App& app) {
                   "interior (one population for all quantities, default) or per-quantity (S, Z, R off the hull; nu "
                   "where its cell is inside)");
   cmd->add_option("--z", o->z, "Coordination: engine (contacts with grains, default), engine-all (with membrane and platens) or recount");
+  cmd->add_option("--r", o->r, "R: spin (|angular velocity| in the current state, default) or rotation (the angle each grain turned by over the interval)");
+  cmd->add_option("--bins", o->bins, "The bins the fit takes: all (default) or band (those with eta > 0)");
   cmd->add_option("--bootstrap", o->correlation.resamples, "Resamples for 95 % intervals of alpha (default 0: none)");
   cmd->add_flag("--force", o->force, "Overwrite existing files");
   return [o]() {
@@ -114,12 +117,14 @@ Runner addCorrelateCommand(CLI::App& app) {
       throw InputError(std::string(option) + " must be one of " + list + ", got '" + value + "'");
     };
     o->correlation.weighted = choose(o->fit, "--fit", {"unweighted", "weighted"}) == 1;
+    o->correlation.band_only = choose(o->bins, "--bins", {"all", "band"}) == 1;
     if (o->correlation.resamples < 0) throw InputError("--bootstrap must be zero or positive");
     CorrelationMethod method;
     method.void_ratio_current = choose(o->void_ratio, "--void-ratio", {"current", "reference"}) == 0;
     method.one_population = choose(o->population, "--population", {"interior", "per-quantity"}) == 0;
     method.coordination =
         static_cast<CorrelationMethod::Coordination>(choose(o->z, "--z", {"engine", "engine-all", "recount"}));
+    method.spin_as_rotation = choose(o->r, "--r", {"spin", "rotation"}) == 1;
     std::filesystem::create_directories(o->out);
     const analysis::Correlation c = analysis::correlate(readAnalysisCsv(o->inputs, method), o->correlation);
     writeCorrelation(o->out, c, o->force);

@@ -66,8 +66,9 @@ Correlation fitCollapse(std::span<const GrainSample> all, const CorrelationOptio
   // Per quantity: xi = beta eta + xi0 by least squares; alpha = 1 / beta.
   for (int q = 0; q < 3; ++q) {
     double w = 0, se = 0, sx = 0, see = 0, sex = 0;
+    const auto fitted = [&](const CorrelationBin& b) { return std::isfinite(b.xi[q]) && (!o.band_only || b.eta > 0.0); };
     for (const CorrelationBin& b : c.bins) {
-      if (!std::isfinite(b.xi[q])) continue;
+      if (!fitted(b)) continue;
       const double k = o.weighted ? static_cast<double>(b.count) : 1.0;
       w += k, se += k * b.eta, sx += k * b.xi[q], see += k * b.eta * b.eta, sex += k * b.eta * b.xi[q];
     }
@@ -82,7 +83,7 @@ Correlation fitCollapse(std::span<const GrainSample> all, const CorrelationOptio
     f.alpha = 1.0 / beta;
     double r2 = 0.0;
     for (const CorrelationBin& b : c.bins)
-      if (std::isfinite(b.xi[q])) {
+      if (fitted(b)) {
         const double r = f.alpha * (b.xi[q] - f.xi0) - b.eta;
         r2 += (o.weighted ? static_cast<double>(b.count) : 1.0) * r * r;
       }

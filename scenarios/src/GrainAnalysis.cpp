@@ -28,13 +28,16 @@ GrainAnalysis analyzeStates(const std::string& reference, const std::string& cur
   a.recount = analysis::countContacts(a.current.position, a.current.radius);
   a.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const Vec3& w : a.current.angular_velocity) a.spin.push_back(norm(w));
+  const bool turned = !a.reference.orientation.empty() && !a.current.orientation.empty();
+  for (std::size_t k = 0; k < a.current.id.size(); ++k)
+    a.rotation.push_back(turned ? rotationAngle(a.reference.orientation[k], a.current.orientation[k]) : std::nan(""));
   return a;
 }
 
 namespace {
 
 constexpr const char* kAnalysisHeader =
-    "id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear";
+    "id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear,rotation";
 
 }  // namespace
 
@@ -45,10 +48,10 @@ void writeAnalysisCsv(const std::string& path, const GrainAnalysis& a, bool over
   const analysis::LocalMeasures& m = a.measures;
   for (std::size_t k = 0; k < a.reference.id.size(); ++k) {
     const double all = a.current.all_contacts.empty() ? std::nan("") : a.current.all_contacts[k];
-    std::snprintf(line, sizeof line, "%lld,%.9g,%.9g,%d,%.9g,%d,%d,%.9g,%.9g,%d,%.9g\n",
+    std::snprintf(line, sizeof line, "%lld,%.9g,%.9g,%d,%.9g,%d,%d,%.9g,%.9g,%d,%.9g,%.9g\n",
                   static_cast<long long>(a.reference.id[k]), m.shear_intensity[k], a.current_cells.void_ratio[k],
                   a.coordination(k), a.spin[k], static_cast<int>(m.boundary[k]), static_cast<int>(a.interior(k)),
-                  m.void_ratio[k], all, a.recount[k], m.maximum_shear[k]);
+                  m.void_ratio[k], all, a.recount[k], m.maximum_shear[k], a.rotation[k]);
     csv.stream() << line;
   }
   csv.commit();
@@ -82,7 +85,7 @@ std::vector<analysis::GrainSample> readAnalysisCsv(const std::vector<std::string
     if (line != kAnalysisHeader)
       throw InputError(path + ": not an analysis CSV of this triax (header '" + std::string(kAnalysisHeader) +
                        "'; analyses of older versions: run triax analyze again)");
-    enum { kId, kS, kNu, kZ, kR, kBoundary, kInterior, kNuReference, kZAll, kZRecount, kColumns };
+    enum { kId, kS, kNu, kZ, kR, kBoundary, kInterior, kNuReference, kZAll, kZRecount, kMaxShear, kRotation, kColumns };
     for (int row = 2; std::getline(in, line); ++row) {
       std::istringstream cells(line);
       std::string cell;
@@ -94,7 +97,8 @@ std::vector<analysis::GrainSample> readAnalysisCsv(const std::vector<std::string
       const double z = method.coordination == CorrelationMethod::Coordination::Engine      ? v[kZ]
                        : method.coordination == CorrelationMethod::Coordination::EngineAll ? v[kZAll]
                                                                                           : v[kZRecount];
-      out.push_back({v[kS], method.void_ratio_current ? v[kNu] : v[kNuReference], z, v[kR]});
+      out.push_back({v[kS], method.void_ratio_current ? v[kNu] : v[kNuReference], z,
+                     method.spin_as_rotation ? v[kRotation] : v[kR]});
     }
   }
   return out;

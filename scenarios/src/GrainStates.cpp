@@ -38,6 +38,11 @@ GrainSnapshot readSnapshotFile(const std::string& path) {
     if (v.size() != s.id.size()) throw InputError(path + ": '" + name + "' does not have one row per grain");
     out.assign(v.begin(), v.end());
   };
+  if (h5.has("grains/orientation")) {
+    const std::vector<double> q = h5.doubles("grains/orientation", 4);
+    if (q.size() != 4 * s.id.size()) throw InputError(path + ": 'grains/orientation' does not have one row per grain");
+    for (std::size_t k = 0; k < s.id.size(); ++k) s.orientation.push_back({q[4 * k], q[4 * k + 1], q[4 * k + 2], q[4 * k + 3]});
+  }
   counts("grains/grain_contacts", s.grain_contacts);
   counts("grains/contacts", s.all_contacts);
   return s;

@@ -141,11 +141,15 @@ void writeSummary(const StudyPlan& plan, const std::string& dir) {
 }
 
 // The variants of the correlation's method (docs/model.md, "The analysis"): the former reading,
-// each of the paper's choices alone, and all of them (the default).
+// each of the paper's choices alone, all of them (the default), and the default read where the
+// band is: the bins with eta > 0, the bins of many grains weighted by their counts, R as the
+// rotation over the interval.
 struct Variant {
   const char* name;
   CorrelationMethod method;
   bool weighted;
+  bool band_only = false;
+  std::size_t min_count = 20;
 };
 
 std::vector<Variant> variants() {
@@ -166,6 +170,12 @@ std::vector<Variant> variants() {
   m = paper;
   m.coordination = Z::EngineAll;
   v.push_back({"all; Z with membrane and platens", m, false});
+  v.push_back({"all; the bins of the band (eta > 0)", paper, false, true});
+  v.push_back({"all; weighted, bins of at least 200 grains", paper, true, false, 200});
+  m = paper;
+  m.spin_as_rotation = true;
+  v.push_back({"all; R the rotation over the interval", m, false});
+  v.push_back({"all; R the rotation, the bins of the band", m, false, true});
   return v;
 }
 
@@ -199,15 +209,24 @@ void writePooledCorrelation(const StudyPlan& plan, const std::string& dir, doubl
   table += "\n";
   try {
     for (const Variant& v : variants()) {
-      const analysis::Correlation c = analysis::correlate(
-          readAnalysisCsv(inputs, v.method), {.weighted = v.weighted, .resamples = kResamples, .seed = 1});
-      std::vector<std::string> cells = {v.name, std::to_string(c.grains)};
-      for (int q = 0; q < 3; ++q)
-        for (const double x : {c.fit[q].alpha, c.interval[q].alpha_low, c.interval[q].alpha_high, c.fit[q].residual,
-                               c.interval[q].residual_low, c.interval[q].residual_high, c.fit[q].xi0})
-          cells.push_back(cell(x));
+      const bool is_default = std::string(v.name) == "all (the default)";
+      std::vector<std::string> cells = {v.name};
+      try {
+        const analysis::Correlation c = analysis::correlate(
+            readAnalysisCsv(inputs, v.method),
+            {.min_count = v.min_count, .weighted = v.weighted, .band_only = v.band_only, .resamples = kResamples, .seed = 1});
+        cells.push_back(std::to_string(c.grains));
+        for (int q = 0; q < 3; ++q)
+          for (const double x : {c.fit[q].alpha, c.interval[q].alpha_low, c.interval[q].alpha_high, c.fit[q].residual,
+                                 c.interval[q].residual_low, c.interval[q].residual_high, c.fit[q].xi0})
+            cells.push_back(cell(x));
+        if (is_default) triax::writeCorrelation(out, c, true);
+      } catch (const InputError&) {
+        if (is_default) throw;
+        cells.push_back("0");  // too few bins for this reading (bins of 200 grains on a small study): nan
+        cells.insert(cells.end(), 21, "nan");
+      }
       table += join(cells);
-      if (std::string(v.name) == "all (the default)") triax::writeCorrelation(out, c, true);
     }
     writeCsv(out + "/variants.csv", table);
     fs::remove(out + "/error.txt");

@@ -77,3 +77,28 @@ TEST_CASE("The unweighted fit and its bootstrap intervals", "[analysis][correlat
   const Correlation b = correlate(synthetic(5000, 1), {.resamples = 50, .seed = 9});
   CHECK(a.interval[0].alpha_low == b.interval[0].alpha_low);
 }
+
+TEST_CASE("The band's bins alone: the fit over eta > 0 recovers the band's own alpha", "[analysis][correlation]") {
+  // X follows one power of S outside the band (S below S_av: eta < 0) and another in it; the fit
+  // over every bin mixes the two, the band's bins alone give the band's.
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> exponent(-4.0, -1.0);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  std::vector<double> S(200000);
+  for (double& s : S) s = std::pow(10.0, exponent(random));
+  double s_av = 0.0;
+  for (const double s : S) s_av += s;
+  s_av /= static_cast<double>(S.size());
+  const double outside = 40.0, band = 10.0;  // alpha of the void ratio on either side
+  std::vector<GrainSample> grains;
+  for (const double s : S) {
+    const double nu = 0.7 * std::pow(s / s_av, 1.0 / (s < s_av ? outside : band)) * (1.0 + noise(random));
+    grains.push_back({s, nu, 4.0 * (1.0 + noise(random)), 1.0 + noise(random)});
+  }
+  const Correlation all = correlate(grains, {.weighted = true});
+  const Correlation in_band = correlate(grains, {.weighted = true, .band_only = true});
+  INFO("alpha over every bin " << all.fit[0].alpha << ", over the band's " << in_band.fit[0].alpha);
+  CHECK(in_band.fit[0].alpha == Approx(band).epsilon(0.05));
+  CHECK(std::abs(all.fit[0].alpha - band) > 0.2 * band);
+  CHECK(in_band.bins.size() == all.bins.size());  // the bins are listed alike; the fit takes the band's
+}

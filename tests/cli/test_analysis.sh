@@ -17,7 +17,7 @@ expect_ok "a short test C with snapshots every 0.1 %" run.log
 run analyze.log analyze --reference run@0.1% --current run@0.3% --out a.csv
 expect_ok "analyze between 0.1 % and 0.3 %" analyze.log
 check "the CSV has its header and one row per grain" \
-  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
+  bash -c "head -1 a.csv | grep -qx 'id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear,rotation' && test \$(tail -n +2 a.csv | grep -c .) -eq 400"
 check "each interior grain's maximum shear lies between 3/4 of S and S" \
   bash -c "awk -F, 'NR > 1 && \$6 == 0 && (\$11 > \$2 * (1 + 1e-7) || \$11 < 0.75 * \$2 * (1 - 1e-7)) { bad = 1 } END { exit bad }' a.csv"
 check "interior grains have S > 0, boundary grains S = 0" \
@@ -27,6 +27,12 @@ check "interior grains are off the hull and have both void ratios" \
 check "Z is the engine's count of grain contacts, equal to the recount of overlaps" \
   bash -c "awk -F, 'NR > 1 && \$4 != \$10 { bad = 1 } END { exit bad }' a.csv"
 check "Z_all (grains, membrane, platens) is at least Z" bash -c "awk -F, 'NR > 1 && \$9 < \$4 { bad = 1 } END { exit bad }' a.csv"
+check "each grain's rotation is the angle between its two stored orientations, 2 acos |q1 . q2|" \
+  bash -c "'$python' -c \"import csv, h5py, math, sys
+a, b = (h5py.File('run/snapshots/snapshot-000%d.h5' % k)['grains/orientation'][:] for k in (1, 3))
+rows = list(csv.DictReader(open('a.csv')))
+angles = [2 * math.acos(min(1.0, abs(sum(p * q for p, q in zip(a[k], b[k]))))) for k in range(len(rows))]
+sys.exit(not (max(angles) > 1e-4 and all(abs(float(r['rotation']) - t) < 1e-6 for r, t in zip(rows, angles))))\""
 check "the snapshot holds the analysis and the XDMF shows it" \
   bash -c "'$python' -c \"import h5py, sys; f = h5py.File('run/snapshots/snapshot-0003.h5'); sys.exit(not all(len(f['analysis/' + k]) == 400 for k in ('S', 'void_ratio', 'Z', 'R', 'boundary')))\" && grep -qF 'snapshot-0003.h5:/analysis/S' run/snapshots.xdmf"
 run again.log analyze --reference run@0.1% --current run@0.3% --out a.csv

@@ -248,3 +248,27 @@ TEST_CASE("The sweeps leave out the displacement of bodies slower than the calle
     CHECK(fast_moved2 > 0.0);
   }
 }
+
+TEST_CASE("The rotation angle between two orientations is that of the turn between them, small angles included",
+          "[integration]") {
+  const auto turn = [](double angle, Vec3 axis) {
+    axis = (1.0 / norm(axis)) * axis;
+    return Quaternion{std::cos(angle / 2), std::sin(angle / 2) * axis.x, std::sin(angle / 2) * axis.y,
+                      std::sin(angle / 2) * axis.z};
+  };
+  const auto compose = [](const Quaternion& p, const Quaternion& q) {  // the product p q: q, then p
+    const Vec3 pv{p.x, p.y, p.z}, qv{q.x, q.y, q.z};
+    const Vec3 v = p.w * qv + q.w * pv + cross(pv, qv);
+    return Quaternion{p.w * q.w - dot(pv, qv), v.x, v.y, v.z};
+  };
+  const Quaternion start = turn(1.1, {0.3, -1.0, 0.5});
+  for (const double angle : {1e-9, 1e-5, 0.3, 2.0, 3.1}) {
+    const Quaternion end = compose(turn(angle, {1.0, 2.0, -0.7}), start);
+    INFO("turned by " << angle << " rad");
+    // To 1e-9 of the angle, or the round-off of the quaternions' components (1e-16 rad).
+    CHECK(rotationAngle(start, end) == Approx(angle).epsilon(1e-9).margin(1e-15));
+    CHECK(rotationAngle(end, start) == Approx(angle).epsilon(1e-9).margin(1e-15));
+  }
+  // q and -q are one orientation.
+  CHECK(rotationAngle(start, Quaternion{-start.w, -start.x, -start.y, -start.z}) == Approx(0.0).margin(1e-15));
+}

@@ -39,6 +39,7 @@ struct CorrelationOptions {
   int bins_per_decade = 10;
   std::size_t min_count = 20;  // bins with fewer grains are left out of the fits
   bool weighted = false;       // weight the bins by their grain counts (false: every bin alike)
+  bool band_only = false;      // fit the bins with eta > 0 alone (where the band is)
   int resamples = 0;           // bootstrap resamples for the intervals (0: none)
   std::uint64_t seed = 1;      // of the resampling (the intervals are reproducible)
 };

@@ -17,6 +17,7 @@ struct GrainAnalysis {
   analysis::PowerCells current_cells;  // the current state's power cells
   std::vector<int> recount;            // grains overlapping each grain in the current state, recounted
   std::vector<double> spin;            // R: |angular velocity| in the current state [rad/s]
+  std::vector<double> rotation;        // the angle each grain turned by from the reference state [rad] (NaN unknown)
   double seconds = 0.0;                // wall time of the measures
 
   // Z of the paper, the number of contacts: the engine's contacts with other grains where the
@@ -38,12 +39,13 @@ struct CorrelationMethod {
   enum class Coordination { Engine, EngineAll, Recount } coordination = Coordination::Engine;
   // Engine: contacts with grains; EngineAll: with grains, membrane and platens; Recount: overlaps
   // recounted from the positions.
+  bool spin_as_rotation = false;  // R: each grain's rotation over the interval (false: |angular velocity|)
 };
 
 // Throws InputError if the states cannot be read or hold other grains.
 GrainAnalysis analyzeStates(const std::string& reference, const std::string& current);
-// id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount (docs/formats.md;
-// nan where undefined).
+// id,S,void_ratio,Z,R,boundary,interior,void_ratio_reference,Z_all,Z_recount,max_shear,rotation
+// (docs/formats.md; nan where undefined).
 void writeAnalysisCsv(const std::string& path, const GrainAnalysis& a, bool overwrite);
 // If the current state is a snapshot: analysis/{S,void_ratio,Z,R,boundary} in it, and the run's
 // XDMF rewritten to show them.

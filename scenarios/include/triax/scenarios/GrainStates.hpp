@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "triax/granular/Quaternion.hpp"
 #include "triax/granular/Vec3.hpp"
 
 namespace triax {
@@ -15,6 +16,7 @@ struct GrainSnapshot {
   double axial_strain = 0.0;  // of a snapshot; NaN for a CSV file
   std::vector<std::int64_t> id;
   std::vector<Vec3> position, angular_velocity;
+  std::vector<Quaternion> orientation;  // empty where the state does not say (particle CSV files)
   std::vector<double> radius;
   // The engine's contacts of each grain (snapshots of runs): with other grains, and with anything
   // (grains, membrane nodes, platens). Empty where the state does not say (particle CSV files:
