@@ -77,7 +77,7 @@ void writeSummary(const StudyPlan& plan, const std::string& dir) {
     for (const double s : kSummaryStrains) text += std::string(",") + what + "_" + percent(s);
   text += ",slope_15_25,tilt_rad,peak_friction_deg,dilatancy_at_peak_deg";
   for (const char* at : {"peak", "band", "residual"})
-    for (const char* what : {"sigma3_Pa", "friction_deg", "dilatancy_deg", "mohr_coulomb_deg", "arthur_deg", "roscoe_deg"})
+    for (const char* what : {"sigma3_Pa", "phi_deg", "psi_deg", "mohr_coulomb_deg", "arthur_deg", "roscoe_deg"})
       text += std::string(",") + at + "_" + what;
   text += ",band_strain,";
   text += kBandHeader;
