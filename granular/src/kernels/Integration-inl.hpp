@@ -1,8 +1,8 @@
-// The integration sweep (KernelSet::integrate, Integration.hpp) a vector of bodies at a time:
-// Integrator.hpp's step (leap-frog translation, spin, the orientation's Euler step with its
-// first-order renormalisation), the damping mobility of Model.hpp, the displacement since the
-// list was made, the cleared wrench and the walls' screen. Included once per Highway target by
-// Kernels.cpp.
+// The integration sweep (KernelSet::integrate, detail/Integration.hpp) a vector of bodies at a
+// time: the step of docs/model.md, "Time integration" (leap-frog translation, spin, the
+// orientation's Euler step with its first-order renormalisation), the damping mobility of the
+// tangential dashpot (docs/model.md), the displacement since the list was made, the cleared
+// wrench and the walls' screen. Included once per Highway target by Kernels.cpp.
 #if defined(TRIAX_INTEGRATION_INL_H_) == defined(HWY_TARGET_TOGGLE)
 #ifdef TRIAX_INTEGRATION_INL_H_
 #undef TRIAX_INTEGRATION_INL_H_
@@ -40,7 +40,7 @@ HWY_INLINE void sweepLanes(D d, BodyStore& b, std::size_t i, const SweepContext&
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
   for (std::size_t l = 0; l < lanes; ++l) b.wrench[i + l] = {};
 
-  // dampingMobility: 1/m + r^2/I, times the contact count (at least 1) for the network scheme.
+  // The damping mobility: 1/m + r^2/I, times the contact count (at least 1) for the network scheme.
   mobility = zero;
   if (c.scheme != TangentialDamping::Explicit) {
     mobility = hn::MulAdd(hn::Mul(radius, radius), inv_i, inv_m);

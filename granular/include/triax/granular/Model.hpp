@@ -46,18 +46,4 @@ struct Model {
   void validate() const;
 };
 
-// Tangential mobility of one body in a contact's implicit dashpot [1/kg]: how fast a
-// tangential force at its surface changes the contact point's velocity, 1/m + r^2/I,
-// scaled by the scheme (see TangentialDamping).
-inline double dampingMobility(TangentialDamping scheme, double inv_mass, double inv_inertia,
-                              double radius, double contacts) {
-  const double own = inv_mass + radius * radius * inv_inertia;
-  switch (scheme) {
-    case TangentialDamping::Explicit: return 0.0;
-    case TangentialDamping::ImplicitPair: return own;
-    case TangentialDamping::ImplicitNetwork: return own * (contacts > 1.0 ? contacts : 1.0);
-  }
-  return own;
-}
-
 }  // namespace triax

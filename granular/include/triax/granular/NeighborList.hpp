@@ -86,7 +86,6 @@ struct CellGrid {
   // The grid a one-rank build makes over `bodies` (their box and largest radius).
   static CellGrid over(const BodyStore& bodies, double skin);
   std::int64_t cellOf(const Vec3& p) const;  // positions outside go to the nearest cell
-  std::int64_t layerOf(const Vec3& p) const { return cellOf(p) / (nx * ny); }
 };
 
 // The part of the job's list one rank builds: bodies of the grid's slabs [first_slab,

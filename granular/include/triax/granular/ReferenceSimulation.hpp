@@ -23,8 +23,6 @@ class ReferenceSimulation {
   const std::vector<std::pair<std::int64_t, std::int64_t>>& touchingPairs() const { return touching_; }
   // Tangential displacement of the lower id relative to the higher one.
   const std::map<std::pair<std::int64_t, std::int64_t>, Vec3>& pairHistories() const { return pair_history_; }
-  // Tangential displacement of a body on a wall: (wall, id), the cylinder being wall planes.size().
-  const std::map<std::pair<std::size_t, std::int64_t>, Vec3>& wallHistories() const { return wall_history_; }
   // Load the grains put on plane k: force, and torque about its point.
   const WallLoad& planeLoad(std::size_t k) const { return plane_loads_.at(k); }
 

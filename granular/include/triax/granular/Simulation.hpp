@@ -4,7 +4,7 @@
 //
 // One step, from forces F(t) at positions x(t):
 //   1. move the planes by dt times their velocity, or put a plane at the pose setPlanePose gave;
-//   2. integrate each body (Integrator.hpp) to v(t + dt/2), x(t + dt), then compute its wall
+//   2. integrate each body (detail/Integration.hpp) to v(t + dt/2), x(t + dt), then compute its wall
 //      contacts there; membrane nodes carried by a plane are put where the plane's pose carries
 //      them;
 //   3. add the grain-grain contact forces at x(t + dt), with the velocities v(t + dt/2), from the
@@ -51,8 +51,6 @@ struct ContactBatch;
 }
 
 namespace triax {
-
-struct Touch;
 
 // Wall-clock seconds spent in each part of the step.
 struct PhaseTimes {
@@ -146,8 +144,6 @@ class Simulation {
   // The pose plane k takes in the next step (instead of moving by its velocity), with the
   // velocities of that step (an external body drives it: the coupler to the platen).
   void setPlanePose(std::size_t k, const PlanePose& pose);
-  // Rotation of plane k from its pose in the model.
-  const Quaternion& planeRotation(std::size_t k) const { return plane_rotation_.at(k); }
 
   // The membrane, whose nodes are bodies of this simulation (found by id). carried_by[k] is the
   // plane that carries node k (-1: none): the node must be a fixed body; it keeps its place in
@@ -244,7 +240,6 @@ class Simulation {
   // too little of it timed, shares by bodies). Collective.
   std::vector<double> workShares();
   static constexpr double kMinBusySeconds = 0.05;  // a rank's timed work before it shares by work
-  bool ownsAll() const { return link_ == nullptr; }
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_left, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
