@@ -15,8 +15,8 @@
 //
 // A slab's contacts run on the contact list as it stands when every body they reach has moved
 // less than contact_skin/2 since it was made (then the list holds every touching pair there).
-// Where some body has moved more, the slab is left for later: after the pass the list is
-// refreshed (or rebuilt), and the contacts of the left slabs' bodies run on the new list.
+// Where some body has moved more, the slab is deferred: after the pass the list is
+// refreshed (or rebuilt), and the contacts of the deferred slabs' bodies run on the new list.
 #include <omp.h>
 
 #include <algorithm>
@@ -58,7 +58,7 @@ struct PassShared {
   // Per step: blocks free (0), being swept (1) or swept (2); pairs claimed; even slabs' contacts done.
   std::vector<std::atomic<std::uint32_t>> block_state, pair_claimed, even_done;
   std::vector<double>& block_moved2;    // per block [m^2]
-  std::vector<std::uint8_t>& slab_left;  // per slab
+  std::vector<std::uint8_t>& slab_deferred;  // per slab
   double limit2;                         // (contact_skin / 2)^2 [m^2]
   const std::function<detail::IntegrationSweep(std::size_t)>& sweep_block;
   void (*pair_forces)(const detail::PairContext&, const detail::PairRange&);
@@ -72,7 +72,7 @@ struct PassFindings {
   double moved2 = 0.0, speed2 = 0.0;  // largest squared displacement and speed [m^2], [m^2/s^2]
   std::int64_t bad = -1;              // a body with a non-finite state, or -1
   std::int64_t out_of_order = -1;     // a slab whose contacts ran too early, or -1
-  bool left = false;                  // some slab waits for the remade list
+  bool deferred = false;              // some slab waits for the remade list
   double busy = 0.0, sweeping = 0.0;  // seconds working (not waiting), of them sweeping
 };
 
@@ -164,8 +164,8 @@ class PassThread {
     }
     if (!in_order) found_.out_of_order = std::max(found_.out_of_order, static_cast<std::int64_t>(k));
     if (reach_moved2 > s_.limit2) {
-      s_.slab_left[k] = 1;
-      found_.left = true;
+      s_.slab_deferred[k] = 1;
+      found_.deferred = true;
     } else {
       NeighborList& l = s_.list;
       s_.pair_forces(s_.pair_context, {l.owners.data(), l.partners.data(), l.history_x.data(), l.history_y.data(),
@@ -202,7 +202,7 @@ PassFindings combine(const std::vector<PassFindings>& found) {
     all.speed2 = std::max(all.speed2, f.speed2);
     all.bad = std::max(all.bad, f.bad);
     all.out_of_order = std::max(all.out_of_order, f.out_of_order);
-    all.left = all.left || f.left;
+    all.deferred = all.deferred || f.deferred;
     all.busy += f.busy;
     all.sweeping += f.sweeping;
   }
@@ -239,9 +239,9 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   const std::size_t per_block = planes_.size() + 1;  // block_loads_: the planes', then the cylinder's
   block_loads_.assign(blocks * per_block, WallLoad{});
   block_moved2_.assign(blocks, 0.0);
-  near_.resize(n);
+  near_walls_.resize(n);
   const std::size_t slabs = list_.slabCount();
-  slab_left_.assign(slabs, 0);
+  slab_deferred_.assign(slabs, 0);
 
   const detail::SweepContext sweep_context{integrate,
                                            model_.dt,
@@ -249,15 +249,15 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                                            list_.listedPositions().data(),
                                            {planes_.data(), planes_.size(), model_.cylinder ? &*model_.cylinder : nullptr},
                                            model_.tangential_damping,
-                                           near_.data(),
-                                           kin_.data(),
+                                           near_walls_.data(),
+                                           kinematics_.data(),
                                            spin_.data(),
                                            &orientation_,
                                            uncheckedSpeed2(integrate)};
   const std::function<detail::IntegrationSweep(std::size_t)> sweep_block = [&](std::size_t blk) {
     return sweepBlock(blk, sweep_context, dt_history);
   };
-  const detail::PairContext pair_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+  const detail::PairContext pair_context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                          bodies_.wrench.data(), static_cast<std::uint32_t>(n)};
   const double half_skin = 0.5 * list_.contactSkin();
   PassShared shared{n,
@@ -269,7 +269,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
                     std::vector<std::atomic<std::uint32_t>>((slabs + 1) / 2),  // pair u: slabs 2u and 2u + 1
                     std::vector<std::atomic<std::uint32_t>>(slabs),
                     block_moved2_,
-                    slab_left_,
+                    slab_deferred_,
                     half_skin * half_skin,
                     sweep_block,
                     kernels_->pair_forces,
@@ -308,15 +308,15 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   }
   if (integrate) bodies_behind_ = true;
   PassFindings all = combine(found);
-  double bad_id = all.bad >= 0 ? static_cast<double>(bodies_.id[all.bad]) : -1.0;
+  double non_finite_id = all.bad >= 0 ? static_cast<double>(bodies_.id[all.bad]) : -1.0;
   std::vector<WallLoad> job_loads;
-  if (link_) job_loads = jobBlockLoads(all.moved2, all.speed2, bad_id);
+  if (link_) job_loads = jobBlockLoads(all.moved2, all.speed2, non_finite_id);
   if (all.out_of_order >= 0)
     throw std::logic_error("slab " + std::to_string(all.out_of_order) + "'s contacts ran before the bodies they reach " +
                            "were integrated or before the slabs beside it were done, at step " +
                            std::to_string(step_ + 1) + " (a missing wait between threads)");
-  if (bad_id >= 0)
-    throw std::runtime_error("body " + std::to_string(static_cast<std::int64_t>(bad_id)) +
+  if (non_finite_id >= 0)
+    throw std::runtime_error("body " + std::to_string(static_cast<std::int64_t>(non_finite_id)) +
                              " has a non-finite state at step " + std::to_string(step_ + 1) +
                              " (time step too large for the contact stiffness?)");
   sumWallLoads(link_ ? job_loads : block_loads_);
@@ -329,7 +329,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   if (integrate) displacement_bound_ += model_.dt * std::sqrt(all.speed2);
   if (integrate && all.moved2 > shared.limit2) {
     const auto t1 = Clock::now();
-    remakeContactList(all.left, dt_history);
+    remakeContactList(all.deferred, dt_history);
     times_.neighbor += secondsSince(t1);
   }
 }
@@ -376,50 +376,50 @@ detail::IntegrationSweep Simulation::sweepBlock(std::size_t block, const detail:
 }
 
 // After a pass where some body moved contact_skin/2: refreshes the list (or rebuilds it), then
-// runs the contacts of the slabs the pass left, on the new list, one thread, in entry order
+// runs the contacts of the slabs the pass deferred, on the new list, one thread, in entry order
 // (after a refresh straight on the list's slab ranges; after a rebuild, which re-sorts the
 // bodies, on the pairs gathered by their old rows).
-void Simulation::remakeContactList(bool slabs_left, double dt_history) {
-  // Per body, in the old order: its row was left (its slab's contacts did not run).
-  std::vector<std::uint8_t> row_left;
-  if (slabs_left) {
-    row_left.assign(bodies_.size(), 0);
-    for (std::size_t k = 0; k < slab_left_.size(); ++k)
-      if (slab_left_[k]) std::fill(row_left.begin() + list_.slabBegin(k), row_left.begin() + list_.slabEnd(k), 1);
+void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
+  // Per body, in the old order: its row was deferred (its slab's contacts did not run).
+  std::vector<std::uint8_t> row_deferred;
+  if (slabs_deferred) {
+    row_deferred.assign(bodies_.size(), 0);
+    for (std::size_t k = 0; k < slab_deferred_.size(); ++k)
+      if (slab_deferred_[k]) std::fill(row_deferred.begin() + list_.slabBegin(k), row_deferred.begin() + list_.slabEnd(k), 1);
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
   std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_, step_threads_)};
   if (link_) link_->maxOver(moved2);
-  const detail::PairContext context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+  const detail::PairContext context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernels_->pair_forces;
   if (list_.refresh(bodies_, moved2[0], step_threads_)) {
     displacement_bound_ = 0.0;
-    // The same bodies and slabs: a left slab's pairs are its entries.
-    for (std::size_t k = 0; slabs_left && k < slab_left_.size(); ++k)
-      if (slab_left_[k])
+    // The same bodies and slabs: a deferred slab's pairs are its entries.
+    for (std::size_t k = 0; slabs_deferred && k < slab_deferred_.size(); ++k)
+      if (slab_deferred_[k])
         kernel(context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(), list_.history_y.data(),
                          list_.history_z.data(), list_.slabEntryBegin(k), list_.slabEntryEnd(k)});
     return;
   }
-  Rebuilt rebuilt;
+  RedistributedList rebuilt;
   if (link_) {
-    rebuilt = redistribute(row_left);
+    rebuilt = redistribute(row_deferred);
   } else {
     const std::vector<std::uint32_t> order = rebuildNeighbors();
     rebuilt.old_index.assign(order.begin(), order.end());
-    if (slabs_left)
-      for (const std::uint32_t old : order) rebuilt.row_left.push_back(row_left[old]);
+    if (slabs_deferred)
+      for (const std::uint32_t old : order) rebuilt.row_deferred.push_back(row_deferred[old]);
   }
-  if (std::none_of(rebuilt.row_left.begin(), rebuilt.row_left.end(), [](std::uint8_t left) { return left != 0; })) return;
-  // Rebuilt, re-sorted: a pair's row was that of the body first in the old order.
-  const detail::PairContext rebuilt_context{model_.contact, model_.dt, dt_history, kin_.data(), spin_.data(),
+  if (std::none_of(rebuilt.row_deferred.begin(), rebuilt.row_deferred.end(), [](std::uint8_t deferred) { return deferred != 0; })) return;
+  // RedistributedList, re-sorted: a pair's row was that of the body first in the old order.
+  const detail::PairContext rebuilt_context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                             bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   std::vector<std::uint32_t> owners, partners;
   std::vector<std::size_t> entries;
   for (std::size_t e = 0; e < list_.entryCount(); ++e) {
     const std::uint32_t i = list_.owners[e], j = list_.partners[e];
-    if (rebuilt.row_left[rebuilt.old_index[i] < rebuilt.old_index[j] ? i : j]) {
+    if (rebuilt.row_deferred[rebuilt.old_index[i] < rebuilt.old_index[j] ? i : j]) {
       entries.push_back(e);
       owners.push_back(i);
       partners.push_back(j);

@@ -108,13 +108,13 @@ void Simulation::allocate() {
   const std::size_t n = bodies_.size();
   planes_ = model_.planes;
   plane_rotation_.assign(planes_.size(), Quaternion{});
-  posed_.assign(planes_.size(), 0);
+  pose_given_.assign(planes_.size(), 0);
   wall_contacts_.reset(n, kBlock);
-  kin_.resize(n + 1);
+  kinematics_.resize(n + 1);
   spin_.resize(n + 1);
   orientation_.resize(n);
   // The padding record: far from everything, so a padded vector lane never touches.
-  kin_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
+  kinematics_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
   plane_loads_.assign(planes_.size(), WallLoad{});
   plane_contact_loads_.assign(planes_.size(), WallLoad{});
   owned_begin_ = 0;
@@ -158,7 +158,7 @@ void Simulation::setPlanePose(std::size_t k, const PlanePose& pose) {
   p.velocity = pose.velocity;
   p.angular_velocity = pose.angular_velocity;
   plane_rotation_[k] = pose.rotation;
-  posed_[k] = 1;
+  pose_given_[k] = 1;
 }
 
 void Simulation::setTimeStep(double dt) {
@@ -179,8 +179,8 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     const auto t0 = detail::Clock::now();
     const double inside0 = link_ ? link_->secondsInside() : 0.0;
     for (std::size_t k = 0; k < planes_.size(); ++k) {
-      if (!posed_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
-      posed_[k] = 0;
+      if (!pose_given_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
+      pose_given_[k] = 0;
     }
     moveCarriedNodes();
     bodyContactPass(true, model_.dt);
@@ -202,7 +202,7 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
   carried_velocity_.assign(node_index_.size(), Vec3{});
   for (std::size_t k = 0; k < node_index_.size(); ++k)
     if (const int w = carried_by_[k]; w >= 0 && node_index_[k] != kAbsentNode)
-      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kin_[node_index_[k]]) - planes_[w].point);
+      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kinematics_[node_index_[k]]) - planes_[w].point);
   if (link_) shareNodeValues(owned_nodes_, carried_offset_, carried_offset_);
   gatherNodes(0, bodies_.size());
   addMembraneForces(nullptr, false);
@@ -287,7 +287,7 @@ void Simulation::gatherNodes(std::size_t begin, std::size_t end) {
   const auto by_body = [&](std::uint32_t k, std::size_t i) { return node_index_[k] < i; };
   const auto first = std::lower_bound(nodes_by_body_.begin(), nodes_by_body_.end(), begin, by_body);
   for (auto m = first; m != nodes_by_body_.end() && node_index_[*m] < end; ++m) {
-    const detail::KinematicRecord& r = kin_[node_index_[*m]];
+    const detail::KinematicRecord& r = kinematics_[node_index_[*m]];
     node_x_[*m] = {r.x, r.y, r.z};
     node_v_[*m] = {r.vx, r.vy, r.vz};
   }
@@ -311,7 +311,7 @@ void Simulation::addMembraneForces(const std::function<void()>* between, bool st
   for (std::size_t m = 0; m < carried_nodes_.size(); ++m)
     if (const std::size_t i = node_index_[carried_nodes_[m]]; i != kAbsentNode) {
       carried_force_[m] = bodies_.wrench[i].force + node_f_[carried_nodes_[m]];
-      carried_at_[m] = positionOf(kin_[i]);
+      carried_at_[m] = positionOf(kinematics_[i]);
     }
   if (link_) shareNodeValues(owned_carried_, carried_force_, carried_at_);
   // A sliding node pushes on its plane along the normal alone; the in-plane part moves it in the
@@ -368,7 +368,7 @@ void Simulation::moveCarriedNodes() {
     const Quaternion& turn = plane_rotation_[carried_by_[k]];
     const Vec3 place = p.point + rotate(turn, carried_offset_[k]);
     const Vec3 v = p.velocity + cross(p.angular_velocity, place - p.point) + rotate(turn, carried_velocity_[k]);
-    detail::KinematicRecord& r = kin_[node_index_[k]];
+    detail::KinematicRecord& r = kinematics_[node_index_[k]];
     r.vx = v.x, r.vy = v.y, r.vz = v.z;
   }
   if (!carried_nodes_.empty()) bodies_behind_ = true;
@@ -384,7 +384,7 @@ void Simulation::placeCarriedNodes(std::size_t begin, std::size_t end) {
     const std::uint32_t k = *m;
     const PlaneWall& p = planes_[carried_by_[k]];
     const Vec3 x = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
-    detail::KinematicRecord& r = kin_[node_index_[k]];
+    detail::KinematicRecord& r = kinematics_[node_index_[k]];
     r.x = x.x, r.y = x.y, r.z = x.z;
     node_x_[k] = x;
   }
@@ -396,7 +396,7 @@ std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
   displacement_bound_ = 0.0;
   wall_contacts_.reorder(order);
   std::vector<double> mobility(order.size());  // this step's, in the new order
-  for (std::size_t k = 0; k < order.size(); ++k) mobility[k] = kin_[order[k]].mobility;
+  for (std::size_t k = 0; k < order.size(); ++k) mobility[k] = kinematics_[order[k]].mobility;
   if (!node_index_.empty()) {
     std::vector<std::size_t> new_index(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
@@ -411,8 +411,8 @@ void Simulation::packRecords(const std::vector<double>* mobility) {
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    const double m = mobility ? (*mobility)[i] : kin_[i].mobility;
-    detail::packRecords(bodies_, static_cast<std::size_t>(i), m, kin_[i], spin_[i]);
+    const double m = mobility ? (*mobility)[i] : kinematics_[i].mobility;
+    detail::packRecords(bodies_, static_cast<std::size_t>(i), m, kinematics_[i], spin_[i]);
     orientation_.set(static_cast<std::size_t>(i), bodies_.orientation[i]);
   }
   bodies_behind_ = false;
@@ -423,7 +423,7 @@ void Simulation::syncBodies() {
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    const detail::KinematicRecord& k = kin_[i];
+    const detail::KinematicRecord& k = kinematics_[i];
     const detail::SpinRecord& s = spin_[i];
     bodies_.position[i] = {k.x, k.y, k.z};
     bodies_.velocity[i] = {k.vx, k.vy, k.vz};
@@ -437,7 +437,7 @@ void Simulation::syncPositions() {
   if (!bodies_behind_) return;
   const std::int64_t n = static_cast<std::int64_t>(bodies_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) bodies_.position[i] = {kin_[i].x, kin_[i].y, kin_[i].z};
+  for (std::int64_t i = 0; i < n; ++i) bodies_.position[i] = {kinematics_[i].x, kinematics_[i].y, kinematics_[i].z};
 }
 
 const BodyStore& Simulation::bodies() const {
@@ -450,11 +450,11 @@ const BodyStore& Simulation::bodies() const {
 void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load) {
   const std::size_t begin = block * kBlock, end = std::min(bodies_.size(), begin + kBlock);
   const detail::KernelSet& kernels = *kernels_;
-  // The bodies the sweep found on some wall (near_); the rest are passed over.
+  // The bodies the sweep found on some wall (near_walls_); the rest are passed over.
   std::array<std::uint32_t, kBlock + 1> body, near;
   const detail::WallCandidates candidates{
-      kin_.data(), spin_.data(), body.data(), near.data(),
-      detail::findWallCandidates(near_.data(), bodies_.touches_walls.data(), begin, end, body.data(), near.data())};
+      kinematics_.data(), spin_.data(), body.data(), near.data(),
+      detail::findWallCandidates(near_walls_.data(), bodies_.touches_walls.data(), begin, end, body.data(), near.data())};
   // The block's contacts of the last step, in wall and body order, read alongside the new ones;
   // a contact not found again is dropped, and with it its history.
   const std::vector<detail::WallContact>& last = wall_contacts_.last(block);
@@ -498,7 +498,7 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
 void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const ContactParams& law,
                                    const Vec3& reference, WallLoad& load, double dt_history) {
   kernels_->contact_law(law, model_.dt, dt_history, batch);
-  kernels_->apply_wall_forces(batch, kin_.data(), bodies_.wrench.data(), reference, load);
+  kernels_->apply_wall_forces(batch, kinematics_.data(), bodies_.wrench.data(), reference, load);
   for (std::size_t k = 0; k < batch.size; ++k) contacts[k].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
   batch.size = 0;
 }
@@ -548,7 +548,7 @@ void Simulation::scaleVelocities(double factor) {
 Simulation::MotionNorms Simulation::calcMassWeightedNorms() const {
   const std::array<double, 2> n = sumByBlocks<2>([&](std::size_t i, std::array<double, 2>& sums) {
     if (bodies_.fixed[i]) return;
-    const detail::KinematicRecord& k = kin_[i];
+    const detail::KinematicRecord& k = kinematics_[i];
     const detail::SpinRecord& s = spin_[i];
     const Wrench& w = bodies_.wrench[i];
     sums[0] += bodies_.mass[i] * norm2(Vec3{k.vx, k.vy, k.vz});
@@ -563,7 +563,7 @@ void Simulation::steerVelocities(double keep, double toward) {
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (bodies_.fixed[i]) continue;
-    detail::KinematicRecord& k = kin_[i];
+    detail::KinematicRecord& k = kinematics_[i];
     detail::SpinRecord& s = spin_[i];
     const Wrench& w = bodies_.wrench[i];
     const double a = toward * bodies_.inv_mass[i], b = toward * s.inv_inertia;
@@ -600,7 +600,7 @@ double Simulation::calcKineticEnergy() const {
   const BodyStore& b = bodies_;
   return sumByBlocks<1>([&](std::size_t i, std::array<double, 1>& e) {
     const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
-    const Vec3 v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
+    const Vec3 v{kinematics_[i].vx, kinematics_[i].vy, kinematics_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
     e[0] += 0.5 * b.mass[i] * norm2(v) + (b.rotates[i] ? 0.5 * inertia * norm2(w) : 0.0);
   })[0];
 }
@@ -616,7 +616,7 @@ double Simulation::calcElasticEnergy() const {
   std::vector<std::uint32_t> body, near;
   for (std::size_t i = 0; i < b.size(); ++i)
     if (b.touches_walls[i]) body.push_back(static_cast<std::uint32_t>(i)), near.push_back(0xffffu);
-  const detail::WallCandidates candidates{kin_.data(), spin_.data(), body.data(), near.data(), body.size()};
+  const detail::WallCandidates candidates{kinematics_.data(), spin_.data(), body.data(), near.data(), body.size()};
   detail::ContactBatch batch;
   const auto add = [&](std::size_t wall, const auto& collect) {
     for (std::size_t first = 0; first < candidates.count; batch.size = 0) {
@@ -640,7 +640,7 @@ double Simulation::calcElasticEnergy() const {
 std::vector<double> Simulation::pairOverlaps(std::size_t begin, std::size_t end) const {
   std::vector<double> overlap(end - begin);
   // The overlaps read the records alone: no wrench, no histories.
-  const detail::PairContext context{model_.contact, model_.dt, 0.0, kin_.data(), spin_.data(), nullptr,
+  const detail::PairContext context{model_.contact, model_.dt, 0.0, kinematics_.data(), spin_.data(), nullptr,
                                     static_cast<std::uint32_t>(bodies_.size())};
   kernels_->pair_overlaps(context, {list_.owners.data(), list_.partners.data(), nullptr, nullptr, nullptr, begin, end},
                           overlap.data());
@@ -649,7 +649,7 @@ std::vector<double> Simulation::pairOverlaps(std::size_t begin, std::size_t end)
 
 double Simulation::calcContactPower() const {
   return sumByBlocks<1>([&](std::size_t i, std::array<double, 1>& p) {
-    const detail::KinematicRecord& k = kin_[i];
+    const detail::KinematicRecord& k = kinematics_[i];
     const detail::SpinRecord& s = spin_[i];
     const Wrench& w = bodies_.wrench[i];
     p[0] += dot(w.force, {k.vx, k.vy, k.vz}) + dot(w.torque, {s.wx, s.wy, s.wz});
@@ -659,7 +659,7 @@ double Simulation::calcContactPower() const {
 Vec3 Simulation::calcLinearMomentum() const {
   const BodyStore& b = bodies_;
   Vec3 p;
-  for (std::size_t i = 0; i < b.size(); ++i) p += b.mass[i] * Vec3{kin_[i].vx, kin_[i].vy, kin_[i].vz};
+  for (std::size_t i = 0; i < b.size(); ++i) p += b.mass[i] * Vec3{kinematics_[i].vx, kinematics_[i].vy, kinematics_[i].vz};
   return p;
 }
 
@@ -668,7 +668,7 @@ Vec3 Simulation::calcAngularMomentum(const Vec3& origin) const {
   Vec3 l;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double inertia = 0.4 * b.mass[i] * b.radius[i] * b.radius[i];
-    const Vec3 x = positionOf(kin_[i]), v{kin_[i].vx, kin_[i].vy, kin_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
+    const Vec3 x = positionOf(kinematics_[i]), v{kinematics_[i].vx, kinematics_[i].vy, kinematics_[i].vz}, w{spin_[i].wx, spin_[i].wy, spin_[i].wz};
     l += b.mass[i] * cross(x - origin, v) + inertia * w;
   }
   return l;

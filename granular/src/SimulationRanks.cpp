@@ -125,7 +125,7 @@ void Simulation::shareGhosts(const std::function<void()>& meanwhile) {
     const std::size_t b0 = run.begin / kBlock - first_block, b1 = (run.end - 1) / kBlock + 1 - first_block;
     const std::size_t i0 = run.begin - first_index_, n = run.end - run.begin;
     switch (piece) {
-      case 0: return std::as_writable_bytes(std::span(kin_).subspan(i0, n));
+      case 0: return std::as_writable_bytes(std::span(kinematics_).subspan(i0, n));
       case 1: return std::as_writable_bytes(std::span(spin_).subspan(i0, n));
       default: return std::as_writable_bytes(std::span(block_moved2_).subspan(b0, b1 - b0));
     }
@@ -144,7 +144,7 @@ void Simulation::shareGhosts(const std::function<void()>& meanwhile) {
   bodies_behind_ = true;
 }
 
-std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, double& bad_id) {
+std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, double& non_finite_id) {
   // One gather: each rank's three findings, then its owned blocks' loads (7 values a wall). Every
   // rank knows every rank's count from the parts; the largest findings are exact in any order.
   const std::size_t per_block = planes_.size() + 1;
@@ -155,7 +155,7 @@ std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, 
   };
   std::vector<int> counts;
   for (const RankPart& p : parts_) counts.push_back(countOf(p));
-  std::vector<double> mine{moved2, speed2, bad_id};
+  std::vector<double> mine{moved2, speed2, non_finite_id};
   const std::size_t first = owned_begin_ / kBlock, last = (owned_end_ + kBlock - 1) / kBlock;
   for (std::size_t k = first * per_block; k < last * per_block; ++k) {
     const WallLoad& l = block_loads_[k];
@@ -166,7 +166,7 @@ std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, 
   std::vector<WallLoad> loads;
   std::size_t at = 0;
   for (const int count : counts) {
-    moved2 = std::max(moved2, all[at]), speed2 = std::max(speed2, all[at + 1]), bad_id = std::max(bad_id, all[at + 2]);
+    moved2 = std::max(moved2, all[at]), speed2 = std::max(speed2, all[at + 1]), non_finite_id = std::max(non_finite_id, all[at + 2]);
     for (std::size_t k = at + kFindings; k < at + static_cast<std::size_t>(count); k += kPerLoad) {
       const double* v = &all[k];
       loads.push_back({{v[0], v[1], v[2]}, {v[3], v[4], v[5]}, static_cast<int>(v[6])});

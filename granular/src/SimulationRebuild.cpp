@@ -22,7 +22,7 @@ using detail::kCylinderBit;
 struct Migrant {
   double mobility = 0.0;          // the damping mobility of this step (KinematicRecord)
   std::uint64_t old_index = 0;    // its job storage index before the rebuild
-  std::uint8_t row_left = 0;      // its row's contacts wait for the new list
+  std::uint8_t row_deferred = 0;      // its row's contacts wait for the new list
   std::uint16_t touch = 0;        // bit per wall it touched (WallContactList's per-body form)
 };
 
@@ -171,7 +171,7 @@ std::vector<std::vector<PairHistory>> Simulation::historiesForOthers(const JobPl
   return to;
 }
 
-Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& row_left) {
+Simulation::RedistributedList Simulation::redistribute(const std::vector<std::uint8_t>& row_deferred) {
   syncBodies();
   const int ranks = link_->size(), me = link_->rank();
   const std::size_t n = bodies_.size();
@@ -187,7 +187,7 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
   std::vector<std::uint16_t> touch;
   wall_contacts_.toPerBody(departing.plane_history, departing.cylinder_history, touch, kCylinderBit);
   for (std::size_t i = 0; i < n; ++i)
-    departing.migrant.push_back({kin_[i].mobility, first_index_ + i, row_left.empty() ? std::uint8_t{0} : row_left[i], touch[i]});
+    departing.migrant.push_back({kinematics_[i].mobility, first_index_ + i, row_deferred.empty() ? std::uint8_t{0} : row_deferred[i], touch[i]});
   const std::vector<std::vector<PairHistory>> pairs_to = historiesForOthers(plan);
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
   for (int q = 0; q < ranks; ++q) {
@@ -242,17 +242,17 @@ Simulation::Rebuilt Simulation::redistribute(const std::vector<std::uint8_t>& ro
                     history_source, model_.skin, model_.contact_skin, threads_);
   std::vector<std::uint16_t> window_touch(m);
   std::vector<double> mobility(m);
-  Rebuilt rebuilt{std::vector<std::uint64_t>(m), std::vector<std::uint8_t>(m)};
+  RedistributedList rebuilt{std::vector<std::uint64_t>(m), std::vector<std::uint8_t>(m)};
   for (std::size_t k = 0; k < m; ++k) {
     const Migrant& g = window.migrant[k];
-    window_touch[k] = g.touch, mobility[k] = g.mobility, rebuilt.old_index[k] = g.old_index, rebuilt.row_left[k] = g.row_left;
+    window_touch[k] = g.touch, mobility[k] = g.mobility, rebuilt.old_index[k] = g.old_index, rebuilt.row_deferred[k] = g.row_deferred;
   }
   wall_contacts_.reset(m, kBlock);
   wall_contacts_.fromPerBody(window.plane_history, window.cylinder_history, window_touch, kCylinderBit);
-  kin_.resize(m + 1);
+  kinematics_.resize(m + 1);
   spin_.resize(m + 1);
   orientation_.resize(m);
-  kin_[m] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record (allocate)
+  kinematics_[m] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record (allocate)
   packRecords(&mobility);
   displacement_bound_ = 0.0;
   if (membrane_.nodeCount() > 0) {

@@ -215,8 +215,8 @@ class Simulation {
   void bodyContactPass(bool integrate, double dt_history);
   void sumWallLoads(std::span<const WallLoad> block_loads);  // the job's blocks' wall loads, in block order
   // The job's block loads (this rank's and the others', in block order), and the step's findings
-  // of the other ranks' passes folded into `moved2`, `speed2` and `bad_id` (largest of each).
-  std::vector<WallLoad> jobBlockLoads(double& moved2, double& speed2, double& bad_id);
+  // of the other ranks' passes folded into `moved2`, `speed2` and `non_finite_id` (largest of each).
+  std::vector<WallLoad> jobBlockLoads(double& moved2, double& speed2, double& non_finite_id);
   // Where there are ranks: the owned bodies' records to the ranks that hold them as ghosts, and
   // the ghosts' from their owners, with the largest displacement of their blocks; `meanwhile`
   // runs while they travel (it must touch neither).
@@ -225,13 +225,13 @@ class Simulation {
   std::vector<std::uint8_t> blocksHeldElsewhere() const;
   // The distributed rebuild (RankParts afresh; Decomposition.hpp): bodies, their wall histories
   // and their rows' pair histories to the ranks whose windows hold them, each window sorted and
-  // its part of the list built. `row_left` (per body, or empty): its row's contacts wait for the
+  // its part of the list built. `row_deferred` (per body, or empty): its row's contacts wait for the
   // new list; returned per new body with its old job index (for remakeContactList).
-  struct Rebuilt {
+  struct RedistributedList {
     std::vector<std::uint64_t> old_index;
-    std::vector<std::uint8_t> row_left;
+    std::vector<std::uint8_t> row_deferred;
   };
-  Rebuilt redistribute(const std::vector<std::uint8_t>& row_left);
+  RedistributedList redistribute(const std::vector<std::uint8_t>& row_deferred);
   struct JobPlan;
   JobPlan planJob();  // the job's grid and new parts (collective)
   // Per rank, the histories of this rank's owned rows that its new rows need (none for itself).
@@ -241,7 +241,7 @@ class Simulation {
   std::vector<double> workShares();
   static constexpr double kMinBusySeconds = 0.05;  // a rank's timed work before it shares by work
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
-  void remakeContactList(bool slabs_left, double dt_history);
+  void remakeContactList(bool slabs_deferred, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
   double uncheckedSpeed2(bool integrate) const;
   // The membrane's forces into the bodies' wrenches and the carrying planes' loads; step: the
@@ -250,10 +250,10 @@ class Simulation {
   void moveCarriedNodes();
   void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
-  // kin_, spin_ and orientation_ from bodies_; the damping mobility from `mobility` (per body),
+  // kinematics_, spin_ and orientation_ from bodies_; the damping mobility from `mobility` (per body),
   // else kept as the records hold it.
   void packRecords(const std::vector<double>* mobility = nullptr);
-  void syncPositions();      // bodies_'s positions alone from kin_
+  void syncPositions();      // bodies_'s positions alone from kinematics_
   void sortNodesByBody();
   void indexNodes();  // node_index_ from the nodes' ids (absent: kAbsentNode where there are ranks)
   // a[k] and b[k] of each k in `owned` (this rank's) to every rank, and the others' from theirs.
@@ -269,10 +269,10 @@ class Simulation {
   std::vector<RankPart> parts_;  // every rank's part since the last rebuild
   std::uint64_t first_index_ = 0;  // job storage index of local body 0
   std::size_t owned_begin_ = 0, owned_end_ = 0;  // local indices of the bodies this rank owns
-  // Positions, velocities, spins and orientations live in kin_, spin_ and orientation_ during a
+  // Positions, velocities, spins and orientations live in kinematics_, spin_ and orientation_ during a
   // step; bodies_ gets them at the end of advance() or from syncBodies().
   BodyStore bodies_;
-  bool bodies_behind_ = false;  // kin_, spin_ and orientation_ are newer than bodies_
+  bool bodies_behind_ = false;  // kinematics_, spin_ and orientation_ are newer than bodies_
   int threads_ = 1;
   int step_threads_ = 1;         // the threads of the step running (tuner_'s choice, at most threads_)
   detail::ThreadTuner tuner_;
@@ -286,12 +286,12 @@ class Simulation {
   std::int64_t step_origin_ = 0;
   std::vector<PlaneWall> planes_;
   std::vector<Quaternion> plane_rotation_;  // per plane: rotation from the model's plane
-  std::vector<std::uint8_t> posed_;         // per plane: setPlanePose gave the next step's pose
+  std::vector<std::uint8_t> pose_given_;         // per plane: setPlanePose gave the next step's pose
   NeighborList list_;
   detail::WallContactList wall_contacts_;  // the grain-wall contacts of the last step, per block
-  std::vector<std::uint16_t> near_;        // per body: the walls it may touch this step (body pass only)
+  std::vector<std::uint16_t> near_walls_;        // per body: the walls it may touch this step (body pass only)
   // Per-step packed copies for the contact loop, one padding record at the end (index N).
-  std::vector<detail::KinematicRecord> kin_;
+  std::vector<detail::KinematicRecord> kinematics_;
   std::vector<detail::SpinRecord> spin_;
   detail::OrientationArrays orientation_;  // likewise the orientations
   KernelTarget kernel_ = KernelTarget::Scalar;
@@ -300,7 +300,7 @@ class Simulation {
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   // No body has moved more than this since the contact list was made [m] (infinite: unknown).
   double displacement_bound_ = std::numeric_limits<double>::infinity();
-  std::vector<std::uint8_t> slab_left_;  // per slab: its contacts wait for the remade list
+  std::vector<std::uint8_t> slab_deferred_;  // per slab: its contacts wait for the remade list
   std::vector<WallLoad> plane_loads_;
   std::vector<WallLoad> plane_contact_loads_;
   WallLoad cylinder_load_;
