@@ -9,7 +9,7 @@
 #include <set>
 #include <utility>
 
-#include "../granular/TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/coupling/PlatenCoupler.hpp"
 
 using namespace triax;

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <random>
 
-#include "../granular/TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/coupling/PlatenCoupler.hpp"
 
 using namespace triax;

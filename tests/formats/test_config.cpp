@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "../granular/TempDir.hpp"
+#include "../support/TempDir.hpp"
 #include "triax/formats/Config.hpp"
 #include "triax/granular/Error.hpp"
 

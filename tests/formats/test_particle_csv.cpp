@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "../granular/TempDir.hpp"
+#include "../support/TempDir.hpp"
 #include "triax/granular/BodyStore.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/formats/ParticleCsv.hpp"

@@ -2,7 +2,7 @@
 // one-dimensional contact equation  m* d'' = -max(0, k_n d^1.5 + g_n d^0.5 d').
 #include <catch2/catch.hpp>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 
 using namespace triax;
 using namespace triax::test;

@@ -6,7 +6,7 @@
 #include <limits>
 #include <random>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/WallContacts.hpp"
 

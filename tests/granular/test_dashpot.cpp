@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 
 using namespace triax;
 using namespace triax::test;

@@ -2,7 +2,7 @@
 // k_t v t + g_t v until it reaches the Coulomb limit, then stays at mu F_n with |s| = mu F_n / k_t.
 #include <catch2/catch.hpp>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 
 using namespace triax;
 using namespace triax::test;

@@ -5,7 +5,7 @@
 #include <cstring>
 #include <random>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/granular/detail/Integration.hpp"
 
 using namespace triax;

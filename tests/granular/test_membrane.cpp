@@ -5,7 +5,7 @@
 #include <numbers>
 #include <random>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/granular/Membrane.hpp"
 
 using namespace triax;

@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 #include <random>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 
 using namespace triax;
 using namespace triax::test;

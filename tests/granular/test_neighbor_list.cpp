@@ -5,7 +5,7 @@
 #include <numeric>
 #include <random>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/granular/ReferenceSimulation.hpp"
 
 using namespace triax;

@@ -5,7 +5,7 @@
 
 #include <optional>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 
 using namespace triax;
 using namespace triax::test;

@@ -4,7 +4,7 @@
 
 #include <limits>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 
 using namespace triax;
 using namespace triax::test;

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/granular/detail/ThreadTuner.hpp"
 
 using namespace triax;

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "TestSystems.hpp"
+#include "../support/TestSystems.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/KernelSet.hpp"

@@ -1,7 +1,7 @@
 // A band file read back as written: every geometry's figures, the margin and the rival.
 #include <catch2/catch.hpp>
 
-#include "../granular/TempDir.hpp"
+#include "../support/TempDir.hpp"
 #include "triax/scenarios/BandReport.hpp"
 
 using namespace triax;

@@ -7,7 +7,7 @@
 #include <map>
 #include <numbers>
 
-#include "../granular/TempDir.hpp"
+#include "../support/TempDir.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/granular/Simulation.hpp"
 #include "triax/scenarios/Preparation.hpp"

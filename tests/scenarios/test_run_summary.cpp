@@ -8,7 +8,7 @@
 #include <functional>
 #include <numbers>
 
-#include "../granular/TempDir.hpp"
+#include "../support/TempDir.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/RunSummary.hpp"
 

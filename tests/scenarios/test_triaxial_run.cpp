@@ -11,7 +11,7 @@
 #include <regex>
 #include <sstream>
 
-#include "../granular/TempDir.hpp"
+#include "../support/TempDir.hpp"
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/Hdf5File.hpp"
 #include "triax/scenarios/RunFiles.hpp"
