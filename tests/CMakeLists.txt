@@ -27,6 +27,7 @@ triax_test_executable(triax_tests_physics
   granular/test_integration.cpp
   granular/test_membrane.cpp
   granular/test_restart.cpp
+  granular/test_body_rows.cpp
   granular/test_decomposition.cpp
 )
 # The kernels' stores inside their arrays, on a guarded build of the kernels.

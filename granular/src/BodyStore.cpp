@@ -19,39 +19,23 @@ void BodyStore::add(const SphereSpec& s) {
 
   const double m = sphereMass(s.radius, s.density);
   const double inertia = 0.4 * m * s.radius * s.radius;  // solid sphere
-  id.push_back(s.id);
-  position.push_back(s.position);
-  velocity.push_back(s.velocity);
-  angular_velocity.push_back(s.angular_velocity);
-  orientation.push_back({});
-  radius.push_back(s.radius);
-  density.push_back(s.density);
-  mass.push_back(m);
-  inv_mass.push_back(s.fixed ? 0.0 : 1.0 / m);
-  inv_inertia.push_back(s.fixed || !s.rotates ? 0.0 : 1.0 / inertia);
-  fixed.push_back(s.fixed ? 1 : 0);
-  rotates.push_back(s.rotates ? 1 : 0);
-  group.push_back(s.group);
-  touches_walls.push_back(s.touches_walls ? 1 : 0);
-  wrench.push_back({});
-}
-
-void BodyStore::permute(std::span<const std::uint32_t> order) {
-  applyOrder(id, order);
-  applyOrder(position, order);
-  applyOrder(velocity, order);
-  applyOrder(angular_velocity, order);
-  applyOrder(orientation, order);
-  applyOrder(radius, order);
-  applyOrder(density, order);
-  applyOrder(mass, order);
-  applyOrder(inv_mass, order);
-  applyOrder(inv_inertia, order);
-  applyOrder(fixed, order);
-  applyOrder(rotates, order);
-  applyOrder(group, order);
-  applyOrder(touches_walls, order);
-  applyOrder(wrench, order);
+  // Every array a row longer (a field added to the store starts value-initialised), then the
+  // values the spec gives.
+  const std::size_t i = size();
+  resizeRows(*this, i + 1);
+  id[i] = s.id;
+  position[i] = s.position;
+  velocity[i] = s.velocity;
+  angular_velocity[i] = s.angular_velocity;
+  radius[i] = s.radius;
+  density[i] = s.density;
+  mass[i] = m;
+  inv_mass[i] = s.fixed ? 0.0 : 1.0 / m;
+  inv_inertia[i] = s.fixed || !s.rotates ? 0.0 : 1.0 / inertia;
+  fixed[i] = s.fixed ? 1 : 0;
+  rotates[i] = s.rotates ? 1 : 0;
+  group[i] = s.group;
+  touches_walls[i] = s.touches_walls ? 1 : 0;
 }
 
 void BodyStore::checkUniqueIds() const {

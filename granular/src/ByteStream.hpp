@@ -48,41 +48,20 @@ class ByteReader {
   std::size_t at_ = 0;
 };
 
-// Rows `rows` of every array of the store, array by array.
-inline void putRows(const BodyStore& bodies, std::span<const std::uint32_t> rows, ByteWriter& out) {
-  forEachStateField(bodies, [&](const std::string&, const auto& array) {
-    for (const std::uint32_t i : rows) out.put(array[i]);
+// Rows `rows` of every column of per-body rows (BodyRows.hpp), column by column.
+template <class Rows>
+void putRows(const Rows& of, std::span<const std::uint32_t> rows, ByteWriter& out) {
+  forEachColumn(of, [&](const auto& column) {
+    for (const std::uint32_t i : rows) out.put(column[i]);
   });
 }
 
-// Appends `count` rows written by putRows.
-inline void getRows(BodyStore& bodies, std::size_t count, ByteReader& in) {
-  forEachStateField(bodies, [&](const std::string&, auto& array) {
-    using Value = typename std::remove_reference_t<decltype(array)>::value_type;
-    for (std::size_t k = 0; k < count; ++k) array.push_back(in.template get<Value>());
-  });
-}
-
-// Appends rows `rows` of `from` to `to`: what putRows then getRows give, within one process.
-inline void appendRows(const BodyStore& from, std::span<const std::uint32_t> rows, BodyStore& to) {
-  std::apply(
-      [&](const auto&... field) {
-        const auto one = [&](const auto& f) {
-          const auto& source = from.*(f.member);
-          auto& target = to.*(f.member);
-          target.reserve(target.size() + rows.size());
-          for (const std::uint32_t i : rows) target.push_back(source[i]);
-        };
-        (one(field), ...);
-      },
-      StateFields<BodyStore>::fields());
-}
-
-// Keeps rows [begin, end) of every array.
-inline void keepRows(BodyStore& bodies, std::size_t begin, std::size_t end) {
-  forEachStateField(bodies, [&](const std::string&, auto& array) {
-    array.erase(array.begin() + static_cast<std::ptrdiff_t>(end), array.end());
-    array.erase(array.begin(), array.begin() + static_cast<std::ptrdiff_t>(begin));
+// Appends `count` rows written by putRows (a set of columns must have its count of columns).
+template <class Rows>
+void getRows(Rows& into, std::size_t count, ByteReader& in) {
+  forEachColumn(into, [&](auto& column) {
+    using Value = typename std::remove_reference_t<decltype(column)>::value_type;
+    for (std::size_t k = 0; k < count; ++k) column.push_back(in.template get<Value>());
   });
 }
 

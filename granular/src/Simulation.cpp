@@ -33,15 +33,12 @@ using detail::kCylinderBit;
 bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes) {
   const BodyStore& b = r.bodies;
   const std::size_t n = b.size();
-  bool rows_per_body = true;  // every array of the store has one
-  forEachStateField(b, [&](const std::string&, const auto& array) { rows_per_body &= array.size() == n; });
-  const auto per_body = [n](const std::vector<Vec3>& h) { return h.size() == n; };
   const auto finite = [](const Vec3& v) { return isFinite(v); };
-  return rows_per_body && r.planes.size() == planes && r.plane_rotations.size() == planes &&
+  return hasRows(b, n) && hasRows(r.walls, n) && r.planes.size() == planes && r.plane_rotations.size() == planes &&
          r.plane_loads.size() == planes && r.plane_contact_loads.size() == planes &&
-         r.plane_histories.size() == planes && std::all_of(r.plane_histories.begin(), r.plane_histories.end(), per_body) &&
-         r.cylinder_history.size() == n && r.wall_touch.size() == n && r.carried_by.size() == nodes &&
-         r.carried_offsets.size() == nodes && r.carried_velocities.size() == nodes && std::all_of(b.position.begin(), b.position.end(), finite) &&
+         r.walls.plane_histories.size() == planes && r.carried_by.size() == nodes &&
+         r.carried_offsets.size() == nodes && r.carried_velocities.size() == nodes &&
+         std::all_of(b.position.begin(), b.position.end(), finite) &&
          std::all_of(b.velocity.begin(), b.velocity.end(), finite) &&
          std::all_of(b.angular_velocity.begin(), b.angular_velocity.end(), finite) &&
          std::all_of(b.wrench.begin(), b.wrench.end(), [](const Wrench& w) { return isFinite(w.force) && isFinite(w.torque); });
@@ -92,7 +89,7 @@ void Simulation::restore(SimulationState r, Membrane membrane, int threads, Kern
   plane_loads_ = std::move(r.plane_loads);
   plane_contact_loads_ = std::move(r.plane_contact_loads);
   cylinder_load_ = r.cylinder_load;
-  wall_contacts_.fromPerBody(r.plane_histories, r.cylinder_history, r.wall_touch, kCylinderBit);
+  wall_contacts_.fromPerBody(r.walls, kCylinderBit);
   // The forces of the saved state are in the bodies' wrenches and the plane loads already.
   packRecords();
   if (membrane.nodeCount() > 0) {
@@ -123,11 +120,9 @@ void Simulation::allocate() {
 
 SimulationState Simulation::state() const {
   if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
-  SimulationState r{bodies(), time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
-                    cylinder_load_, std::vector<std::vector<Vec3>>(planes_.size()), {}, {}, list_.saved(),
-                    carried_by_, carried_offset_, carried_velocity_};
-  wall_contacts_.toPerBody(r.plane_histories, r.cylinder_history, r.wall_touch, kCylinderBit);
-  return r;
+  return {bodies(),        time_,         step_,         planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
+          cylinder_load_, wall_contacts_.toPerBody(planes_.size(), kCylinderBit), list_.saved(), carried_by_,
+          carried_offset_, carried_velocity_};
 }
 
 void Simulation::setThreads(int threads) {

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "ByteStream.hpp"
+#include "triax/granular/BodyRows.hpp"
 #include "triax/granular/Simulation.hpp"
 
 namespace triax {
@@ -12,12 +13,6 @@ namespace {
 using detail::ByteReader;
 using detail::ByteWriter;
 using detail::kCylinderBit;
-
-template <class T>
-void keepRange(std::vector<T>& values, std::uint64_t begin, std::uint64_t end) {
-  values.erase(values.begin() + static_cast<std::ptrdiff_t>(end), values.end());
-  values.erase(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(begin));
-}
 
 }  // namespace
 
@@ -32,10 +27,8 @@ void Simulation::keepWindow(SimulationState& s) {
   const ListWindow window{part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end,
                           part.owned_begin - part.window_begin, part.owned_end - part.window_begin};
   s.list = NeighborList::windowOf(s.list, part.window_begin, part.window_end, window);
-  detail::keepRows(s.bodies, part.window_begin, part.window_end);
-  for (auto& h : s.plane_histories) keepRange(h, part.window_begin, part.window_end);
-  keepRange(s.cylinder_history, part.window_begin, part.window_end);
-  keepRange(s.wall_touch, part.window_begin, part.window_end);
+  keepRows(s.bodies, part.window_begin, part.window_end);
+  keepRows(s.walls, part.window_begin, part.window_end);
 }
 
 SimulationState Simulation::gatherState() const {
@@ -43,10 +36,7 @@ SimulationState Simulation::gatherState() const {
   bodies();  // throws while the store is behind
   // Each rank's owned rows to rank 0: they are runs of the job's storage order, in rank order.
   const std::size_t planes = planes_.size();
-  std::vector<std::vector<Vec3>> plane_history(planes);
-  std::vector<Vec3> cylinder_history;
-  std::vector<std::uint16_t> touch;
-  wall_contacts_.toPerBody(plane_history, cylinder_history, touch, kCylinderBit);
+  const WallRows walls = wall_contacts_.toPerBody(planes, kCylinderBit);
   const NeighborListState list = list_.saved();
   const auto first = static_cast<std::uint32_t>(first_index_);
   std::vector<std::uint32_t> rows;
@@ -56,10 +46,8 @@ SimulationState Simulation::gatherState() const {
   ByteWriter w(out[0]);
   w.put(static_cast<std::uint64_t>(rows.size()));
   detail::putRows(bodies_, rows, w);
+  detail::putRows(walls, rows, w);
   for (const std::uint32_t i : rows) {
-    for (std::size_t p = 0; p < planes; ++p) w.put(plane_history[p][i]);
-    w.put(cylinder_history[i]);
-    w.put(touch[i]);
     w.put(list.build_position[i]);
     w.put(list.listed_position[i]);
     // An owned body's rows are whole: every pair with it is its own or that of a body below.
@@ -84,7 +72,7 @@ SimulationState Simulation::gatherState() const {
   if (link_->rank() != 0) return {};
 
   SimulationState s{{}, time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_, cylinder_load_,
-                    std::vector<std::vector<Vec3>>(planes), {}, {}, {}, carried_by_, carried_offset_,
+                    WallRows{std::vector<std::vector<Vec3>>(planes), {}, {}}, {}, carried_by_, carried_offset_,
                     carried_velocity_};
   NeighborListState& job = s.list;
   job.offsets.assign(1, 0);
@@ -94,11 +82,9 @@ SimulationState Simulation::gatherState() const {
     ByteReader r(message);
     const auto count = static_cast<std::size_t>(r.get<std::uint64_t>());
     detail::getRows(s.bodies, count, r);
+    detail::getRows(s.walls, count, r);
     for (std::size_t k = 0; k < count; ++k) {
       const auto row = static_cast<std::uint32_t>(job.offsets.size() - 1);
-      for (std::size_t p = 0; p < planes; ++p) s.plane_histories[p].push_back(r.get<Vec3>());
-      s.cylinder_history.push_back(r.get<Vec3>());
-      s.wall_touch.push_back(r.get<std::uint16_t>());
       job.build_position.push_back(r.get<Vec3>());
       job.listed_position.push_back(r.get<Vec3>());
       const auto candidates = r.get<std::uint32_t>();

@@ -18,73 +18,29 @@ using detail::ByteReader;
 using detail::ByteWriter;
 using detail::kCylinderBit;
 
-// What a body takes with it to another rank besides its BodyStore row.
-struct Migrant {
-  double mobility = 0.0;          // the damping mobility of this step (KinematicRecord)
-  std::uint64_t old_index = 0;    // its job storage index before the rebuild
-  std::uint8_t row_deferred = 0;      // its row's contacts wait for the new list
-  std::uint16_t touch = 0;        // bit per wall it touched (WallContactList's per-body form)
-};
-
-// A rank's bodies as the rebuild starts, each with what it takes along.
-struct DepartingRows {
-  const BodyStore& bodies;
-  std::vector<Migrant> migrant;
-  std::vector<std::vector<Vec3>> plane_history;  // per plane, per body
-  std::vector<Vec3> cylinder_history;
-};
-
-// Rows `rows` of `from` for another rank (ArrivingRows::read).
-void writeRows(const DepartingRows& from, std::span<const std::uint32_t> rows, ByteWriter& w) {
-  w.put(static_cast<std::uint64_t>(rows.size()));
-  detail::putRows(from.bodies, rows, w);
-  for (const std::uint32_t i : rows) {
-    w.put(from.migrant[i]);
-    for (const auto& h : from.plane_history) w.put(h[i]);
-    w.put(from.cylinder_history[i]);
-  }
-}
-
-// A rank's new window as its bodies come in, each with what it brought.
-struct ArrivingRows {
+// A rank's bodies at a rebuild, in per-body rows (BodyRows.hpp): what each takes to the rank
+// whose window holds it.
+struct TravellingRows {
   BodyStore bodies;
-  std::vector<Migrant> migrant;
-  std::vector<std::vector<Vec3>> plane_history;  // per plane, per body
-  std::vector<Vec3> cylinder_history;
+  WallRows walls;
+  std::vector<double> mobility;           // the damping mobility of this step (KinematicRecord)
+  std::vector<std::uint64_t> old_index;   // its job storage index before the rebuild
+  std::vector<std::uint8_t> row_deferred;  // its row's contacts wait for the new list
+};
 
-  explicit ArrivingRows(std::size_t planes) : plane_history(planes) {}
+}  // namespace
 
-  // Rows that stay on this rank: the same, in the same order, as writeRows then read.
-  void keep(const DepartingRows& from, std::span<const std::uint32_t> rows) {
-    detail::appendRows(from.bodies, rows, bodies);
-    for (const std::uint32_t i : rows) {
-      migrant.push_back(from.migrant[i]);
-      for (std::size_t p = 0; p < plane_history.size(); ++p) plane_history[p].push_back(from.plane_history[p][i]);
-      cylinder_history.push_back(from.cylinder_history[i]);
-    }
-  }
-  void read(ByteReader& r) {
-    const auto count = static_cast<std::size_t>(r.get<std::uint64_t>());
-    detail::getRows(bodies, count, r);
-    for (std::size_t k = 0; k < count; ++k) {
-      migrant.push_back(r.get<Migrant>());
-      for (auto& h : plane_history) h.push_back(r.get<Vec3>());
-      cylinder_history.push_back(r.get<Vec3>());
-    }
-  }
-  // Into `order` (new row k holds row order[k]), less the first `skip` rows.
-  void reorderAndDrop(std::span<const std::uint32_t> order, std::size_t skip) {
-    bodies.permute(order);
-    detail::keepRows(bodies, skip, bodies.size());
-    const auto apply = [&](auto& values) {
-      applyOrder(values, order);
-      values.erase(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(skip));
-    };
-    apply(migrant);
-    for (auto& h : plane_history) apply(h);
-    apply(cylinder_history);
+template <>
+struct StateFields<TravellingRows> {
+  static constexpr auto fields() {
+    using T = TravellingRows;
+    return std::tuple{StateField{"bodies", &T::bodies}, StateField{"walls", &T::walls},
+                      StateField{"mobility", &T::mobility}, StateField{"old_index", &T::old_index},
+                      StateField{"row_deferred", &T::row_deferred}};
   }
 };
+
+namespace {
 
 std::vector<std::uint64_t> slabStarts(std::span<const std::uint64_t> slab_bodies) {
   std::vector<std::uint64_t> first(slab_bodies.size() + 1, 0);
@@ -183,17 +139,18 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
     for (int q = 0; q < ranks; ++q)
       if (plan.parts[q].first_slab <= plan.slabOf(i) && plan.slabOf(i) <= plan.parts[q].lastSlab())
         rows_to[q].push_back(static_cast<std::uint32_t>(i));
-  DepartingRows departing{bodies_, {}, std::vector<std::vector<Vec3>>(planes_.size()), {}};
-  std::vector<std::uint16_t> touch;
-  wall_contacts_.toPerBody(departing.plane_history, departing.cylinder_history, touch, kCylinderBit);
-  for (std::size_t i = 0; i < n; ++i)
-    departing.migrant.push_back({kinematics_[i].mobility, first_index_ + i, row_deferred.empty() ? std::uint8_t{0} : row_deferred[i], touch[i]});
   const std::vector<std::vector<PairHistory>> pairs_to = historiesForOthers(plan);
+  // The store moves out (bodies_ gets the new window's below); the others are made for this.
+  TravellingRows departing{std::move(bodies_), wall_contacts_.toPerBody(planes_.size(), kCylinderBit),
+                           std::vector<double>(n), std::vector<std::uint64_t>(n),
+                           row_deferred.empty() ? std::vector<std::uint8_t>(n, 0) : row_deferred};
+  for (std::size_t i = 0; i < n; ++i) departing.mobility[i] = kinematics_[i].mobility, departing.old_index[i] = first_index_ + i;
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
   for (int q = 0; q < ranks; ++q) {
     if (q == me) continue;
     ByteWriter w(out[q]);
-    writeRows(departing, rows_to[q], w);
+    w.put(static_cast<std::uint64_t>(rows_to[q].size()));
+    detail::putRows(departing, rows_to[q], w);
     w.put(static_cast<std::uint64_t>(pairs_to[q].size()));
     for (const PairHistory& h : pairs_to[q]) w.put(h);
   }
@@ -201,15 +158,16 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
 
   // This rank's window: every body of its slabs, its own and the others', sorted as one rank
   // sorts the job, less the lowest ones below its first block.
-  ArrivingRows window(planes_.size());
+  TravellingRows window;
+  window.walls.plane_histories.resize(planes_.size());
   PairHistoryTable histories;  // the pairs of other ranks' old rows
   for (int q = 0; q < ranks; ++q) {
     if (q == me) {
-      window.keep(departing, rows_to[q]);
+      appendRows(departing, rows_to[q], window);  // what putRows then getRows give
       continue;
     }
     ByteReader r(in[static_cast<std::size_t>(q)]);
-    window.read(r);
+    detail::getRows(window, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
     const auto pair_count = static_cast<std::size_t>(r.get<std::uint64_t>());
     for (std::size_t k = 0; k < pair_count; ++k) histories.insert(r.get<PairHistory>());
     if (!r.done()) throw std::logic_error("Simulation::redistribute: a message from another rank is too long");
@@ -220,7 +178,9 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
     throw std::logic_error("Simulation::redistribute: rank " + std::to_string(me) + " received " +
                            std::to_string(window.bodies.size()) + " bodies for a window of " +
                            std::to_string(part.window_end - received_first));
-  window.reorderAndDrop(NeighborList::cellOrder(window.bodies, plan.grid), part.window_begin - received_first);
+  // Sorted as one rank sorts the job, less the rows below the window.
+  permuteRows(window, NeighborList::cellOrder(window.bodies, plan.grid));
+  keepRows(window, part.window_begin - received_first, window.bodies.size());
 
   // Each body's index in the old list, where this rank held it: its own old rows' pairs keep
   // their histories by index.
@@ -228,7 +188,7 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
   const std::size_t m = window.bodies.size();
   std::vector<std::uint32_t> old_index(m, HistorySource::kNotListed);
   for (std::size_t k = 0; k < m; ++k)
-    if (const std::uint64_t g = window.migrant[k].old_index; listed && g >= first_index_ && g < first_index_ + n)
+    if (const std::uint64_t g = window.old_index[k]; listed && g >= first_index_ && g < first_index_ + n)
       old_index[k] = static_cast<std::uint32_t>(g - first_index_);
   const HistorySource history_source{old_index, listed ? owned_begin_ : 0, listed ? owned_end_ : 0, &histories};
 
@@ -240,26 +200,19 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
   list_.buildWindow(bodies_, plan.grid,
                     {part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end, owned_begin_, owned_end_},
                     history_source, model_.skin, model_.contact_skin, threads_);
-  std::vector<std::uint16_t> window_touch(m);
-  std::vector<double> mobility(m);
-  RedistributedList rebuilt{std::vector<std::uint64_t>(m), std::vector<std::uint8_t>(m)};
-  for (std::size_t k = 0; k < m; ++k) {
-    const Migrant& g = window.migrant[k];
-    window_touch[k] = g.touch, mobility[k] = g.mobility, rebuilt.old_index[k] = g.old_index, rebuilt.row_deferred[k] = g.row_deferred;
-  }
   wall_contacts_.reset(m, kBlock);
-  wall_contacts_.fromPerBody(window.plane_history, window.cylinder_history, window_touch, kCylinderBit);
+  wall_contacts_.fromPerBody(window.walls, kCylinderBit);
   kinematics_.resize(m + 1);
   spin_.resize(m + 1);
   orientation_.resize(m);
   kinematics_[m] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record (allocate)
-  packRecords(&mobility);
+  packRecords(&window.mobility);
   displacement_bound_ = 0.0;
   if (membrane_.nodeCount() > 0) {
     indexNodes();
     gatherNodes(0, m);  // this step's, which the old owner gathered: the new one shares them
   }
-  return rebuilt;
+  return {std::move(window.old_index), std::move(window.row_deferred)};
 }
 
 }  // namespace triax

@@ -33,35 +33,32 @@ std::size_t WallContactList::size() const {
   return n;
 }
 
-void WallContactList::fromPerBody(std::span<const std::vector<Vec3>> plane_histories,
-                                  std::span<const Vec3> cylinder_history, std::span<const std::uint16_t> touch_bits,
-                                  std::uint16_t cylinder_bit) {
-  const auto planes = static_cast<std::uint32_t>(plane_histories.size());
+void WallContactList::fromPerBody(const WallRows& rows, std::uint16_t cylinder_bit) {
+  const auto planes = static_cast<std::uint32_t>(rows.plane_histories.size());
   std::vector<WallContact> all;
-  for (std::uint32_t i = 0; i < touch_bits.size(); ++i) {
+  for (std::uint32_t i = 0; i < rows.wall_touch.size(); ++i) {
+    const std::uint16_t touch = rows.wall_touch[i];
     for (std::uint32_t w = 0; w < planes; ++w)
-      if (touch_bits[i] & (1u << w)) all.push_back({plane_histories[w][i], i, w});
-    if (touch_bits[i] & cylinder_bit) all.push_back({cylinder_history[i], i, planes});
+      if (touch & (1u << w)) all.push_back({rows.plane_histories[w][i], i, w});
+    if (touch & cylinder_bit) all.push_back({rows.cylinder_history[i], i, planes});
   }
   sortAndDistribute(std::move(all));
 }
 
-void WallContactList::toPerBody(std::vector<std::vector<Vec3>>& plane_histories, std::vector<Vec3>& cylinder_history,
-                                std::vector<std::uint16_t>& touch_bits, std::uint16_t cylinder_bit) const {
-  const std::size_t planes = plane_histories.size();
-  for (auto& h : plane_histories) h.assign(bodies_, Vec3{});
-  cylinder_history.assign(bodies_, Vec3{});
-  touch_bits.assign(bodies_, 0);
+WallRows WallContactList::toPerBody(std::size_t planes, std::uint16_t cylinder_bit) const {
+  WallRows rows{std::vector<std::vector<Vec3>>(planes, std::vector<Vec3>(bodies_)), std::vector<Vec3>(bodies_),
+                std::vector<std::uint16_t>(bodies_, 0)};
   for (const auto& block : last_)
     for (const WallContact& c : block) {
       if (c.wall < planes) {
-        plane_histories[c.wall][c.body] = c.s;
-        touch_bits[c.body] |= static_cast<std::uint16_t>(1u << c.wall);
+        rows.plane_histories[c.wall][c.body] = c.s;
+        rows.wall_touch[c.body] |= static_cast<std::uint16_t>(1u << c.wall);
       } else {
-        cylinder_history[c.body] = c.s;
-        touch_bits[c.body] |= cylinder_bit;
+        rows.cylinder_history[c.body] = c.s;
+        rows.wall_touch[c.body] |= cylinder_bit;
       }
     }
+  return rows;
 }
 
 void WallContactList::reorder(std::span<const std::uint32_t> order) {

@@ -40,7 +40,7 @@ TEST_CASE("A restart state that does not fit is refused", "[restart]") {
   PackedSystem sys = lowerPacking(3e-3, 0.05);
   Simulation sim(sys.model, sys.bodies, 1);
   SimulationState r = sim.state();
-  r.cylinder_history.pop_back();
+  r.walls.cylinder_history.pop_back();
   CHECK_THROWS_WITH(Simulation(sys.model, r, Membrane{}, 1), Catch::Contains("does not fit"));
   r = sim.state();
   r.bodies.inv_mass.pop_back();

@@ -416,6 +416,6 @@ TEST_CASE("The field lists' member count follows the structs", "[checkpoint]") {
   };
   STATIC_REQUIRE(detail::aggregateMemberCount<Probe>() == 3);
   STATIC_REQUIRE(detail::aggregateMemberCount<BodyStore>() == 15);
-  STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 15);
+  STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 13);
   STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 5);
 }

@@ -15,9 +15,12 @@
 #include <cstdint>
 #include <numbers>
 #include <span>
+#include <tuple>
 #include <vector>
 
+#include "triax/granular/BodyRows.hpp"
 #include "triax/granular/Quaternion.hpp"
+#include "triax/granular/StateFields.hpp"
 #include "triax/granular/Vec3.hpp"
 
 namespace triax {
@@ -50,14 +53,8 @@ struct SphereSpec {
   bool touches_walls = true;  // false: walls ignore the body (membrane nodes lie outside the platens)
 };
 
-// values reordered so that new index k holds what was at old index order[k].
-template <class T>
-void applyOrder(std::vector<T>& values, std::span<const std::uint32_t> order) {
-  std::vector<T> sorted(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = values[order[k]];
-  values.swap(sorted);
-}
-
+// Per-body rows (BodyRows.hpp): every array is one of the StateFields below, and whatever moves
+// bodies walks that list, so a new per-body field is its member and its line there.
 class BodyStore {
  public:
   std::vector<std::int64_t> id;
@@ -83,7 +80,7 @@ class BodyStore {
   void add(const SphereSpec& spec);
 
   // Reorders every array: new index k holds the body that was at old index order[k].
-  void permute(std::span<const std::uint32_t> order);
+  void permute(std::span<const std::uint32_t> order) { permuteRows(*this, order); }
 
   // Throws InputError naming the first id that occurs twice.
   void checkUniqueIds() const;
@@ -91,6 +88,28 @@ class BodyStore {
   SphereSpec spec(std::size_t i) const;
 
   bool operator==(const BodyStore&) const = default;
+};
+
+template <>
+struct StateFields<BodyStore> {
+  static constexpr auto fields() {
+    using B = BodyStore;
+    return std::tuple{StateField{"id", &B::id},
+                      StateField{"position", &B::position},
+                      StateField{"velocity", &B::velocity},
+                      StateField{"angular_velocity", &B::angular_velocity},
+                      StateField{"orientation", &B::orientation},
+                      StateField{"radius", &B::radius},
+                      StateField{"density", &B::density},
+                      StateField{"mass", &B::mass},
+                      StateField{"inv_mass", &B::inv_mass},
+                      StateField{"inv_inertia", &B::inv_inertia},
+                      StateField{"fixed", &B::fixed},
+                      StateField{"rotates", &B::rotates},
+                      StateField{"group", &B::group},
+                      StateField{"touches_walls", &B::touches_walls},
+                      StateField{"wrench", &B::wrench}};
+  }
 };
 
 }  // namespace triax

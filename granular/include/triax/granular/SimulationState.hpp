@@ -9,6 +9,7 @@
 #include "triax/granular/NeighborList.hpp"
 #include "triax/granular/Quaternion.hpp"
 #include "triax/granular/StateFields.hpp"
+#include "triax/granular/WallRows.hpp"
 #include "triax/granular/Walls.hpp"
 
 namespace triax {
@@ -22,36 +23,12 @@ struct SimulationState {
   std::vector<WallLoad> plane_loads;          // with the membrane's carried nodes
   std::vector<WallLoad> plane_contact_loads;  // the grains' contacts alone
   WallLoad cylinder_load;
-  std::vector<std::vector<Vec3>> plane_histories;  // per plane, per body (storage order) [m]
-  std::vector<Vec3> cylinder_history;              // per body [m]
-  std::vector<std::uint16_t> wall_touch;           // per body: bit k, touching wall k
+  WallRows walls;  // the grain-wall contacts, per body (storage order)
   NeighborListState list;
   std::vector<int> carried_by;        // per membrane node: the plane carrying it, or -1
   std::vector<Vec3> carried_offsets;  // per membrane node: its place in the plane's frame [m]
   std::vector<Vec3> carried_velocities;  // per membrane node: its sliding velocity in that frame [m/s]
   bool operator==(const SimulationState&) const = default;
-};
-
-template <>
-struct StateFields<BodyStore> {
-  static constexpr auto fields() {
-    using B = BodyStore;
-    return std::tuple{StateField{"id", &B::id},
-                      StateField{"position", &B::position},
-                      StateField{"velocity", &B::velocity},
-                      StateField{"angular_velocity", &B::angular_velocity},
-                      StateField{"orientation", &B::orientation},
-                      StateField{"radius", &B::radius},
-                      StateField{"density", &B::density},
-                      StateField{"mass", &B::mass},
-                      StateField{"inv_mass", &B::inv_mass},
-                      StateField{"inv_inertia", &B::inv_inertia},
-                      StateField{"fixed", &B::fixed},
-                      StateField{"rotates", &B::rotates},
-                      StateField{"group", &B::group},
-                      StateField{"touches_walls", &B::touches_walls},
-                      StateField{"wrench", &B::wrench}};
-  }
 };
 
 template <>
@@ -84,9 +61,7 @@ struct StateFields<SimulationState> {
                       StateField{"plane_loads", &S::plane_loads},
                       StateField{"plane_contact_loads", &S::plane_contact_loads},
                       StateField{"cylinder_load", &S::cylinder_load},
-                      StateField{"plane_histories", &S::plane_histories},
-                      StateField{"cylinder_history", &S::cylinder_history},
-                      StateField{"wall_touch", &S::wall_touch},
+                      StateField{"", &S::walls},  // its fields at this level
                       StateField{"neighbors", &S::list},
                       StateField{"carried_by", &S::carried_by},
                       StateField{"carried_offsets", &S::carried_offsets},

@@ -13,7 +13,9 @@ namespace triax {
 
 template <class Struct, class Member>
 struct StateField {
-  const char* name;  // a path segment: letters, digits and '_'
+  // A path segment: letters, digits and '_'. Empty for a composite member whose fields sit at
+  // the level of their container (a part split out of a struct keeps its fields' paths).
+  const char* name;
   Member Struct::*member;
 };
 
@@ -58,13 +60,36 @@ void forEachStateField(State& state, Visit&& visit, const std::string& prefix = 
           auto& value = state.*(f.member);
           const std::string path = prefix + f.name;
           if constexpr (CompositeState<std::remove_reference_t<decltype(value)>>)
-            forEachStateField(value, visit, path + "/");
+            forEachStateField(value, visit, *f.name ? path + "/" : prefix);
           else
             visit(path, value);
         };
         (one(field), ...);
       },
       fields);
+}
+
+// Calls visit(a_value, b_value) for every pair of like leaves of `a` and `b`, two states of one
+// type, in the order of forEachStateField (for what reads one state and writes the other).
+template <class State, class Other, class Visit>
+  requires std::is_same_v<std::remove_const_t<State>, std::remove_const_t<Other>>
+void forEachStateFieldPair(State& a, Other& b, Visit&& visit) {
+  using Plain = std::remove_const_t<State>;
+  static_assert(std::tuple_size_v<decltype(StateFields<Plain>::fields())> == detail::aggregateMemberCount<Plain>(),
+                "a StateFields list must name every member of its struct");
+  std::apply(
+      [&](const auto&... field) {
+        const auto one = [&](const auto& f) {
+          auto& x = a.*(f.member);
+          auto& y = b.*(f.member);
+          if constexpr (CompositeState<std::remove_reference_t<decltype(x)>>)
+            forEachStateFieldPair(x, y, visit);
+          else
+            visit(x, y);
+        };
+        (one(field), ...);
+      },
+      StateFields<Plain>::fields());
 }
 
 }  // namespace triax

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "triax/granular/Vec3.hpp"
+#include "triax/granular/WallRows.hpp"
 
 namespace triax::detail {
 
@@ -35,12 +36,11 @@ class WallContactList {
   Vec3 history(std::size_t body, std::size_t wall) const;
   std::size_t size() const;
 
-  // The per-body form of restart files: per plane and for the cylinder a displacement per
-  // body, and per body a bit per wall it touched (bit w: plane w, `cylinder_bit`: the cylinder).
-  void fromPerBody(std::span<const std::vector<Vec3>> plane_histories, std::span<const Vec3> cylinder_history,
-                   std::span<const std::uint16_t> touch_bits, std::uint16_t cylinder_bit);
-  void toPerBody(std::vector<std::vector<Vec3>>& plane_histories, std::vector<Vec3>& cylinder_history,
-                 std::vector<std::uint16_t>& touch_bits, std::uint16_t cylinder_bit) const;
+  // The per-body form (a saved state's, a migrating body's): per plane and for the cylinder a
+  // displacement per body, and per body a bit per wall it touched (bit w: plane w, `cylinder_bit`:
+  // the cylinder).
+  void fromPerBody(const WallRows& rows, std::uint16_t cylinder_bit);
+  WallRows toPerBody(std::size_t planes, std::uint16_t cylinder_bit) const;
 
   // The bodies were reordered: new body k was old body order[k].
   void reorder(std::span<const std::uint32_t> order);
