@@ -12,7 +12,9 @@ set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 source "$here/common.sh" "$@"
-RUN_TIMEOUT=300
+# Limits against a hang, not a slow host: oversubscribed ranks beside other work run several
+# times slower than alone (each case takes seconds on an idle 2-core machine).
+RUN_TIMEOUT=1200
 launcher=(mpiexec --oversubscribe --mca mpi_yield_when_idle 1)
 if [[ $EUID -eq 0 ]]; then launcher+=(--allow-run-as-root); fi
 # run_ranks N LOG ARGS...: triax on N ranks (more than the cores allowed), exit status to $rc.
@@ -66,11 +68,20 @@ done
 # A test step with the membrane (its nodes move between ranks with the grains), then with test
 # A's free-tilting Simbody platen (on rank 0, its pose sent to every rank): bench --sample ends
 # each of its three runs with the state in full (contacts, kinetic energy, the platen's load).
-run prepare-1600.log prepare --grains 1600 --out sample-1600 --threads 2
+# A short preparation (a shorter cylinder, looser ends: 28 500 steps where the defaults take
+# 69 000), since every step of a job is a few collectives that oversubscribed ranks wait on.
+cat >short-prep.toml <<'TOML'
+[preparation]
+height_factor = 2.2
+kinetic_energy_per_grain = 1e-11
+platen_speed = 1e-3
+check_every = 500
+TOML
+run prepare-1600.log prepare --config short-prep.toml --grains 1600 --out sample-1600 --threads 2
 expect_ok "prepare a 1600-grain sample" prepare-1600.log
 # The preparation (compaction, FIRE, free windows) on ranks: the same sample, bit for bit.
 for ranks in 2 3; do
-  run_ranks "$ranks" "prepare-r$ranks.log" prepare --grains 1600 --out "sample-1600-r$ranks" --threads 1
+  run_ranks "$ranks" "prepare-r$ranks.log" prepare --config short-prep.toml --grains 1600 --out "sample-1600-r$ranks" --threads 1
   expect_ok "prepare on $ranks ranks" "prepare-r$ranks.log"
   check "  the same grains and report as one rank (but its seconds)" bash -c "
     cmp -s sample-1600/grains.csv sample-1600-r$ranks/grains.csv &&
@@ -120,7 +131,8 @@ for job in "2 1" "2 2" "3 1"; do
   check "  the same series, snapshots and checkpoint as one rank" same_run run-alone "run-r$ranks-t$threads"
 done
 # Without --sample, run prepares one first: on ranks, the same sample and the same test.
-run_ranks 2 prepared-first.log run --grains 1600 --config short-a.toml --out prepared-first --threads 1 --quiet
+cat short-a.toml short-prep.toml >short-a-prepared.toml
+run_ranks 2 prepared-first.log run --grains 1600 --config short-a-prepared.toml --out prepared-first --threads 1 --quiet
 expect_ok "run on 2 ranks with a sample prepared first" prepared-first.log
 same_prepared_first() { cmp -s sample-1600/grains.csv prepared-first/sample/grains.csv && same_run run-alone prepared-first; }
 check "  the same sample, series, snapshots and checkpoint as one rank's" same_prepared_first
