@@ -307,16 +307,16 @@ void NeighborList::makeContactList(const BodyStore& b, int threads, const Histor
   listed_position_ = b.position;
 }
 
-std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int64_t> ids) const {
+std::vector<PairHistory> NeighborList::pairHistories(std::span<const std::int64_t> ids) const {
   return toIdFrame(*this, ids, 0, offsets.empty() ? 0 : offsets.size() - 1);
 }
 
-std::vector<PairHistory> NeighborList::exportHistories(std::span<const std::int64_t> ids, std::size_t row_begin,
-                                                       std::size_t row_end) const {
+std::vector<PairHistory> NeighborList::pairHistories(std::span<const std::int64_t> ids, std::size_t row_begin,
+                                                     std::size_t row_end) const {
   return toIdFrame(*this, ids, row_begin, row_end);
 }
 
-NeighborListState NeighborList::saved() const {
+NeighborListState NeighborList::state() const {
   return {offsets,         partners,           owners,
           slab_begin_,     history_x,          history_y,
           history_z,       build_position_,    candidate_offsets_,

@@ -46,22 +46,21 @@ bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes
 
 }  // namespace
 
-Simulation::Simulation(Model model, BodyStore bodies, int threads, KernelTarget kernel)
-    : model_(std::move(model)), bodies_(std::move(bodies)) {
+Simulation::Simulation(Model model, BodyStore bodies, int threads, KernelTarget kernel, RankLink* link)
+    : model_(std::move(model)), link_(link), bodies_(std::move(bodies)) {
   setThreads(threads);
   setKernel(kernel);
   allocate();
-  rebuildNeighbors();
+  if (link_)
+    redistribute({});  // each rank's window of the job, with its part of the lists
+  else
+    rebuildNeighbors();
   bodyContactPass(false, 0.0);
 }
 
-Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, KernelTarget kernel)
-    : model_(std::move(model)) {
-  restore(std::move(r), std::move(membrane), threads, kernel);
-}
-
-Simulation::Simulation(Model model, SimulationState r, Membrane membrane, RankLink& link, int threads, KernelTarget kernel)
-    : model_(std::move(model)), link_(&link) {
+Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, KernelTarget kernel,
+                       RankLink* link)
+    : model_(std::move(model)), link_(link) {
   restore(std::move(r), std::move(membrane), threads, kernel);
 }
 
@@ -121,7 +120,7 @@ void Simulation::allocate() {
 SimulationState Simulation::state() const {
   if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
   return {bodies(),        time_,         step_,         planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
-          cylinder_load_, wall_contacts_.toPerBody(planes_.size(), kCylinderBit), list_.saved(), carried_by_,
+          cylinder_load_, wall_contacts_.toPerBody(planes_.size(), kCylinderBit), list_.state(), carried_by_,
           carried_offset_, carried_velocity_};
 }
 

@@ -37,7 +37,7 @@ SimulationState Simulation::gatherState() const {
   // Each rank's owned rows to rank 0: they are runs of the job's storage order, in rank order.
   const std::size_t planes = planes_.size();
   const WallRows walls = wall_contacts_.toPerBody(planes, kCylinderBit);
-  const NeighborListState list = list_.saved();
+  const NeighborListState list = list_.state();
   const auto first = static_cast<std::uint32_t>(first_index_);
   std::vector<std::uint32_t> rows;
   for (std::size_t i = owned_begin_; i < owned_end_; ++i) rows.push_back(static_cast<std::uint32_t>(i));

@@ -16,21 +16,12 @@ namespace triax {
 using detail::ByteReader;
 using detail::ByteWriter;
 
-Simulation::Simulation(Model model, BodyStore held, RankLink& link, int threads, KernelTarget kernel)
-    : model_(std::move(model)), link_(&link), bodies_(std::move(held)) {
-  setThreads(threads);
-  setKernel(kernel);
-  allocate();
-  redistribute({});
-  bodyContactPass(false, 0.0);
-}
-
 Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads, KernelTarget kernel) {
   if (!link) return Simulation(model, bodies, threads, kernel);
   const std::size_t n = bodies.size(), r = static_cast<std::size_t>(link->rank()), p = static_cast<std::size_t>(link->size());
   BodyStore share;
   for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) share.add(bodies.spec(i));
-  return Simulation(model, std::move(share), *link, threads, kernel);
+  return Simulation(model, std::move(share), threads, kernel, link);
 }
 
 void broadcastBodies(RankLink& link, BodyStore& bodies) {

@@ -65,8 +65,7 @@ coupling::PlatenCoupler TriaxialTest::makeCoupler(const MembraneSystem& system, 
     rigid::PlatenSystem platen(platenSpec(system, params, sim.time()));
     return coupling::PlatenCoupler(std::move(sim), kTopPlaten, std::move(platen));
   }
-  Simulation sim = link ? Simulation(system.model, saved->granular, system.membrane, *link, threads, kernel)
-                        : Simulation(system.model, saved->granular, system.membrane, threads, kernel);
+  Simulation sim(system.model, saved->granular, system.membrane, threads, kernel, link);
   sim.setCarriedNodesSlide(params.membrane_ends == TestParams::MembraneEnds::Sliding);
   rigid::PlatenSystem platen(platenSpec(system, params, static_cast<double>(saved->first_step) * system.model.dt));
   platen.restore(saved->platen);

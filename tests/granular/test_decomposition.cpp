@@ -138,7 +138,7 @@ TEST_CASE("A rank's part of a saved list is the list its own build makes", "[ran
   for (std::size_t e = 0; e < job.entryCount(); ++e)
     job.setHistory(e, {1e-9 * static_cast<double>(e + 1), -2e-9, 3e-9 * static_cast<double>(e % 7)});
   PairHistoryTable histories;
-  for (const PairHistory& h : job.exportHistories(bodies.id)) histories.insert(h);
+  for (const PairHistory& h : job.pairHistories(bodies.id)) histories.insert(h);
   const CellGrid grid = CellGrid::over(bodies, skin);  // the job's, as the build made it
   std::vector<std::uint64_t> slabs;
   for (std::size_t k = 0; k < job.slabCount(); ++k) slabs.push_back(job.slabEnd(k) - job.slabBegin(k));
@@ -151,19 +151,19 @@ TEST_CASE("A rank's part of a saved list is the list its own build makes", "[ran
                          part.owned_begin - part.window_begin, part.owned_end - part.window_begin};
       NeighborList built;
       built.buildWindow(window, grid, w, HistorySource{{}, 0, 0, &histories}, skin, contact_skin);
-      const NeighborListState cut = NeighborList::windowOf(job.saved(), part.window_begin, part.window_end, w);
+      const NeighborListState cut = NeighborList::windowOf(job.state(), part.window_begin, part.window_end, w);
       CHECK(cut.partners.size() > 0);
-      CHECK(cut == built.saved());
+      CHECK(cut == built.state());
       // Built again on the same bodies, the pairs of its own rows come from its first list
       // (by index), the others (the rows below its own bodies) by ids from a table that lacks
       // its own rows' pairs.
       PairHistoryTable others;
-      for (const PairHistory& h : job.exportHistories(bodies.id, part.window_begin, part.owned_begin)) others.insert(h);
+      for (const PairHistory& h : job.pairHistories(bodies.id, part.window_begin, part.owned_begin)) others.insert(h);
       std::vector<std::uint32_t> same(window.size());
       std::iota(same.begin(), same.end(), 0u);
       const HistorySource carried{same, w.owned_begin, w.owned_end, &others};
       built.buildWindow(window, grid, w, carried, skin, contact_skin);
-      CHECK(cut == built.saved());
+      CHECK(cut == built.state());
     }
   }
 }

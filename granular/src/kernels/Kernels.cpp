@@ -34,44 +34,46 @@ HWY_AFTER_NAMESPACE();
 #include "triax/granular/Error.hpp"
 
 namespace triax {
+namespace detail {
+HWY_EXPORT(makeKernelSet);  // Highway's table of makeKernelSet, one entry per target built
+}  // namespace detail
+
 namespace {
 
-struct Compiled {
-  std::int64_t hwy_target;
-  KernelTarget target;
-  detail::KernelSet (*make)(KernelTarget);
-};
+// Our name of a Highway target, or Auto for one this project does not name.
+KernelTarget kernelTargetOf(std::int64_t hwy_target) {
+  switch (hwy_target) {
+    case HWY_AVX3: return KernelTarget::Avx512;
+    case HWY_AVX2: return KernelTarget::Avx2;
+    case HWY_SSE4: return KernelTarget::Sse4;
+    case HWY_SVE2: return KernelTarget::Sve2;
+    case HWY_SVE: return KernelTarget::Sve;
+    case HWY_NEON: return KernelTarget::Neon;
+    case HWY_EMU128:
+    case HWY_SCALAR: return KernelTarget::Scalar;
+    default: return KernelTarget::Auto;
+  }
+}
 
-// The targets built in, best first.
-const std::vector<Compiled>& compiled() {
-  static const std::vector<Compiled> all = [] {
-    std::vector<Compiled> v;
-#if HWY_TARGETS & HWY_AVX3
-    v.push_back({HWY_AVX3, KernelTarget::Avx512, &detail::N_AVX3::makeKernelSet});
-#endif
-#if HWY_TARGETS & HWY_AVX2
-    v.push_back({HWY_AVX2, KernelTarget::Avx2, &detail::N_AVX2::makeKernelSet});
-#endif
-#if HWY_TARGETS & HWY_SSE4
-    v.push_back({HWY_SSE4, KernelTarget::Sse4, &detail::N_SSE4::makeKernelSet});
-#endif
-#if HWY_TARGETS & HWY_SVE2
-    v.push_back({HWY_SVE2, KernelTarget::Sve2, &detail::N_SVE2::makeKernelSet});
-#endif
-#if HWY_TARGETS & HWY_SVE
-    v.push_back({HWY_SVE, KernelTarget::Sve, &detail::N_SVE::makeKernelSet});
-#endif
-#if HWY_TARGETS & HWY_NEON
-    v.push_back({HWY_NEON, KernelTarget::Neon, &detail::N_NEON::makeKernelSet});
-#endif
-#if HWY_TARGETS & HWY_EMU128
-    v.push_back({HWY_EMU128, KernelTarget::Scalar, &detail::N_EMU128::makeKernelSet});
-#elif HWY_TARGETS & HWY_SCALAR
-    v.push_back({HWY_SCALAR, KernelTarget::Scalar, &detail::N_SCALAR::makeKernelSet});
-#endif
+// The loops of every target this build holds and this CPU runs, best first. Highway's own
+// dispatch picks them: its mock of the CPU's targets (SetSupportedTargetsForTest, the way its
+// tests run every target) allows one target at a time while its makeKernelSet is called, then
+// the CPU's own are back. Only targets the CPU runs are called.
+const std::vector<detail::KernelSet>& kernelSets() {
+  static const std::vector<detail::KernelSet> sets = [] {
+    std::vector<detail::KernelSet> v;
+    for (const std::int64_t t : hwy::SupportedAndGeneratedTargets()) {
+      const KernelTarget target = kernelTargetOf(t);
+      if (target == KernelTarget::Auto) continue;
+      hwy::SetSupportedTargetsForTest(t);
+      hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+      v.push_back(HWY_DYNAMIC_DISPATCH(detail::makeKernelSet)(target));
+    }
+    hwy::SetSupportedTargetsForTest(0);
+    hwy::GetChosenTarget().Update(hwy::SupportedTargets());
     return v;
   }();
-  return all;
+  return sets;
 }
 
 constexpr KernelTarget kNamed[] = {KernelTarget::Auto, KernelTarget::Scalar, KernelTarget::Sse4, KernelTarget::Avx2,
@@ -112,10 +114,8 @@ KernelTarget parseKernelTarget(const std::string& name) {
 }
 
 std::vector<KernelTarget> supportedKernelTargets() {
-  const std::int64_t cpu = hwy::SupportedTargets();
   std::vector<KernelTarget> v;
-  for (const Compiled& c : compiled())
-    if (cpu & c.hwy_target) v.push_back(c.target);
+  for (const detail::KernelSet& s : kernelSets()) v.push_back(s.target);
   return v;
 }
 
@@ -139,13 +139,8 @@ KernelTarget resolveKernelTarget(KernelTarget requested) {
 namespace detail {
 
 const KernelSet& kernelSet(KernelTarget target) {
-  static const std::vector<KernelSet> sets = [] {
-    std::vector<KernelSet> v;
-    for (const Compiled& c : compiled()) v.push_back(c.make(c.target));
-    return v;
-  }();
   const KernelTarget chosen = resolveKernelTarget(target);
-  for (const KernelSet& s : sets)
+  for (const KernelSet& s : kernelSets())
     if (s.target == chosen) return s;
   throw InputError(std::string("no kernel set for '") + kernelTargetName(chosen) + "'");
 }

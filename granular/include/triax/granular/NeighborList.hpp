@@ -159,15 +159,17 @@ class NeighborList {
 
   // The non-zero histories, in the id frame (of the rows of bodies [row_begin, row_end) alone,
   // where given).
-  std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids) const;
-  std::vector<PairHistory> exportHistories(std::span<const std::int64_t> ids, std::size_t row_begin,
-                                           std::size_t row_end) const;
+  std::vector<PairHistory> pairHistories(std::span<const std::int64_t> ids) const;
+  std::vector<PairHistory> pairHistories(std::span<const std::int64_t> ids, std::size_t row_begin,
+                                         std::size_t row_end) const;
 
-  NeighborListState saved() const;
-  // The list exactly as saved, for `bodies` bodies and the skins it was made with [m]; throws
+  // The whole list as one value (what a checkpoint saves), as Simulation::state() is the whole
+  // simulation's.
+  NeighborListState state() const;
+  // The list exactly as state() gave it, for `bodies` bodies and the skins it was made with [m]; throws
   // InputError if it is not consistent.
   void restore(NeighborListState state, std::size_t bodies, double skin, double contact_skin);
-  // Throws InputError unless `state` is a list of `bodies` bodies as saved() gives it.
+  // Throws InputError unless `state` is a list of `bodies` bodies as state() gives it.
   static void checkSaved(const NeighborListState& state, std::size_t bodies, double skin, double contact_skin);
   // One rank's part (ListWindow, local indices) of the job's list `job` (checkSaved), for the
   // job's bodies [begin, end): the list a rank's build on the job's grid makes (buildWindow).

@@ -68,20 +68,18 @@ enum class BodySync { Now, Deferred };
 
 class Simulation {
  public:
-  Simulation(Model model, BodyStore bodies, int threads = 1, KernelTarget kernel = KernelTarget::Auto);
-  // Continues exactly from a saved state(), with the same membrane lattice (or none). Throws
-  // InputError if they do not fit together.
+  // A fresh simulation of `bodies`, its first forces computed. On a job of several ranks (`link`,
+  // Decomposition.hpp), `bodies` is this rank's share of the job's (any share; each body on one
+  // rank), and the job runs as one rank would, bit for bit, for any rank and thread counts.
+  // Collective: every rank constructs at once, and then calls advance() alike.
+  Simulation(Model model, BodyStore bodies, int threads = 1, KernelTarget kernel = KernelTarget::Auto,
+             RankLink* link = nullptr);
+  // Continues exactly from a saved state(), with the same membrane lattice (or none); on a job of
+  // several ranks every rank passes the whole of it, and the job goes on as one rank's restored
+  // simulation, bit for bit, for any rank count (collective). Throws InputError if they do not
+  // fit together.
   Simulation(Model model, SimulationState state, Membrane membrane, int threads = 1,
-             KernelTarget kernel = KernelTarget::Auto);
-  // One rank of a job of link.size() ranks (Decomposition.hpp): `held` is this rank's share of
-  // the job's bodies (any share; each body on one rank). The job runs as one rank would, bit for
-  // bit, for any rank and thread counts. Collective: every rank constructs at once, and then
-  // calls advance() alike.
-  Simulation(Model model, BodyStore held, RankLink& link, int threads = 1, KernelTarget kernel = KernelTarget::Auto);
-  // One rank of a job continuing from a saved state (every rank passes the whole of it): the
-  // job goes on as one rank's restored simulation, bit for bit, for any rank count. Collective.
-  Simulation(Model model, SimulationState state, Membrane membrane, RankLink& link, int threads = 1,
-             KernelTarget kernel = KernelTarget::Auto);
+             KernelTarget kernel = KernelTarget::Auto, RankLink* link = nullptr);
   // The whole state now; like bodies(), throws std::logic_error while the store is behind. One
   // rank alone (a job of several: gatherState).
   SimulationState state() const;
@@ -179,7 +177,7 @@ class Simulation {
   // Overlapping body pairs at the current positions, from the neighbour list, as
   // (lower id, higher id), sorted (of the job, on every rank: collective where there are ranks).
   std::vector<std::pair<std::int64_t, std::int64_t>> calcTouchingPairs() const;
-  std::vector<PairHistory> pairHistories() const { return list_.exportHistories(bodies_.id); }
+  std::vector<PairHistory> pairHistories() const { return list_.pairHistories(bodies_.id); }
   const NeighborList& neighborList() const { return list_; }
 
   // The kinetic energy, the contact power and the mass-weighted norms are sums over the bodies in
@@ -324,7 +322,7 @@ class Simulation {
 };
 
 // The job's simulation of `bodies` (every rank passes all of them): on a job of several ranks
-// (link), each starts from its share of them (the constructor for ranks); on one, as they are.
+// (link), each starts from its share of them; on one, as they are.
 Simulation startJob(const Model& model, const BodyStore& bodies, RankLink* link, int threads = 1,
                     KernelTarget kernel = KernelTarget::Auto);
 // Rank 0's `bodies` to every rank of the job (collective).
