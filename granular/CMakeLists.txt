@@ -5,6 +5,7 @@ add_library(triax_granular
   src/Model.cpp
   src/Membrane.cpp
   src/NeighborList.cpp
+  src/AttachedMembrane.cpp
   src/Simulation.cpp
   src/BodyContactPass.cpp
   src/SimulationRanks.cpp

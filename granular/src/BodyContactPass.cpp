@@ -355,7 +355,7 @@ void Simulation::sumWallLoads(std::span<const WallLoad> block_loads) {
 // membrane nodes: those are put in place, not moved by their velocity.
 double Simulation::uncheckedSpeed2(bool integrate) const {
   const double room = (1.0 - 1e-3) * 0.5 * list_.contactSkin() - displacement_bound_;
-  if (!integrate || !carried_nodes_.empty() || !(room > 0.0)) return -1.0;
+  if (!integrate || membrane_.carriesNodes() || !(room > 0.0)) return -1.0;
   const double speed = room / model_.dt;
   return speed * speed;
 }
@@ -370,8 +370,8 @@ detail::IntegrationSweep Simulation::sweepBlock(std::size_t block, const detail:
   const detail::IntegrationSweep done = sweep(bodies_, begin, end, context);
   WallLoad* loads = &block_loads_[block * per_block];
   addWallForces(block, dt_history, loads, loads[per_block - 1]);
-  gatherNodes(begin, end);
-  placeCarriedNodes(begin, end);
+  membrane_.gather(begin, end, kinematics_);
+  membrane_.placeCarried(begin, end, frames(), kinematics_);
   return done;
 }
 

@@ -93,8 +93,7 @@ void Simulation::restore(SimulationState r, Membrane membrane, int threads, Kern
   packRecords();
   if (membrane.nodeCount() > 0) {
     attachMembrane(std::move(membrane), std::move(r.carried_by));
-    carried_offset_ = std::move(r.carried_offsets);
-    carried_velocity_ = std::move(r.carried_velocities);
+    membrane_.restoreCarried(std::move(r.carried_offsets), std::move(r.carried_velocities));
   }
 }
 
@@ -120,8 +119,8 @@ void Simulation::allocate() {
 SimulationState Simulation::state() const {
   if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
   return {bodies(),        time_,         step_,         planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
-          cylinder_load_, wall_contacts_.toPerBody(planes_.size(), kCylinderBit), list_.state(), carried_by_,
-          carried_offset_, carried_velocity_};
+          cylinder_load_, wall_contacts_.toPerBody(planes_.size(), kCylinderBit), list_.state(),
+          membrane_.carriedBy(), membrane_.carriedOffsets(), membrane_.carriedVelocities()};
 }
 
 void Simulation::setThreads(int threads) {
@@ -176,7 +175,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
       if (!pose_given_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
       pose_given_[k] = 0;
     }
-    moveCarriedNodes();
+    if (membrane_.moveCarried(frames(), kinematics_)) bodies_behind_ = true;
     bodyContactPass(true, model_.dt);
     time_ = time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * model_.dt;
     ++step_;
@@ -190,198 +189,27 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
 }
 
 void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
-  if (membrane_.nodeCount() > 0) throw InputError("the simulation already has a membrane");
+  if (membrane_.present()) throw InputError("the simulation already has a membrane");
   attachMembrane(std::move(membrane), std::move(carried_by));
-  carried_offset_.assign(node_index_.size(), Vec3{});
-  carried_velocity_.assign(node_index_.size(), Vec3{});
-  for (std::size_t k = 0; k < node_index_.size(); ++k)
-    if (const int w = carried_by_[k]; w >= 0 && node_index_[k] != kAbsentNode)
-      carried_offset_[k] = rotate(conjugate(plane_rotation_[w]), positionOf(kinematics_[node_index_[k]]) - planes_[w].point);
-  if (link_) shareNodeValues(owned_nodes_, carried_offset_, carried_offset_);
-  gatherNodes(0, bodies_.size());
+  membrane_.placeInFrames(frames(), kinematics_);
+  membrane_.gather(0, bodies_.size(), kinematics_);
   addMembraneForces(nullptr, false);
 }
 
 void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
-  if (carried_by.size() != membrane.nodeCount())
-    throw InputError("setMembrane: one carrying plane (or -1) is needed per membrane node");
-  membrane_ = std::move(membrane);
-  carried_by_ = std::move(carried_by);
-  carried_nodes_.clear();
-  for (std::size_t k = 0; k < carried_by_.size(); ++k)
-    if (carried_by_[k] >= 0) carried_nodes_.push_back(static_cast<std::uint32_t>(k));
-  indexNodes();
-  for (std::size_t k = 0; k < node_index_.size(); ++k) {
-    const std::int64_t id = membrane_.nodeIds()[k];
-    const int plane = carried_by_[k];
-    if (plane < -1 || plane >= static_cast<int>(planes_.size()))
-      throw InputError("membrane node " + std::to_string(id) + ": no plane " + std::to_string(plane));
-    if (plane >= 0 && node_index_[k] != kAbsentNode && !bodies_.fixed[node_index_[k]])
-      throw InputError("membrane node " + std::to_string(id) + " is carried by a plane, so it must be fixed");
-  }
-  node_x_.resize(node_index_.size());
-  node_v_.resize(node_index_.size());
-  node_f_.resize(node_index_.size());
-}
-
-void Simulation::indexNodes() {
-  std::unordered_map<std::int64_t, std::size_t> index_of_id;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) index_of_id[bodies_.id[i]] = i;
-  node_index_.assign(membrane_.nodeCount(), kAbsentNode);
-  owned_nodes_.clear();
-  owned_carried_.clear();
-  for (std::size_t k = 0; k < node_index_.size(); ++k) {
-    const auto found = index_of_id.find(membrane_.nodeIds()[k]);
-    if (found != index_of_id.end()) node_index_[k] = found->second;
-    else if (!link_) throw InputError("membrane node " + std::to_string(membrane_.nodeIds()[k]) + " is not a body");
-    if (link_ && found != index_of_id.end() && found->second >= owned_begin_ && found->second < owned_end_)
-      owned_nodes_.push_back(static_cast<std::uint32_t>(k));
-  }
-  for (std::size_t m = 0; link_ && m < carried_nodes_.size(); ++m)
-    if (const std::size_t i = node_index_[carried_nodes_[m]]; i >= owned_begin_ && i < owned_end_)
-      owned_carried_.push_back(static_cast<std::uint32_t>(m));
-  if (link_) {  // every node is a body of one rank
-    std::array<double, 1> owned{static_cast<double>(owned_nodes_.size())};
-    link_->sumCounts(owned);
-    if (owned[0] != static_cast<double>(node_index_.size()))
-      throw InputError("the membrane's " + std::to_string(node_index_.size()) + " nodes are not all bodies of the job");
-    planNodeExchange();
-    own_part_ = membrane_.part(owned_nodes_);
-  }
-  sortNodesByBody();
-}
-
-void Simulation::shareNodeValues(std::span<const std::uint32_t> owned, std::vector<Vec3>& a, std::vector<Vec3>& b) const {
-  std::vector<double> mine;
-  for (const std::uint32_t k : owned)
-    mine.insert(mine.end(), {static_cast<double>(k), a[k].x, a[k].y, a[k].z, b[k].x, b[k].y, b[k].z});
-  const std::vector<double> all = link_->gatherAll(mine);
-  for (std::size_t m = 0; m + 6 < all.size(); m += 7) {
-    const auto k = static_cast<std::size_t>(all[m]);
-    a[k] = {all[m + 1], all[m + 2], all[m + 3]};
-    b[k] = {all[m + 4], all[m + 5], all[m + 6]};
-  }
-}
-
-void Simulation::sortNodesByBody() {
-  const auto by_body = [&](std::uint32_t a, std::uint32_t b) { return node_index_[a] < node_index_[b]; };
-  nodes_by_body_.clear();
-  for (std::uint32_t k = 0; k < node_index_.size(); ++k)
-    if (node_index_[k] != kAbsentNode) nodes_by_body_.push_back(k);
-  std::sort(nodes_by_body_.begin(), nodes_by_body_.end(), by_body);
-  carried_by_body_.clear();
-  for (const std::uint32_t k : carried_nodes_)
-    if (node_index_[k] != kAbsentNode) carried_by_body_.push_back(k);
-  std::sort(carried_by_body_.begin(), carried_by_body_.end(), by_body);
-}
-
-// The nodes' positions and velocities in membrane order, from the bodies in [begin, end) (the
-// body pass calls it for each block it has just moved, while the block is in cache).
-void Simulation::gatherNodes(std::size_t begin, std::size_t end) {
-  const auto by_body = [&](std::uint32_t k, std::size_t i) { return node_index_[k] < i; };
-  const auto first = std::lower_bound(nodes_by_body_.begin(), nodes_by_body_.end(), begin, by_body);
-  for (auto m = first; m != nodes_by_body_.end() && node_index_[*m] < end; ++m) {
-    const detail::KinematicRecord& r = kinematics_[node_index_[*m]];
-    node_x_[*m] = {r.x, r.y, r.z};
-    node_v_[*m] = {r.vx, r.vy, r.vz};
-  }
+  membrane_ = detail::AttachedMembrane(std::move(membrane), std::move(carried_by), planes_.size(), bodies_,
+                                       {owned_begin_, owned_end_, link_});
+  membrane_.setSliding(carried_slide_);
 }
 
 void Simulation::addMembraneForces(const std::function<void()>* between, bool step) {
-  if (node_index_.empty()) {
+  if (!membrane_.present()) {
     if (between) (*between)();
     return;
   }
   const auto t0 = Clock::now();
-  const std::int64_t nodes = static_cast<std::int64_t>(nodes_by_body_.size());
-  // node_x_ and node_v_ are current (the body pass gathered them; on a rank, those it owns: the
-  // others come from their owners). A rank computes the forces on the nodes it owns.
-  if (link_) exchangeNodes();
-  membrane_.calcForces(node_x_, node_v_, node_f_, step_threads_, link_ ? &own_part_ : nullptr);
-  // What acts on a carried node acts on its plane (torque about the plane's point), in membrane
-  // order: its wrench so far plus its membrane force, the sum the scatter below stores.
-  carried_force_.resize(carried_nodes_.size());
-  carried_at_.resize(carried_nodes_.size());
-  for (std::size_t m = 0; m < carried_nodes_.size(); ++m)
-    if (const std::size_t i = node_index_[carried_nodes_[m]]; i != kAbsentNode) {
-      carried_force_[m] = bodies_.wrench[i].force + node_f_[carried_nodes_[m]];
-      carried_at_[m] = positionOf(kinematics_[i]);
-    }
-  if (link_) shareNodeValues(owned_carried_, carried_force_, carried_at_);
-  // A sliding node pushes on its plane along the normal alone; the in-plane part moves it in the
-  // plane's frame, at the pose it has now (the leap-frog of the bodies: what acts at a step's end
-  // moves it in the next). Every rank steps every node alike from the shared forces.
-  const MembraneParams& params = membrane_.params();
-  const double step_over_mass = model_.dt / sphereMass(0.5 * params.node_diameter, params.node_density);
-  for (std::size_t m = 0; m < carried_nodes_.size(); ++m) {
-    const std::uint32_t k = carried_nodes_[m];
-    const int w = carried_by_[k];
-    const PlaneWall& p = planes_[w];
-    Vec3 f = carried_force_[m];
-    if (carried_slide_) {
-      f = dot(f, p.normal) * p.normal;
-      if (step) {
-        carried_velocity_[k] += step_over_mass * rotate(conjugate(plane_rotation_[w]), carried_force_[m] - f);
-        carried_offset_[k] += model_.dt * carried_velocity_[k];
-      }
-    }
-    plane_loads_[w].force += f;
-    plane_loads_[w].torque += cross(carried_at_[m] - p.point, f);
-  }
-  // The loads are complete: `between` runs on thread 0 while the others scatter the membrane's
-  // forces into the bodies' wrenches, in storage order (the nodes lie scattered among the
-  // grains; the membrane-order arrays are small enough to stay in cache).
-  std::exception_ptr failure;
-#pragma omp parallel num_threads(step_threads_)
-  {
-    const std::int64_t team = omp_get_num_threads(), t = omp_get_thread_num();
-    const bool hook = between != nullptr;
-    if (hook && t == 0) {
-      try {
-        (*between)();
-      } catch (...) {
-        failure = std::current_exception();
-      }
-    }
-    const std::int64_t workers = hook && team > 1 ? team - 1 : team, w = hook && team > 1 ? t - 1 : t;
-    if (w >= 0)
-      for (std::int64_t m = nodes * w / workers; m < nodes * (w + 1) / workers; ++m) {
-        const std::uint32_t k = nodes_by_body_[m];
-        bodies_.wrench[node_index_[k]].force += node_f_[k];
-      }
-  }
+  membrane_.addForces(bodies_.wrench, kinematics_, frames(), plane_loads_, model_.dt, step_threads_, between, step);
   times_.membrane += secondsSince(t0);
-  if (failure) std::rethrow_exception(failure);
-}
-
-// A carried node moves with its plane's velocity at its place, and its sliding velocity (the
-// contact law sees it), ...
-void Simulation::moveCarriedNodes() {
-  for (const std::uint32_t k : carried_by_body_) {
-    const PlaneWall& p = planes_[carried_by_[k]];
-    const Quaternion& turn = plane_rotation_[carried_by_[k]];
-    const Vec3 place = p.point + rotate(turn, carried_offset_[k]);
-    const Vec3 v = p.velocity + cross(p.angular_velocity, place - p.point) + rotate(turn, carried_velocity_[k]);
-    detail::KinematicRecord& r = kinematics_[node_index_[k]];
-    r.vx = v.x, r.vy = v.y, r.vz = v.z;
-  }
-  if (!carried_nodes_.empty()) bodies_behind_ = true;
-}
-
-// ... and ends the step exactly at its place in the plane's frame (not where dt times that
-// velocity took it, which drifts from the pose to second order in a turn). The body pass calls
-// it for each block it has just moved.
-void Simulation::placeCarriedNodes(std::size_t begin, std::size_t end) {
-  const auto by_body = [&](std::uint32_t k, std::size_t i) { return node_index_[k] < i; };
-  const auto first = std::lower_bound(carried_by_body_.begin(), carried_by_body_.end(), begin, by_body);
-  for (auto m = first; m != carried_by_body_.end() && node_index_[*m] < end; ++m) {
-    const std::uint32_t k = *m;
-    const PlaneWall& p = planes_[carried_by_[k]];
-    const Vec3 x = p.point + rotate(plane_rotation_[carried_by_[k]], carried_offset_[k]);
-    detail::KinematicRecord& r = kinematics_[node_index_[k]];
-    r.x = x.x, r.y = x.y, r.z = x.z;
-    node_x_[k] = x;
-  }
 }
 
 std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
@@ -391,12 +219,7 @@ std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
   wall_contacts_.reorder(order);
   std::vector<double> mobility(order.size());  // this step's, in the new order
   for (std::size_t k = 0; k < order.size(); ++k) mobility[k] = kinematics_[order[k]].mobility;
-  if (!node_index_.empty()) {
-    std::vector<std::size_t> new_index(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
-    for (auto& i : node_index_) i = new_index[i];
-    sortNodesByBody();
-  }
+  membrane_.reorder(order);
   packRecords(&mobility);
   return order;
 }

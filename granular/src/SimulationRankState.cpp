@@ -72,8 +72,8 @@ SimulationState Simulation::gatherState() const {
   if (link_->rank() != 0) return {};
 
   SimulationState s{{}, time_, step_, planes_, plane_rotation_, plane_loads_, plane_contact_loads_, cylinder_load_,
-                    WallRows{std::vector<std::vector<Vec3>>(planes), {}, {}}, {}, carried_by_, carried_offset_,
-                    carried_velocity_};
+                    WallRows{std::vector<std::vector<Vec3>>(planes), {}, {}}, {}, membrane_.carriedBy(),
+                    membrane_.carriedOffsets(), membrane_.carriedVelocities()};
   NeighborListState& job = s.list;
   job.offsets.assign(1, 0);
   job.candidate_offsets.assign(1, 0);

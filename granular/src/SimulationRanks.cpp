@@ -1,6 +1,6 @@
 // The parts of Simulation that a job of several ranks adds (Decomposition.hpp): the job's start,
-// the membrane's nodes between ranks, the ghosts of each step, the job's wall loads, and gathering
-// the bodies. The distributed rebuild is SimulationRebuild.cpp.
+// the ghosts of each step, the job's wall loads, and gathering the bodies. The distributed rebuild is
+// SimulationRebuild.cpp; the membrane's nodes between ranks, AttachedMembrane.cpp.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -40,60 +40,6 @@ void broadcastBodies(RankLink& link, BodyStore& bodies) {
   ByteReader r(in[0]);
   bodies = BodyStore{};
   detail::getRows(bodies, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
-}
-
-void Simulation::planNodeExchange() {
-  const auto ranks = static_cast<std::size_t>(link_->size());
-  // Every node's owner (the node lists of all ranks, tagged).
-  std::vector<double> mine;
-  for (const std::uint32_t k : owned_nodes_) mine.insert(mine.end(), {static_cast<double>(link_->rank()), static_cast<double>(k)});
-  const std::vector<double> all = link_->gatherAll(mine);
-  std::vector<int> owner(node_index_.size(), -1);
-  for (std::size_t m = 0; m + 1 < all.size(); m += 2) owner[static_cast<std::size_t>(all[m + 1])] = static_cast<int>(all[m]);
-  // The nodes this rank's nodes pull (their springs; a triangle's corners are ends of its springs).
-  std::vector<std::uint8_t> needed(node_index_.size(), 0);
-  for (const std::uint32_t k : owned_nodes_)
-    for (const std::uint32_t j : membrane_.neighbours(k)) needed[j] = owner[j] != link_->rank();
-  node_receives_.assign(ranks, {});
-  for (std::uint32_t k = 0; k < needed.size(); ++k)
-    if (needed[k]) node_receives_[static_cast<std::size_t>(owner[k])].push_back(k);
-  // Each owner learns what to send.
-  std::vector<std::vector<std::byte>> requests(ranks);
-  for (std::size_t q = 0; q < ranks; ++q) {
-    ByteWriter w(requests[q]);
-    for (const std::uint32_t k : node_receives_[q]) w.put(k);
-  }
-  const std::vector<std::vector<std::byte>> asked = link_->exchange(requests);
-  node_sends_.assign(ranks, {});
-  for (std::size_t q = 0; q < ranks; ++q) {
-    ByteReader r(asked[q]);
-    while (!r.done()) node_sends_[q].push_back(r.get<std::uint32_t>());
-  }
-}
-
-void Simulation::exchangeNodes() {
-  // Position and velocity of each node, in the order both ranks planned (planNodeExchange).
-  const auto ranks = static_cast<std::size_t>(link_->size());
-  link_->awaitSends();  // node_out_ may still be going out
-  node_out_.resize(ranks);
-  node_in_.resize(ranks);
-  std::vector<RankLink::Outgoing> sends;
-  std::vector<RankLink::Incoming> receives;
-  for (std::size_t q = 0; q < ranks; ++q) {
-    std::vector<Vec3>& out = node_out_[q];
-    out.clear();
-    for (const std::uint32_t k : node_sends_[q]) out.insert(out.end(), {node_x_[k], node_v_[k]});
-    node_in_[q].resize(2 * node_receives_[q].size());
-    const int rank = static_cast<int>(q);
-    if (!out.empty()) sends.push_back({rank, 0, std::as_bytes(std::span(out))});
-    if (!node_in_[q].empty()) receives.push_back({rank, 0, std::as_writable_bytes(std::span(node_in_[q]))});
-  }
-  link_->transfer(sends, receives, {});
-  for (std::size_t q = 0; q < ranks; ++q)
-    for (std::size_t m = 0; m < node_receives_[q].size(); ++m) {
-      node_x_[node_receives_[q][m]] = node_in_[q][2 * m];
-      node_v_[node_receives_[q][m]] = node_in_[q][2 * m + 1];
-    }
 }
 
 std::vector<std::uint8_t> Simulation::blocksHeldElsewhere() const {

@@ -208,9 +208,9 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
   kinematics_[m] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};  // the padding record (allocate)
   packRecords(&window.mobility);
   displacement_bound_ = 0.0;
-  if (membrane_.nodeCount() > 0) {
-    indexNodes();
-    gatherNodes(0, m);  // this step's, which the old owner gathered: the new one shares them
+  if (membrane_.present()) {
+    membrane_.reindex(bodies_, owned_begin_, owned_end_);
+    membrane_.gather(0, m, kinematics_);  // this step's, which the old owner gathered: the new one shares them
   }
   return {std::move(window.old_index), std::move(window.row_deferred)};
 }

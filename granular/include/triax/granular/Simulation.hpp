@@ -39,6 +39,7 @@
 #include "triax/granular/NeighborList.hpp"
 #include "triax/granular/RankLink.hpp"
 #include "triax/granular/SimulationState.hpp"
+#include "triax/granular/detail/AttachedMembrane.hpp"
 #include "triax/granular/detail/Integration.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
@@ -153,12 +154,15 @@ class Simulation {
   // alone (a frictionless face), they move in its frame under the in-plane part of what acts on
   // them, with the mass the membrane's params give a node, and only the normal part goes to the
   // plane's load (docs/model.md, "The membrane's ends"). Not state: a restart sets it again.
-  void setCarriedNodesSlide(bool slide) { carried_slide_ = slide; }
-  const Membrane& membrane() const { return membrane_; }
+  void setCarriedNodesSlide(bool slide) {
+    carried_slide_ = slide;
+    membrane_.setSliding(slide);
+  }
+  const Membrane& membrane() const { return membrane_.membrane(); }
   // Body index of each membrane node (changes when the bodies are re-sorted); on a rank of a job,
   // kAbsentNode for the nodes outside its window.
-  const std::vector<std::size_t>& membraneNodeIndex() const { return node_index_; }
-  static constexpr std::size_t kAbsentNode = SIZE_MAX;
+  const std::vector<std::size_t>& membraneNodeIndex() const { return membrane_.nodeIndex(); }
+  static constexpr std::size_t kAbsentNode = detail::AttachedMembrane::kAbsentNode;
   // The other ranks of the job, or null on a job of one rank.
   RankLink* rankLink() const { return link_; }
   // The bodies this rank owns, and those it holds as ghosts (none on a job of one rank).
@@ -245,22 +249,12 @@ class Simulation {
   // The membrane's forces into the bodies' wrenches and the carrying planes' loads; step: the
   // sliding carried nodes move on by them (not when a state is only being completed).
   void addMembraneForces(const std::function<void()>* between, bool step);
-  void moveCarriedNodes();
-  void placeCarriedNodes(std::size_t begin, std::size_t end);  // those among bodies [begin, end)
+  detail::PlaneFrames frames() const { return {planes_, plane_rotation_}; }
   std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
   // kinematics_, spin_ and orientation_ from bodies_; the damping mobility from `mobility` (per body),
   // else kept as the records hold it.
   void packRecords(const std::vector<double>* mobility = nullptr);
   void syncPositions();      // bodies_'s positions alone from kinematics_
-  void sortNodesByBody();
-  void indexNodes();  // node_index_ from the nodes' ids (absent: kAbsentNode where there are ranks)
-  // a[k] and b[k] of each k in `owned` (this rank's) to every rank, and the others' from theirs.
-  void shareNodeValues(std::span<const std::uint32_t> owned, std::vector<Vec3>& a, std::vector<Vec3>& b) const;
-  // Which nodes' positions and velocities each rank needs of the others each step: those its own
-  // nodes' springs and triangles reach (planned when the nodes change owners).
-  void planNodeExchange();
-  void exchangeNodes();  // node_x_ and node_v_ of those nodes from their owners
-  void gatherNodes(std::size_t begin, std::size_t end);
 
   Model model_;
   RankLink* link_ = nullptr;  // the other ranks of the job; null: this is the only one
@@ -302,22 +296,8 @@ class Simulation {
   std::vector<WallLoad> plane_loads_;
   std::vector<WallLoad> plane_contact_loads_;
   WallLoad cylinder_load_;
-  Membrane membrane_;
-  std::vector<std::size_t> node_index_;  // per membrane node: its body index
-  std::vector<std::uint32_t> nodes_by_body_;  // membrane nodes in the order of their body indices (present ones)
-  std::vector<std::uint32_t> owned_nodes_;    // where there are ranks: the membrane nodes this rank owns
-  Membrane::Part own_part_;                   // and the part of the membrane they make
-  std::vector<std::uint32_t> owned_carried_;  // likewise the carried ones, as positions in carried_nodes_
-  std::vector<Vec3> carried_force_, carried_at_;  // per carried node: what acts on it [N], where it is [m]
-  std::vector<std::vector<std::uint32_t>> node_sends_, node_receives_;  // per rank: the nodes exchangeNodes moves
-  std::vector<std::vector<Vec3>> node_out_, node_in_;  // per rank: their positions and velocities, interleaved
-  std::vector<int> carried_by_;          // per membrane node: the plane that carries it, or -1
-  std::vector<std::uint32_t> carried_nodes_;  // the membrane nodes that a plane carries, ascending
-  std::vector<std::uint32_t> carried_by_body_;  // the same in the order of their body indices
-  std::vector<Vec3> carried_offset_;     // per membrane node: its place in the carrying plane's frame [m]
-  std::vector<Vec3> carried_velocity_;   // per membrane node: its sliding velocity in that frame [m/s]
-  bool carried_slide_ = false;
-  std::vector<Vec3> node_x_, node_v_, node_f_;  // gathered positions, velocities, membrane forces, membrane order
+  detail::AttachedMembrane membrane_;  // none until setMembrane (or a restart with one)
+  bool carried_slide_ = false;         // the membrane's carried nodes slide (setCarriedNodesSlide)
   PhaseTimes times_;
 };
 
