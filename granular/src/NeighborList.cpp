@@ -317,10 +317,10 @@ std::vector<PairHistory> NeighborList::pairHistories(std::span<const std::int64_
 }
 
 NeighborListState NeighborList::state() const {
-  return {offsets,         partners,           owners,
-          slab_begin_,     history_x,          history_y,
-          history_z,       build_position_,    candidate_offsets_,
-          candidate_partners_, listed_position_};
+  return {offsets,   partners,           owners,
+          slab_begin_, history_x,          history_y,
+          history_z,   candidate_offsets_, candidate_partners_,
+          {build_position_, listed_position_}};
 }
 
 void NeighborList::checkSaved(const NeighborListState& s, std::size_t bodies, double skin, double contact_skin) {
@@ -335,7 +335,7 @@ void NeighborList::checkSaved(const NeighborListState& s, std::size_t bodies, do
   const std::size_t entries = s.partners.size();
   bool ok = rowsFit(s.offsets, s.partners) && rowsFit(s.candidate_offsets, s.candidate_partners) &&
             s.owners.size() == entries && s.history_x.size() == entries && s.history_y.size() == entries &&
-            s.history_z.size() == entries && s.build_position.size() == bodies && s.listed_position.size() == bodies &&
+            s.history_z.size() == entries && hasRows(s.body_rows, bodies) &&
             s.slab_begin.size() >= 2 && s.slab_begin.front() == 0 && s.slab_begin.back() == bodies &&
             std::is_sorted(s.slab_begin.begin(), s.slab_begin.end()) && contact_skin >= 0.0 && contact_skin <= skin;
   for (std::size_t k = 0; ok && k < bodies; ++k)
@@ -352,10 +352,10 @@ void NeighborList::restore(NeighborListState s, std::size_t bodies, double skin,
   history_y = std::move(s.history_y);
   history_z = std::move(s.history_z);
   slab_begin_ = std::move(s.slab_begin);
-  build_position_ = std::move(s.build_position);
+  build_position_ = std::move(s.body_rows.build_position);
   candidate_offsets_ = std::move(s.candidate_offsets);
   candidate_partners_ = std::move(s.candidate_partners);
-  listed_position_ = std::move(s.listed_position);
+  listed_position_ = std::move(s.body_rows.listed_position);
   skin_ = skin;
   contact_skin_ = contact_skin;
 }
@@ -393,8 +393,8 @@ NeighborListState NeighborList::windowOf(const NeighborListState& job, std::uint
     s.candidate_offsets.push_back(static_cast<std::uint32_t>(s.candidate_partners.size()));
   }
   const auto b = static_cast<std::ptrdiff_t>(begin), e = static_cast<std::ptrdiff_t>(end);
-  s.build_position.assign(job.build_position.begin() + b, job.build_position.begin() + e);
-  s.listed_position.assign(job.listed_position.begin() + b, job.listed_position.begin() + e);
+  forEachColumnPair(job.body_rows, s.body_rows,
+                    [&](const auto& from, auto& to) { to.assign(from.begin() + b, from.begin() + e); });
   return s;
 }
 

@@ -47,9 +47,8 @@ SimulationState Simulation::gatherState() const {
   w.put(static_cast<std::uint64_t>(rows.size()));
   detail::putRows(bodies_, rows, w);
   detail::putRows(walls, rows, w);
+  detail::putRows(list.body_rows, rows, w);
   for (const std::uint32_t i : rows) {
-    w.put(list.build_position[i]);
-    w.put(list.listed_position[i]);
     // An owned body's rows are whole: every pair with it is its own or that of a body below.
     w.put(list.candidate_offsets[i + 1] - list.candidate_offsets[i]);
     for (auto c = list.candidate_offsets[i]; c < list.candidate_offsets[i + 1]; ++c) w.put(list.candidate_partners[c] + first);
@@ -83,10 +82,9 @@ SimulationState Simulation::gatherState() const {
     const auto count = static_cast<std::size_t>(r.get<std::uint64_t>());
     detail::getRows(s.bodies, count, r);
     detail::getRows(s.walls, count, r);
+    detail::getRows(job.body_rows, count, r);
     for (std::size_t k = 0; k < count; ++k) {
       const auto row = static_cast<std::uint32_t>(job.offsets.size() - 1);
-      job.build_position.push_back(r.get<Vec3>());
-      job.listed_position.push_back(r.get<Vec3>());
       const auto candidates = r.get<std::uint32_t>();
       for (std::uint32_t c = 0; c < candidates; ++c) job.candidate_partners.push_back(r.get<std::uint32_t>());
       job.candidate_offsets.push_back(static_cast<std::uint32_t>(job.candidate_partners.size()));

@@ -32,10 +32,13 @@
 #include <cstdint>
 #include <cstddef>
 #include <span>
+#include <tuple>
 #include <unordered_map>
 #include <vector>
 
+#include "triax/granular/BodyRows.hpp"
 #include "triax/granular/BodyStore.hpp"
+#include "triax/granular/StateFields.hpp"
 
 namespace triax {
 
@@ -98,13 +101,27 @@ struct ListWindow {
   std::size_t owned_begin = 0, owned_end = SIZE_MAX;
 };
 
-// A list as it stands, for checkpoints (NeighborList::saved / restore).
+// The list's per-body columns (BodyRows.hpp), in storage order.
+struct ListBodyRows {
+  std::vector<Vec3> build_position;   // at the candidates' build [m]
+  std::vector<Vec3> listed_position;  // when the contact list was last made [m]
+  bool operator==(const ListBodyRows&) const = default;
+};
+
+template <>
+struct StateFields<ListBodyRows> {
+  static constexpr auto fields() {
+    return std::tuple{StateField{"build_position", &ListBodyRows::build_position},
+                      StateField{"listed_position", &ListBodyRows::listed_position}};
+  }
+};
+
+// A list as it stands, for checkpoints (NeighborList::state / restore).
 struct NeighborListState {
   std::vector<std::uint32_t> offsets, partners, owners, slab_begin;
   std::vector<double> history_x, history_y, history_z;
-  std::vector<Vec3> build_position;      // at the candidates' build [m]
   std::vector<std::uint32_t> candidate_offsets, candidate_partners;
-  std::vector<Vec3> listed_position;  // when the contact list was last made [m]
+  ListBodyRows body_rows;
   bool operator==(const NeighborListState&) const = default;
 };
 

@@ -42,10 +42,9 @@ struct StateFields<NeighborListState> {
                       StateField{"history_x", &L::history_x},
                       StateField{"history_y", &L::history_y},
                       StateField{"history_z", &L::history_z},
-                      StateField{"build_position", &L::build_position},
                       StateField{"candidate_offsets", &L::candidate_offsets},
                       StateField{"candidate_partners", &L::candidate_partners},
-                      StateField{"listed_position", &L::listed_position}};
+                      StateField{"", &L::body_rows}};  // its columns at this level
   }
 };
 
