@@ -10,7 +10,7 @@ add_library(triax_granular
   src/BodyContactPass.cpp
   src/SimulationRanks.cpp
   src/SimulationRebuild.cpp
-  src/SimulationRankState.cpp
+  src/RankWindow.cpp
   src/Decomposition.cpp
   src/ReferenceSimulation.cpp
   src/ReferenceContacts.cpp

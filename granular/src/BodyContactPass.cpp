@@ -281,7 +281,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   if (link_) {  // the owned blocks, then the ghosts from their owners: the pass runs the contacts
     // The blocks other ranks hold first, so that their records travel while the others are swept
     // (the order of the sweeps changes no sum).
-    const std::size_t b0 = owned_begin_ / kBlock;
+    const std::size_t b0 = window_.owned_begin / kBlock;
     const std::vector<std::uint8_t> held = blocksHeldElsewhere();
     const auto sweepHeld = [&](std::uint8_t elsewhere) {
       PassFindings swept;
@@ -388,7 +388,7 @@ void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
       if (slab_deferred_[k]) std::fill(row_deferred.begin() + list_.slabBegin(k), row_deferred.begin() + list_.slabEnd(k), 1);
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
-  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, owned_begin_, owned_end_, step_threads_)};
+  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, window_.owned_begin, window_.owned_end, step_threads_)};
   if (link_) link_->maxOver(moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};

@@ -69,16 +69,15 @@ void Simulation::restore(SimulationState r, Membrane membrane, int threads, Kern
     throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count), "
                      "or is not finite");
   NeighborList::checkSaved(r.list, r.bodies.size(), model_.skin, model_.contact_skin);
-  if (link_) keepWindow(r);
+  // Where there are ranks, the job's state cut to this rank's window, as the distributed rebuild
+  // that made the saved list left it.
+  detail::RankWindow window;
+  if (link_) window = detail::cutToWindow(r, link_->rank(), link_->size(), kBlock);
   bodies_ = std::move(r.bodies);
   setThreads(threads);
   setKernel(kernel);
   allocate();
-  if (link_) {
-    const RankPart& part = parts_[static_cast<std::size_t>(link_->rank())];
-    owned_begin_ = part.owned_begin - part.window_begin;
-    owned_end_ = part.owned_end - part.window_begin;
-  }
+  if (link_) window_ = std::move(window);
   const std::size_t n = bodies_.size();
   list_.restore(std::move(r.list), n, model_.skin, model_.contact_skin);
   time_ = r.time;
@@ -112,12 +111,16 @@ void Simulation::allocate() {
   kinematics_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
   plane_loads_.assign(planes_.size(), WallLoad{});
   plane_contact_loads_.assign(planes_.size(), WallLoad{});
-  owned_begin_ = 0;
-  owned_end_ = n;
+  window_.owned_begin = 0;
+  window_.owned_end = n;
 }
 
 SimulationState Simulation::state() const {
   if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
+  return localState();
+}
+
+SimulationState Simulation::localState() const {
   return {bodies(),        time_,         step_,         planes_, plane_rotation_, plane_loads_, plane_contact_loads_,
           cylinder_load_, wall_contacts_.toPerBody(planes_.size(), kCylinderBit), list_.state(),
           membrane_.carriedBy(), membrane_.carriedOffsets(), membrane_.carriedVelocities()};
@@ -198,7 +201,7 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
 
 void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
   membrane_ = detail::AttachedMembrane(std::move(membrane), std::move(carried_by), planes_.size(), bodies_,
-                                       {owned_begin_, owned_end_, link_});
+                                       {window_.owned_begin, window_.owned_end, link_});
   membrane_.setSliding(carried_slide_);
 }
 
@@ -322,7 +325,7 @@ void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallCont
 
 std::size_t Simulation::pairContactCount() const {
   std::array<double, 1> touching{0.0};  // contacts counted at both ends, walls' once
-  for (std::size_t i = owned_begin_; i < owned_end_; ++i) touching[0] += bodies_.wrench[i].contacts;
+  for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i) touching[0] += bodies_.wrench[i].contacts;
   if (link_) link_->sumCounts(touching);
   std::size_t wall = static_cast<std::size_t>(cylinder_load_.contacts);
   for (const auto& l : plane_loads_) wall += static_cast<std::size_t>(l.contacts);
@@ -333,7 +336,7 @@ std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs
   const BodyStore& b = bodies_;
   std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
   // Where there are ranks, the rows of the owned bodies: each pair is in one of them.
-  const std::size_t begin = list_.offsets[owned_begin_], end = list_.offsets[owned_end_];
+  const std::size_t begin = list_.offsets[window_.owned_begin], end = list_.offsets[window_.owned_end];
   const std::vector<double> overlap = pairOverlaps(begin, end);
   for (std::size_t e = begin; e < end; ++e) {
     const auto i = list_.owners[e], j = list_.partners[e];
@@ -399,9 +402,9 @@ void Simulation::steerVelocities(double keep, double toward) {
 template <std::size_t K, class PerBody>
 std::array<double, K> Simulation::sumByBlocks(const PerBody& add) const {
   std::vector<double> blocks;
-  for (std::size_t begin = owned_begin_; begin < owned_end_; begin += kBlock) {
+  for (std::size_t begin = window_.owned_begin; begin < window_.owned_end; begin += kBlock) {
     std::array<double, K> sums{};
-    for (std::size_t i = begin; i < std::min(owned_end_, begin + kBlock); ++i) add(i, sums);
+    for (std::size_t i = begin; i < std::min(window_.owned_end, begin + kBlock); ++i) add(i, sums);
     blocks.insert(blocks.end(), sums.begin(), sums.end());
   }
   if (link_) blocks = link_->gatherAll(blocks);

@@ -1,6 +1,7 @@
 // The parts of Simulation that a job of several ranks adds (Decomposition.hpp): the job's start,
-// the ghosts of each step, the job's wall loads, and gathering the bodies. The distributed rebuild is
-// SimulationRebuild.cpp; the membrane's nodes between ranks, AttachedMembrane.cpp.
+// the ghosts of each step, the job's wall loads, the gathers of the bodies and the state (their
+// transfer: RankWindow.cpp). The distributed rebuild is SimulationRebuild.cpp; the membrane's nodes
+// between ranks, AttachedMembrane.cpp.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -43,10 +44,10 @@ void broadcastBodies(RankLink& link, BodyStore& bodies) {
 }
 
 std::vector<std::uint8_t> Simulation::blocksHeldElsewhere() const {
-  const std::uint64_t first_block = first_index_ / kBlock, b0 = owned_begin_ / kBlock;
-  std::vector<std::uint8_t> held((owned_end_ + kBlock - 1) / kBlock - b0, 0);
+  const std::uint64_t first_block = window_.first_index / kBlock, b0 = window_.owned_begin / kBlock;
+  std::vector<std::uint8_t> held((window_.owned_end + kBlock - 1) / kBlock - b0, 0);
   for (int q = 0; q < link_->size(); ++q) {
-    const IndexRun run = ghostsOf(parts_[link_->rank()], parts_[q]);
+    const IndexRun run = ghostsOf(window_.parts[link_->rank()], window_.parts[q]);
     if (q == link_->rank() || run.empty()) continue;
     for (std::uint64_t b = run.begin / kBlock; b <= (run.end - 1) / kBlock; ++b) held[b - first_block - b0] = 1;
   }
@@ -57,10 +58,10 @@ void Simulation::shareGhosts(const std::function<void()>& meanwhile) {
   // Each ghost run is contiguous in both ranks' records, and both ranks know it from the parts:
   // its records and its blocks' displacements go straight from the owner's arrays into the ghost's.
   const int ranks = link_->size(), me = link_->rank();
-  const std::uint64_t first_block = first_index_ / kBlock;
+  const std::uint64_t first_block = window_.first_index / kBlock;
   const auto bytesOf = [&](const IndexRun& run, int piece) {
     const std::size_t b0 = run.begin / kBlock - first_block, b1 = (run.end - 1) / kBlock + 1 - first_block;
-    const std::size_t i0 = run.begin - first_index_, n = run.end - run.begin;
+    const std::size_t i0 = run.begin - window_.first_index, n = run.end - run.begin;
     switch (piece) {
       case 0: return std::as_writable_bytes(std::span(kinematics_).subspan(i0, n));
       case 1: return std::as_writable_bytes(std::span(spin_).subspan(i0, n));
@@ -71,7 +72,7 @@ void Simulation::shareGhosts(const std::function<void()>& meanwhile) {
   std::vector<RankLink::Incoming> receives;
   for (int q = 0; q < ranks; ++q) {
     if (q == me) continue;
-    const IndexRun out = ghostsOf(parts_[me], parts_[q]), in = ghostsOf(parts_[q], parts_[me]);
+    const IndexRun out = ghostsOf(window_.parts[me], window_.parts[q]), in = ghostsOf(window_.parts[q], window_.parts[me]);
     for (int piece = 0; piece < 3; ++piece) {
       if (!out.empty()) sends.push_back({q, piece, bytesOf(out, piece)});
       if (!in.empty()) receives.push_back({q, piece, bytesOf(in, piece)});
@@ -91,9 +92,9 @@ std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, 
     return static_cast<int>(kFindings + blocks * per_block * kPerLoad);
   };
   std::vector<int> counts;
-  for (const RankPart& p : parts_) counts.push_back(countOf(p));
+  for (const RankPart& p : window_.parts) counts.push_back(countOf(p));
   std::vector<double> mine{moved2, speed2, non_finite_id};
-  const std::size_t first = owned_begin_ / kBlock, last = (owned_end_ + kBlock - 1) / kBlock;
+  const std::size_t first = window_.owned_begin / kBlock, last = (window_.owned_end + kBlock - 1) / kBlock;
   for (std::size_t k = first * per_block; k < last * per_block; ++k) {
     const WallLoad& l = block_loads_[k];
     mine.insert(mine.end(), {l.force.x, l.force.y, l.force.z, l.torque.x, l.torque.y, l.torque.z,
@@ -115,21 +116,12 @@ std::vector<WallLoad> Simulation::jobBlockLoads(double& moved2, double& speed2, 
 
 BodyStore Simulation::gatherBodies() const {
   if (!link_) return bodies();
-  bodies();  // throws while the store is behind
-  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(link_->size()));
-  std::vector<std::uint32_t> rows;
-  for (std::size_t i = owned_begin_; i < owned_end_; ++i) rows.push_back(static_cast<std::uint32_t>(i));
-  ByteWriter w(out[0]);
-  w.put(static_cast<std::uint64_t>(rows.size()));
-  detail::putRows(bodies_, rows, w);
-  const std::vector<std::vector<std::byte>> in = link_->exchange(out);
-  BodyStore all;
-  if (link_->rank() == 0)
-    for (const auto& message : in) {
-      ByteReader r(message);
-      detail::getRows(all, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
-    }
-  return all;
+  return detail::gatherJobBodies(bodies(), window_, *link_);  // bodies() throws while the store is behind
+}
+
+SimulationState Simulation::gatherState() const {
+  if (!link_) return state();
+  return detail::gatherJobState(localState(), window_, *link_);
 }
 
 }  // namespace triax

@@ -62,13 +62,13 @@ struct Simulation::JobPlan {
 Simulation::JobPlan Simulation::planJob() {
   // The job's grid, from its box and largest radius over every rank's owned bodies.
   std::array<double, 7> box{-INFINITY, -INFINITY, -INFINITY, -INFINITY, -INFINITY, -INFINITY, 0.0};  // -lo, hi, r_max
-  for (std::size_t i = owned_begin_; i < owned_end_; ++i) {
+  for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i) {
     const Vec3& p = bodies_.position[i];
     box = {std::max(box[0], -p.x), std::max(box[1], -p.y), std::max(box[2], -p.z), std::max(box[3], p.x),
            std::max(box[4], p.y), std::max(box[5], p.z), std::max(box[6], bodies_.radius[i])};
   }
   link_->maxOver(box);
-  std::array<double, 1> total{static_cast<double>(owned_end_ - owned_begin_)};
+  std::array<double, 1> total{static_cast<double>(window_.owned_end - window_.owned_begin)};
   link_->sumCounts(total);
   JobPlan plan;
   plan.grid = CellGrid::spanning({-box[0], -box[1], -box[2]}, {box[3], box[4], box[5]}, box[6],
@@ -77,7 +77,7 @@ Simulation::JobPlan Simulation::planJob() {
   plan.cell.resize(bodies_.size());
   for (std::size_t i = 0; i < bodies_.size(); ++i) plan.cell[i] = plan.grid.cellOf(bodies_.position[i]);
   std::vector<double> per_slab(static_cast<std::size_t>(plan.grid.nz), 0.0);
-  for (std::size_t i = owned_begin_; i < owned_end_; ++i) per_slab[static_cast<std::size_t>(plan.slabOf(i))] += 1.0;
+  for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i) per_slab[static_cast<std::size_t>(plan.slabOf(i))] += 1.0;
   link_->sumCounts(per_slab);
   plan.slab_bodies.assign(per_slab.begin(), per_slab.end());
   plan.parts = planRanks(plan.slab_bodies, link_->size(), kBlock, workShares());
@@ -86,7 +86,7 @@ Simulation::JobPlan Simulation::planJob() {
 
 std::vector<double> Simulation::workShares() {
   // Each rank's bodies and own work since the last plan, to every rank (the same plan on each).
-  const std::vector<double> mine{static_cast<double>(owned_end_ - owned_begin_), busy_seconds_};
+  const std::vector<double> mine{static_cast<double>(window_.owned_end - window_.owned_begin), busy_seconds_};
   const std::vector<double> all = link_->gatherAll(mine, std::vector<int>(static_cast<std::size_t>(link_->size()), 2));
   busy_seconds_ = 0.0;
   std::vector<double> shares;
@@ -111,7 +111,7 @@ std::vector<std::vector<PairHistory>> Simulation::historiesForOthers(const JobPl
   const int ranks = link_->size(), me = link_->rank();
   std::vector<std::vector<PairHistory>> to(static_cast<std::size_t>(ranks));
   if (ranks == 1 || list_.offsets.size() != bodies_.size() + 1) return to;  // no other rank, or no list yet
-  for (std::size_t i = owned_begin_; i < owned_end_; ++i)  // half rows: each partner j is above i
+  for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i)  // half rows: each partner j is above i
     for (auto e = list_.offsets[i]; e < list_.offsets[i + 1]; ++e) {
       const Vec3 s = list_.history(e);  // of i relative to j
       if (s == Vec3{}) continue;
@@ -135,7 +135,7 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
 
   // Each owned body to every rank whose window holds its slab, with what it takes along.
   std::vector<std::vector<std::uint32_t>> rows_to(static_cast<std::size_t>(ranks));
-  for (std::size_t i = owned_begin_; i < owned_end_; ++i)
+  for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i)
     for (int q = 0; q < ranks; ++q)
       if (plan.parts[q].first_slab <= plan.slabOf(i) && plan.slabOf(i) <= plan.parts[q].lastSlab())
         rows_to[q].push_back(static_cast<std::uint32_t>(i));
@@ -144,7 +144,7 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
   TravellingRows departing{std::move(bodies_), wall_contacts_.toPerBody(planes_.size(), kCylinderBit),
                            std::vector<double>(n), std::vector<std::uint64_t>(n),
                            row_deferred.empty() ? std::vector<std::uint8_t>(n, 0) : row_deferred};
-  for (std::size_t i = 0; i < n; ++i) departing.mobility[i] = kinematics_[i].mobility, departing.old_index[i] = first_index_ + i;
+  for (std::size_t i = 0; i < n; ++i) departing.mobility[i] = kinematics_[i].mobility, departing.old_index[i] = window_.first_index + i;
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
   for (int q = 0; q < ranks; ++q) {
     if (q == me) continue;
@@ -188,17 +188,17 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
   const std::size_t m = window.bodies.size();
   std::vector<std::uint32_t> old_index(m, HistorySource::kNotListed);
   for (std::size_t k = 0; k < m; ++k)
-    if (const std::uint64_t g = window.old_index[k]; listed && g >= first_index_ && g < first_index_ + n)
-      old_index[k] = static_cast<std::uint32_t>(g - first_index_);
-  const HistorySource history_source{old_index, listed ? owned_begin_ : 0, listed ? owned_end_ : 0, &histories};
+    if (const std::uint64_t g = window.old_index[k]; listed && g >= window_.first_index && g < window_.first_index + n)
+      old_index[k] = static_cast<std::uint32_t>(g - window_.first_index);
+  const HistorySource history_source{old_index, listed ? window_.owned_begin : 0, listed ? window_.owned_end : 0, &histories};
 
   bodies_ = std::move(window.bodies);
-  parts_ = std::move(plan.parts);
-  first_index_ = part.window_begin;
-  owned_begin_ = part.owned_begin - part.window_begin;
-  owned_end_ = part.owned_end - part.window_begin;
+  window_.parts = std::move(plan.parts);
+  window_.first_index = part.window_begin;
+  window_.owned_begin = part.owned_begin - part.window_begin;
+  window_.owned_end = part.owned_end - part.window_begin;
   list_.buildWindow(bodies_, plan.grid,
-                    {part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end, owned_begin_, owned_end_},
+                    {part.first_slab, part.slab_count, part.row_slab_begin, part.row_slab_end, window_.owned_begin, window_.owned_end},
                     history_source, model_.skin, model_.contact_skin, threads_);
   wall_contacts_.reset(m, kBlock);
   wall_contacts_.fromPerBody(window.walls, kCylinderBit);
@@ -209,7 +209,7 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
   packRecords(&window.mobility);
   displacement_bound_ = 0.0;
   if (membrane_.present()) {
-    membrane_.reindex(bodies_, owned_begin_, owned_end_);
+    membrane_.reindex(bodies_, window_.owned_begin, window_.owned_end);
     membrane_.gather(0, m, kinematics_);  // this step's, which the old owner gathered: the new one shares them
   }
   return {std::move(window.old_index), std::move(window.row_deferred)};

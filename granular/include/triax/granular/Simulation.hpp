@@ -41,6 +41,7 @@
 #include "triax/granular/SimulationState.hpp"
 #include "triax/granular/detail/AttachedMembrane.hpp"
 #include "triax/granular/detail/Integration.hpp"
+#include "triax/granular/detail/RankWindow.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/ThreadTuner.hpp"
@@ -166,7 +167,7 @@ class Simulation {
   // The other ranks of the job, or null on a job of one rank.
   RankLink* rankLink() const { return link_; }
   // The bodies this rank owns, and those it holds as ghosts (none on a job of one rank).
-  std::size_t ownedCount() const { return owned_end_ - owned_begin_; }
+  std::size_t ownedCount() const { return window_.owned_end - window_.owned_begin; }
   std::size_t ghostCount() const { return bodies_.size() - ownedCount(); }
 
   // What the grains put on each wall at the last force pass, with what acts on the membrane nodes
@@ -205,9 +206,7 @@ class Simulation {
   template <std::size_t K, class PerBody>
   std::array<double, K> sumByBlocks(const PerBody& add) const;
   void restore(SimulationState state, Membrane membrane, int threads, KernelTarget kernel);
-  // Where there are ranks: `state` (the job's) cut to this rank's window, parts_ and first_index_
-  // set, as the distributed rebuild that made the saved list left them.
-  void keepWindow(SimulationState& state);
+  SimulationState localState() const;  // this rank's window's, as state() gives it alone
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
   std::vector<double> pairOverlaps(std::size_t begin, std::size_t end) const;
@@ -258,9 +257,9 @@ class Simulation {
 
   Model model_;
   RankLink* link_ = nullptr;  // the other ranks of the job; null: this is the only one
-  std::vector<RankPart> parts_;  // every rank's part since the last rebuild
-  std::uint64_t first_index_ = 0;  // job storage index of local body 0
-  std::size_t owned_begin_ = 0, owned_end_ = 0;  // local indices of the bodies this rank owns
+  // Where there are ranks: the job's parts, where local body 0 is in the job, which bodies this
+  // rank owns; alone: every body owned.
+  detail::RankWindow window_;
   // Positions, velocities, spins and orientations live in kinematics_, spin_ and orientation_ during a
   // step; bodies_ gets them at the end of advance() or from syncBodies().
   BodyStore bodies_;
