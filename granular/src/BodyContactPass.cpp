@@ -278,11 +278,11 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     for (auto& f : *flags) f.store(0, std::memory_order_relaxed);
 
   std::vector<PassFindings> found(static_cast<std::size_t>(step_threads_) + 1);
-  if (link_) {  // the owned blocks, then the ghosts from their owners: the pass runs the contacts
-    // The blocks other ranks hold first, so that their records travel while the others are swept
-    // (the order of the sweeps changes no sum).
+  // Where other ranks hold ghosts of this one's bodies: the owned blocks, then the ghosts from
+  // their owners, then the pass runs the contacts. The blocks other ranks hold first, so that
+  // their records travel while the others are swept (the order of the sweeps changes no sum).
+  if (const std::vector<std::uint8_t> held = detail::blocksHeldElsewhere(link_, window_, kBlock); !held.empty()) {
     const std::size_t b0 = window_.owned_begin / kBlock;
-    const std::vector<std::uint8_t> held = blocksHeldElsewhere();
     const auto sweepHeld = [&](std::uint8_t elsewhere) {
       PassFindings swept;
       for (std::size_t k = 0; k < held.size();) {
@@ -295,7 +295,8 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     };
     const PassFindings first = sweepHeld(1);
     PassFindings rest;
-    shareGhosts([&] { rest = sweepHeld(0); });
+    detail::shareGhosts(link_, window_, kBlock, kinematics_, spin_, block_moved2_, [&] { rest = sweepHeld(0); });
+    bodies_behind_ = true;
     found.back() = combine({first, rest});
     for (auto& f : shared.block_state) f.store(2, std::memory_order_relaxed);
   }
@@ -309,8 +310,8 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   if (integrate) bodies_behind_ = true;
   PassFindings all = combine(found);
   double non_finite_id = all.bad >= 0 ? static_cast<double>(bodies_.id[all.bad]) : -1.0;
-  std::vector<WallLoad> job_loads;
-  if (link_) job_loads = jobBlockLoads(all.moved2, all.speed2, non_finite_id);
+  const std::span<const WallLoad> job_loads = detail::jobBlockLoads(
+      link_, window_, kBlock, block_loads_, planes_.size() + 1, job_loads_, all.moved2, all.speed2, non_finite_id);
   if (all.out_of_order >= 0)
     throw std::logic_error("slab " + std::to_string(all.out_of_order) + "'s contacts ran before the bodies they reach " +
                            "were integrated or before the slabs beside it were done, at step " +
@@ -319,7 +320,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     throw std::runtime_error("body " + std::to_string(static_cast<std::int64_t>(non_finite_id)) +
                              " has a non-finite state at step " + std::to_string(step_ + 1) +
                              " (time step too large for the contact stiffness?)");
-  sumWallLoads(link_ ? job_loads : block_loads_);
+  sumWallLoads(job_loads);
   // The pass's time, split between the body pass and the contacts as the threads spent it.
   const double pass = secondsSince(t0);
   const double swept_share = all.busy > 0 ? all.sweeping / all.busy : 0.5;
@@ -389,7 +390,7 @@ void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
   std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, window_.owned_begin, window_.owned_end, step_threads_)};
-  if (link_) link_->maxOver(moved2);
+  detail::maxOverRanks(link_, moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernels_->pair_forces;

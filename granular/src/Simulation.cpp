@@ -173,7 +173,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
   for (std::int64_t s = 0; s < steps; ++s) {
     step_threads_ = tuner_.threadsForStep();
     const auto t0 = detail::Clock::now();
-    const double inside0 = link_ ? link_->secondsInside() : 0.0;
+    const double inside0 = detail::secondsInside(link_);
     for (std::size_t k = 0; k < planes_.size(); ++k) {
       if (!pose_given_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
       pose_given_[k] = 0;
@@ -185,7 +185,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     addMembraneForces(s + 1 < steps && between ? &between : nullptr, true);
     const double took = detail::secondsSince(t0);
     tuner_.stepTook(took);
-    if (link_) busy_seconds_ += took - (link_->secondsInside() - inside0);
+    busy_seconds_ += took - (detail::secondsInside(link_) - inside0);
   }
   step_threads_ = threads_;
   if (sync == BodySync::Now) syncBodies();

@@ -215,15 +215,6 @@ class Simulation {
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
   void sumWallLoads(std::span<const WallLoad> block_loads);  // the job's blocks' wall loads, in block order
-  // The job's block loads (this rank's and the others', in block order), and the step's findings
-  // of the other ranks' passes folded into `moved2`, `speed2` and `non_finite_id` (largest of each).
-  std::vector<WallLoad> jobBlockLoads(double& moved2, double& speed2, double& non_finite_id);
-  // Where there are ranks: the owned bodies' records to the ranks that hold them as ghosts, and
-  // the ghosts' from their owners, with the largest displacement of their blocks; `meanwhile`
-  // runs while they travel (it must touch neither).
-  void shareGhosts(const std::function<void()>& meanwhile);
-  // Per owned block, from the first: whether another rank holds it as ghosts.
-  std::vector<std::uint8_t> blocksHeldElsewhere() const;
   // The distributed rebuild (RankParts afresh; Decomposition.hpp): bodies, their wall histories
   // and their rows' pair histories to the ranks whose windows hold them, each window sorted and
   // its part of the list built. `row_deferred` (per body, or empty): its row's contacts wait for the
@@ -288,6 +279,7 @@ class Simulation {
   KernelTarget kernel_ = KernelTarget::Scalar;
   const detail::KernelSet* kernels_ = nullptr;  // the loops of kernel_, set by every constructor (setKernel)
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
+  std::vector<WallLoad> job_loads_;    // where there are ranks: the job's block loads (jobBlockLoads)
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   // No body has moved more than this since the contact list was made [m] (infinite: unknown).
   double displacement_bound_ = std::numeric_limits<double>::infinity();
