@@ -223,4 +223,34 @@ std::span<const WallLoad> jobBlockLoads(RankLink* link, const RankWindow& window
   return loads;
 }
 
+ArrivedRows exchangeRows(RankLink& link, const TravellingRows& departing,
+                         std::span<const std::vector<std::uint32_t>> rows_to,
+                         std::span<const std::vector<PairHistory>> pairs_to, std::size_t planes) {
+  const int ranks = link.size(), me = link.rank();
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
+  for (int q = 0; q < ranks; ++q) {
+    if (q == me) continue;
+    ByteWriter w(out[q]);
+    w.put(static_cast<std::uint64_t>(rows_to[q].size()));
+    putRows(departing, rows_to[q], w);
+    w.put(static_cast<std::uint64_t>(pairs_to[q].size()));
+    for (const PairHistory& h : pairs_to[q]) w.put(h);
+  }
+  const std::vector<std::vector<std::byte>> in = link.exchange(out);
+  ArrivedRows arrived;
+  arrived.rows.walls.plane_histories.resize(planes);
+  for (int q = 0; q < ranks; ++q) {
+    if (q == me) {
+      appendRows(departing, rows_to[q], arrived.rows);  // what putRows then getRows give
+      continue;
+    }
+    ByteReader r(in[static_cast<std::size_t>(q)]);
+    getRows(arrived.rows, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
+    const auto pair_count = static_cast<std::size_t>(r.get<std::uint64_t>());
+    for (std::size_t k = 0; k < pair_count; ++k) arrived.pairs.push_back(r.get<PairHistory>());
+    if (!r.done()) throw std::logic_error("exchangeRows: a message from another rank is too long");
+  }
+  return arrived;
+}
+
 }  // namespace triax::detail

@@ -1,6 +1,6 @@
 // The distributed rebuild of Simulation (Decomposition.hpp): the job's new parts, what each rank
-// sends the others (bodies with what they take along, and the pairs' histories), and each rank's
-// new window with its part of the lists.
+// sends the others (bodies with what they take along, and the pairs' histories; their transport:
+// exchangeRows, RankWindow.hpp), and each rank's new window with its part of the lists.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -8,39 +8,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "ByteStream.hpp"
 #include "triax/granular/Simulation.hpp"
 
 namespace triax {
 namespace {
 
-using detail::ByteReader;
-using detail::ByteWriter;
 using detail::kCylinderBit;
-
-// A rank's bodies at a rebuild, in per-body rows (BodyRows.hpp): what each takes to the rank
-// whose window holds it.
-struct TravellingRows {
-  BodyStore bodies;
-  WallRows walls;
-  std::vector<double> mobility;           // the damping mobility of this step (KinematicRecord)
-  std::vector<std::uint64_t> old_index;   // its job storage index before the rebuild
-  std::vector<std::uint8_t> row_deferred;  // its row's contacts wait for the new list
-};
-
-}  // namespace
-
-template <>
-struct StateFields<TravellingRows> {
-  static constexpr auto fields() {
-    using T = TravellingRows;
-    return std::tuple{StateField{"bodies", &T::bodies}, StateField{"walls", &T::walls},
-                      StateField{"mobility", &T::mobility}, StateField{"old_index", &T::old_index},
-                      StateField{"row_deferred", &T::row_deferred}};
-  }
-};
-
-namespace {
 
 std::vector<std::uint64_t> slabStarts(std::span<const std::uint64_t> slab_bodies) {
   std::vector<std::uint64_t> first(slab_bodies.size() + 1, 0);
@@ -141,37 +114,16 @@ Simulation::RedistributedList Simulation::redistribute(const std::vector<std::ui
         rows_to[q].push_back(static_cast<std::uint32_t>(i));
   const std::vector<std::vector<PairHistory>> pairs_to = historiesForOthers(plan);
   // The store moves out (bodies_ gets the new window's below); the others are made for this.
-  TravellingRows departing{std::move(bodies_), wall_contacts_.toPerBody(planes_.size(), kCylinderBit),
-                           std::vector<double>(n), std::vector<std::uint64_t>(n),
-                           row_deferred.empty() ? std::vector<std::uint8_t>(n, 0) : row_deferred};
+  detail::TravellingRows departing{std::move(bodies_), wall_contacts_.toPerBody(planes_.size(), kCylinderBit),
+                                   std::vector<double>(n), std::vector<std::uint64_t>(n),
+                                   row_deferred.empty() ? std::vector<std::uint8_t>(n, 0) : row_deferred};
   for (std::size_t i = 0; i < n; ++i) departing.mobility[i] = kinematics_[i].mobility, departing.old_index[i] = window_.first_index + i;
-  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(ranks));
-  for (int q = 0; q < ranks; ++q) {
-    if (q == me) continue;
-    ByteWriter w(out[q]);
-    w.put(static_cast<std::uint64_t>(rows_to[q].size()));
-    detail::putRows(departing, rows_to[q], w);
-    w.put(static_cast<std::uint64_t>(pairs_to[q].size()));
-    for (const PairHistory& h : pairs_to[q]) w.put(h);
-  }
-  const std::vector<std::vector<std::byte>> in = link_->exchange(out);
-
-  // This rank's window: every body of its slabs, its own and the others', sorted as one rank
-  // sorts the job, less the lowest ones below its first block.
-  TravellingRows window;
-  window.walls.plane_histories.resize(planes_.size());
+  // This rank's window: every body of its slabs, its own and the others' (sorted below as one
+  // rank sorts the job, less the lowest ones below its first block).
+  detail::ArrivedRows arrived = detail::exchangeRows(*link_, departing, rows_to, pairs_to, planes_.size());
+  detail::TravellingRows& window = arrived.rows;
   PairHistoryTable histories;  // the pairs of other ranks' old rows
-  for (int q = 0; q < ranks; ++q) {
-    if (q == me) {
-      appendRows(departing, rows_to[q], window);  // what putRows then getRows give
-      continue;
-    }
-    ByteReader r(in[static_cast<std::size_t>(q)]);
-    detail::getRows(window, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
-    const auto pair_count = static_cast<std::size_t>(r.get<std::uint64_t>());
-    for (std::size_t k = 0; k < pair_count; ++k) histories.insert(r.get<PairHistory>());
-    if (!r.done()) throw std::logic_error("Simulation::redistribute: a message from another rank is too long");
-  }
+  for (const PairHistory& h : arrived.pairs) histories.insert(h);
   const RankPart part = plan.parts[me];
   const std::uint64_t received_first = slabStarts(plan.slab_bodies)[static_cast<std::size_t>(part.first_slab)];
   if (window.bodies.size() != part.window_end - received_first)

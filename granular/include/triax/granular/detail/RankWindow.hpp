@@ -8,9 +8,13 @@
 #include <cstdint>
 #include <functional>
 #include <span>
+#include <tuple>
 #include <vector>
 
 #include "triax/granular/BodyStore.hpp"
+#include "triax/granular/NeighborList.hpp"
+#include "triax/granular/StateFields.hpp"
+#include "triax/granular/WallRows.hpp"
 #include "triax/granular/Decomposition.hpp"
 #include "triax/granular/RankLink.hpp"
 #include "triax/granular/SimulationState.hpp"
@@ -65,4 +69,40 @@ std::span<const WallLoad> jobBlockLoads(RankLink* link, const RankWindow& window
                                         std::vector<WallLoad>& loads, double& moved2, double& speed2,
                                         double& non_finite_id);
 
+// A rank's bodies at a rebuild, in per-body rows (BodyRows.hpp): what each takes to the rank
+// whose window holds it.
+struct TravellingRows {
+  BodyStore bodies;
+  WallRows walls;
+  std::vector<double> mobility;            // the damping mobility of this step (KinematicRecord)
+  std::vector<std::uint64_t> old_index;    // its job storage index before the rebuild
+  std::vector<std::uint8_t> row_deferred;  // its row's contacts wait for the new list
+};
+
+// What a rebuild brings a rank: the rows of its new window from every rank, in rank order, and
+// the pair histories the others sent it.
+struct ArrivedRows {
+  TravellingRows rows;
+  std::vector<PairHistory> pairs;
+};
+
+// Rows rows_to[q] of `departing` to rank q with the histories pairs_to[q] (this rank's own rows
+// stay, as a message would bring them), and this rank's from every rank; `planes` sets of wall
+// columns. Collective.
+ArrivedRows exchangeRows(RankLink& link, const TravellingRows& departing,
+                         std::span<const std::vector<std::uint32_t>> rows_to,
+                         std::span<const std::vector<PairHistory>> pairs_to, std::size_t planes);
+
 }  // namespace triax::detail
+
+namespace triax {
+template <>
+struct StateFields<detail::TravellingRows> {
+  static constexpr auto fields() {
+    using T = detail::TravellingRows;
+    return std::tuple{StateField{"bodies", &T::bodies}, StateField{"walls", &T::walls},
+                      StateField{"mobility", &T::mobility}, StateField{"old_index", &T::old_index},
+                      StateField{"row_deferred", &T::row_deferred}};
+  }
+};
+}  // namespace triax
