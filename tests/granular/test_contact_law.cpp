@@ -2,9 +2,12 @@
 // no force without overlap, Newton's third law, the Coulomb cap, objectivity, and agreement
 // with the reference's law (ReferenceContacts.hpp).
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cfenv>
 #include <limits>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "../support/TestSystems.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
@@ -196,4 +199,28 @@ TEST_CASE("The batched law reads zeros past the batch's contacts, whatever its s
         CHECK(std::abs(b.fn[k] - f.normal) <= 1e-13 * f.normal);
       }
     }
+}
+
+TEST_CASE("Each kernel runs the loops compiled for its own instruction set", "[contact][kernels]") {
+  // Highway's names of the targets behind each of ours (the scalar one is EMU128 or SCALAR).
+  const auto expected = [](KernelTarget k) -> std::vector<std::string> {
+    switch (k) {
+      case KernelTarget::Avx512: return {"AVX3"};
+      case KernelTarget::Avx2: return {"AVX2"};
+      case KernelTarget::Sse4: return {"SSE4"};
+      case KernelTarget::Neon: return {"NEON"};
+      case KernelTarget::Sve: return {"SVE"};
+      case KernelTarget::Sve2: return {"SVE2"};
+      case KernelTarget::Scalar: return {"EMU128", "SCALAR"};
+      case KernelTarget::Auto: break;
+    }
+    return {};
+  };
+  for (const KernelTarget k : availableKernels()) {
+    INFO(kernelName(k));
+    const detail::KernelSet& set = detail::kernelSet(k);
+    CHECK(set.target == k);
+    const std::vector<std::string> names = expected(k);
+    CHECK(std::find(names.begin(), names.end(), std::string(set.compiled_for)) != names.end());
+  }
 }

@@ -21,7 +21,8 @@ HWY_BEFORE_NAMESPACE();
 namespace triax::detail::HWY_NAMESPACE {
 
 KernelSet makeKernelSet(KernelTarget target) {
-  return {target, pairForces, pairOverlaps, integrate, contactLaw, collectPlane, collectCylinder, applyWallForces};
+  return {target,    hwy::TargetName(HWY_TARGET), pairForces,      pairOverlaps,   integrate,
+          contactLaw, collectPlane,               collectCylinder, applyWallForces};
 }
 
 }  // namespace triax::detail::HWY_NAMESPACE
@@ -29,6 +30,7 @@ HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 
 #include "triax/granular/Error.hpp"
@@ -68,6 +70,9 @@ const std::vector<detail::KernelSet>& kernelSets() {
       hwy::SetSupportedTargetsForTest(t);
       hwy::GetChosenTarget().Update(hwy::SupportedTargets());
       v.push_back(HWY_DYNAMIC_DISPATCH(detail::makeKernelSet)(target));
+      if (std::string(v.back().compiled_for) != hwy::TargetName(t))
+        throw std::logic_error(std::string("Highway's dispatch gave the loops of ") + v.back().compiled_for +
+                               " for " + hwy::TargetName(t));
     }
     hwy::SetSupportedTargetsForTest(0);
     hwy::GetChosenTarget().Update(hwy::SupportedTargets());

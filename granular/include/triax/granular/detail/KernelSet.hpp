@@ -18,6 +18,9 @@ namespace triax::detail {
 
 struct KernelSet {
   KernelTarget target;
+  // Highway's name of the instruction set the loops below were compiled for ("AVX2", "SSE4",
+  // "EMU128", ...): what the dispatch gave for `target`.
+  const char* compiled_for;
   // The pairs of entries [begin, end) of a range: each touching pair's force into both bodies'
   // wrenches, in entry order; the entries' tangential displacements advanced (zeroed where the
   // pair does not touch).
