@@ -11,6 +11,7 @@ add_library(triax_granular
   src/SimulationRanks.cpp
   src/SimulationRebuild.cpp
   src/RankWindow.cpp
+  src/RankDomain.cpp
   src/Decomposition.cpp
   src/ReferenceSimulation.cpp
   src/ReferenceContacts.cpp

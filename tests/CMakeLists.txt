@@ -29,6 +29,7 @@ triax_test_executable(triax_tests_physics
   granular/test_restart.cpp
   granular/test_body_rows.cpp
   granular/test_decomposition.cpp
+  granular/test_rank_domain.cpp
 )
 # The kernels' stores inside their arrays, on a guarded build of the kernels.
 set(TRIAX_CATCH_MAIN Catch2::Catch2WithMain)

@@ -25,7 +25,8 @@ AttachedMembrane::AttachedMembrane(Membrane membrane, std::vector<int> carried_b
     throw InputError("setMembrane: one carrying plane (or -1) is needed per membrane node");
   for (std::size_t k = 0; k < carried_by_.size(); ++k)
     if (carried_by_[k] >= 0) carried_nodes_.push_back(static_cast<std::uint32_t>(k));
-  index(bodies, own.owned_begin, own.owned_end);
+  indexById(bodies);
+  finishIndex(own.owned_begin, own.owned_end);
   for (std::size_t k = 0; k < node_index_.size(); ++k) {
     const std::int64_t id = membrane_.nodeIds()[k];
     const int plane = carried_by_[k];
@@ -53,31 +54,41 @@ void AttachedMembrane::placeInFrames(const PlaneFrames& frames, std::span<const 
   if (link_) share(owned_nodes_, carried_offset_, carried_offset_);
 }
 
-void AttachedMembrane::reorder(std::span<const std::uint32_t> order) {
-  if (node_index_.empty()) return;
-  std::vector<std::size_t> new_index(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
-  for (auto& i : node_index_) i = new_index[i];
-  sortByBody();
+void AttachedMembrane::reindex(const BodyStore& bodies, std::span<const std::uint64_t> old_index, std::uint64_t old_first,
+                               std::size_t old_count, const BodyOwnership& own) {
+  if (!present()) return;
+  // A body the old window held is found by its old index; one new to the window (from another
+  // rank) by its id.
+  std::vector<std::size_t> new_of_old(old_count, kAbsentNode);
+  std::unordered_map<std::int64_t, std::size_t> arrived;
+  for (std::size_t k = 0; k < old_index.size(); ++k) {
+    if (old_index[k] >= old_first && old_index[k] - old_first < old_count) new_of_old[old_index[k] - old_first] = k;
+    else arrived[bodies.id[k]] = k;
+  }
+  for (std::size_t k = 0; k < node_index_.size(); ++k) {
+    std::size_t& i = node_index_[k];
+    i = i == kAbsentNode ? kAbsentNode : new_of_old[i];
+    if (const auto found = arrived.find(membrane_.nodeIds()[k]); i == kAbsentNode && found != arrived.end()) i = found->second;
+  }
+  finishIndex(own.owned_begin, own.owned_end);
 }
 
-void AttachedMembrane::reindex(const BodyStore& bodies, std::size_t owned_begin, std::size_t owned_end) {
-  if (present()) index(bodies, owned_begin, owned_end);
-}
-
-void AttachedMembrane::index(const BodyStore& bodies, std::size_t owned_begin, std::size_t owned_end) {
+void AttachedMembrane::indexById(const BodyStore& bodies) {
   std::unordered_map<std::int64_t, std::size_t> index_of_id;
   for (std::size_t i = 0; i < bodies.size(); ++i) index_of_id[bodies.id[i]] = i;
   node_index_.assign(membrane_.nodeCount(), kAbsentNode);
-  owned_nodes_.clear();
-  owned_carried_.clear();
   for (std::size_t k = 0; k < node_index_.size(); ++k) {
     const auto found = index_of_id.find(membrane_.nodeIds()[k]);
     if (found != index_of_id.end()) node_index_[k] = found->second;
     else if (!link_) throw InputError("membrane node " + std::to_string(membrane_.nodeIds()[k]) + " is not a body");
-    if (link_ && found != index_of_id.end() && found->second >= owned_begin && found->second < owned_end)
-      owned_nodes_.push_back(static_cast<std::uint32_t>(k));
   }
+}
+
+void AttachedMembrane::finishIndex(std::size_t owned_begin, std::size_t owned_end) {
+  owned_nodes_.clear();
+  owned_carried_.clear();
+  for (std::size_t k = 0; link_ && k < node_index_.size(); ++k)
+    if (node_index_[k] >= owned_begin && node_index_[k] < owned_end) owned_nodes_.push_back(static_cast<std::uint32_t>(k));
   for (std::size_t m = 0; link_ && m < carried_nodes_.size(); ++m)
     if (const std::size_t i = node_index_[carried_nodes_[m]]; i >= owned_begin && i < owned_end)
       owned_carried_.push_back(static_cast<std::uint32_t>(m));

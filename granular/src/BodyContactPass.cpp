@@ -281,8 +281,8 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   // Where other ranks hold ghosts of this one's bodies: the owned blocks, then the ghosts from
   // their owners, then the pass runs the contacts. The blocks other ranks hold first, so that
   // their records travel while the others are swept (the order of the sweeps changes no sum).
-  if (const std::vector<std::uint8_t> held = detail::blocksHeldElsewhere(link_, window_, kBlock); !held.empty()) {
-    const std::size_t b0 = window_.owned_begin / kBlock;
+  if (const std::vector<std::uint8_t> held = domain_.blocksHeldElsewhere(kBlock); !held.empty()) {
+    const std::size_t b0 = domain_.ownedBegin() / kBlock;
     const auto sweepHeld = [&](std::uint8_t elsewhere) {
       PassFindings swept;
       for (std::size_t k = 0; k < held.size();) {
@@ -295,7 +295,7 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
     };
     const PassFindings first = sweepHeld(1);
     PassFindings rest;
-    detail::shareGhosts(link_, window_, kBlock, kinematics_, spin_, block_moved2_, [&] { rest = sweepHeld(0); });
+    domain_.shareGhosts(kBlock, kinematics_, spin_, block_moved2_, [&] { rest = sweepHeld(0); });
     bodies_behind_ = true;
     found.back() = combine({first, rest});
     for (auto& f : shared.block_state) f.store(2, std::memory_order_relaxed);
@@ -310,8 +310,8 @@ void Simulation::bodyContactPass(bool integrate, double dt_history) {
   if (integrate) bodies_behind_ = true;
   PassFindings all = combine(found);
   double non_finite_id = all.bad >= 0 ? static_cast<double>(bodies_.id[all.bad]) : -1.0;
-  const std::span<const WallLoad> job_loads = detail::jobBlockLoads(
-      link_, window_, kBlock, block_loads_, planes_.size() + 1, job_loads_, all.moved2, all.speed2, non_finite_id);
+  const std::span<const WallLoad> job_loads =
+      domain_.jobBlockLoads(kBlock, block_loads_, planes_.size() + 1, all.moved2, all.speed2, non_finite_id);
   if (all.out_of_order >= 0)
     throw std::logic_error("slab " + std::to_string(all.out_of_order) + "'s contacts ran before the bodies they reach " +
                            "were integrated or before the slabs beside it were done, at step " +
@@ -389,8 +389,8 @@ void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
       if (slab_deferred_[k]) std::fill(row_deferred.begin() + list_.slabBegin(k), row_deferred.begin() + list_.slabEnd(k), 1);
   }
   syncPositions();  // all a refresh reads; a rebuild brings the rest up to date
-  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, window_.owned_begin, window_.owned_end, step_threads_)};
-  detail::maxOverRanks(link_, moved2);
+  std::array<double, 1> moved2{list_.buildDisplacement2(bodies_, domain_.ownedBegin(), domain_.ownedEnd(), step_threads_)};
+  domain_.maxOver(moved2);
   const detail::PairContext context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                     bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   const auto kernel = kernels_->pair_forces;
@@ -403,17 +403,9 @@ void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
                          list_.history_z.data(), list_.slabEntryBegin(k), list_.slabEntryEnd(k)});
     return;
   }
-  RedistributedList rebuilt;
-  if (link_) {
-    rebuilt = redistribute(row_deferred);
-  } else {
-    const std::vector<std::uint32_t> order = rebuildNeighbors();
-    rebuilt.old_index.assign(order.begin(), order.end());
-    if (slabs_deferred)
-      for (const std::uint32_t old : order) rebuilt.row_deferred.push_back(row_deferred[old]);
-  }
+  const RebuiltRows rebuilt = rebuild(std::move(row_deferred));
   if (std::none_of(rebuilt.row_deferred.begin(), rebuilt.row_deferred.end(), [](std::uint8_t deferred) { return deferred != 0; })) return;
-  // RedistributedList, re-sorted: a pair's row was that of the body first in the old order.
+  // Re-sorted: a pair's row was that of the body first in the old order.
   const detail::PairContext rebuilt_context{model_.contact, model_.dt, dt_history, kinematics_.data(), spin_.data(),
                                             bodies_.wrench.data(), static_cast<std::uint32_t>(bodies_.size())};
   std::vector<std::uint32_t> owners, partners;

@@ -126,12 +126,15 @@ std::vector<std::uint32_t> NeighborList::build(BodyStore& b, double skin, double
   const CellGrid grid = CellGrid::over(b, skin);
   std::vector<std::uint32_t> order = cellOrder(b, grid);
   b.permute(order);
-  listCandidates(b, grid, {0, grid.nz, 0, grid.nz, 0, b.size()}, threads);
-  // The list it replaces, where it was made on these bodies (before the sort).
-  const HistorySource carried{order, 0, offsets.size() == b.size() + 1 ? b.size() : 0, nullptr};
-  makeContactList(b, threads, &carried);
-  ++builds_;
+  buildSorted(b, grid, order, skin, contact_skin, threads);
   return order;
+}
+
+void NeighborList::buildSorted(const BodyStore& b, const CellGrid& grid, std::span<const std::uint32_t> order,
+                               double skin, double contact_skin, int threads) {
+  // The histories from the list it replaces, where it was made on these bodies (before the sort).
+  const HistorySource carried{order, 0, offsets.size() == b.size() + 1 ? b.size() : 0, nullptr};
+  buildWindow(b, grid, {0, grid.nz, 0, grid.nz, 0, b.size()}, carried, skin, contact_skin, threads);
 }
 
 void NeighborList::buildWindow(const BodyStore& b, const CellGrid& grid, const ListWindow& window,

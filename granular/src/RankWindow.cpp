@@ -1,5 +1,6 @@
-// The rank domain (RankWindow.hpp): a saved state cut to a rank's window, the windows' owned rows
-// gathered to rank 0 in the job's storage order, and the step's exchanges between the ranks.
+// A rank's window and its transfers (RankWindow.hpp): a saved state cut to a rank's window, the
+// windows' owned rows gathered to rank 0 in the job's storage order, and the rows of a rebuild
+// between the ranks.
 #include "triax/granular/detail/RankWindow.hpp"
 
 #include <algorithm>
@@ -145,82 +146,6 @@ BodyStore gatherJobBodies(const BodyStore& local, const RankWindow& window, Rank
       getRows(all, static_cast<std::size_t>(r.get<std::uint64_t>()), r);
     }
   return all;
-}
-
-std::vector<std::uint8_t> blocksHeldElsewhere(const RankLink* link, const RankWindow& window, std::size_t block) {
-  if (!link) return {};
-  const std::uint64_t first_block = window.first_index / block, b0 = window.owned_begin / block;
-  std::vector<std::uint8_t> held((window.owned_end + block - 1) / block - b0, 0);
-  for (int q = 0; q < link->size(); ++q) {
-    const IndexRun run = ghostsOf(window.parts[link->rank()], window.parts[q]);
-    if (q == link->rank() || run.empty()) continue;
-    for (std::uint64_t b = run.begin / block; b <= (run.end - 1) / block; ++b) held[b - first_block - b0] = 1;
-  }
-  return held;
-}
-
-void shareGhosts(RankLink* link, const RankWindow& window, std::size_t block, std::span<KinematicRecord> kinematics,
-                 std::span<SpinRecord> spin, std::span<double> block_moved2, const std::function<void()>& meanwhile) {
-  if (!link) return meanwhile();
-  // Each ghost run is contiguous in both ranks' records, and both ranks know it from the parts:
-  // its records and its blocks' displacements go straight from the owner's arrays into the ghost's.
-  const int ranks = link->size(), me = link->rank();
-  const std::uint64_t first_block = window.first_index / block;
-  const auto bytesOf = [&](const IndexRun& run, int piece) {
-    const std::size_t b0 = run.begin / block - first_block, b1 = (run.end - 1) / block + 1 - first_block;
-    const std::size_t i0 = run.begin - window.first_index, n = run.end - run.begin;
-    switch (piece) {
-      case 0: return std::as_writable_bytes(kinematics.subspan(i0, n));
-      case 1: return std::as_writable_bytes(spin.subspan(i0, n));
-      default: return std::as_writable_bytes(block_moved2.subspan(b0, b1 - b0));
-    }
-  };
-  std::vector<RankLink::Outgoing> sends;
-  std::vector<RankLink::Incoming> receives;
-  for (int q = 0; q < ranks; ++q) {
-    if (q == me) continue;
-    const IndexRun out = ghostsOf(window.parts[me], window.parts[q]), in = ghostsOf(window.parts[q], window.parts[me]);
-    for (int piece = 0; piece < 3; ++piece) {
-      if (!out.empty()) sends.push_back({q, piece, bytesOf(out, piece)});
-      if (!in.empty()) receives.push_back({q, piece, bytesOf(in, piece)});
-    }
-  }
-  link->transfer(sends, receives, meanwhile);
-}
-
-std::span<const WallLoad> jobBlockLoads(RankLink* link, const RankWindow& window, std::size_t block,
-                                        std::span<const WallLoad> block_loads, std::size_t per_block,
-                                        std::vector<WallLoad>& loads, double& moved2, double& speed2,
-                                        double& non_finite_id) {
-  if (!link) return block_loads;
-  // One gather: each rank's three findings, then its owned blocks' loads (7 values a wall). Every
-  // rank knows every rank's count from the parts; the largest findings are exact in any order.
-  constexpr std::size_t kFindings = 3, kPerLoad = 7;
-  const auto countOf = [&](const RankPart& p) {
-    const std::uint64_t blocks = (p.owned_end + block - 1) / block - p.owned_begin / block;
-    return static_cast<int>(kFindings + blocks * per_block * kPerLoad);
-  };
-  std::vector<int> counts;
-  for (const RankPart& p : window.parts) counts.push_back(countOf(p));
-  std::vector<double> mine{moved2, speed2, non_finite_id};
-  const std::size_t first = window.owned_begin / block, last = (window.owned_end + block - 1) / block;
-  for (std::size_t k = first * per_block; k < last * per_block; ++k) {
-    const WallLoad& l = block_loads[k];
-    mine.insert(mine.end(), {l.force.x, l.force.y, l.force.z, l.torque.x, l.torque.y, l.torque.z,
-                             static_cast<double>(l.contacts)});
-  }
-  const std::vector<double> all = link->gatherAll(mine, counts);
-  loads.clear();
-  std::size_t at = 0;
-  for (const int count : counts) {
-    moved2 = std::max(moved2, all[at]), speed2 = std::max(speed2, all[at + 1]), non_finite_id = std::max(non_finite_id, all[at + 2]);
-    for (std::size_t k = at + kFindings; k < at + static_cast<std::size_t>(count); k += kPerLoad) {
-      const double* v = &all[k];
-      loads.push_back({{v[0], v[1], v[2]}, {v[3], v[4], v[5]}, static_cast<int>(v[6])});
-    }
-    at += static_cast<std::size_t>(count);
-  }
-  return loads;
 }
 
 ArrivedRows exchangeRows(RankLink& link, const TravellingRows& departing,

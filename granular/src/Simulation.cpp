@@ -47,20 +47,18 @@ bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes
 }  // namespace
 
 Simulation::Simulation(Model model, BodyStore bodies, int threads, KernelTarget kernel, RankLink* link)
-    : model_(std::move(model)), link_(link), bodies_(std::move(bodies)) {
+    : model_(std::move(model)), domain_(link), bodies_(std::move(bodies)) {
   setThreads(threads);
   setKernel(kernel);
   allocate();
-  if (link_)
-    redistribute({});  // each rank's window of the job, with its part of the lists
-  else
-    rebuildNeighbors();
+  domain_.ownAll(bodies_.size());  // this rank's share, until the rebuild gives it its window
+  rebuild({});
   bodyContactPass(false, 0.0);
 }
 
 Simulation::Simulation(Model model, SimulationState r, Membrane membrane, int threads, KernelTarget kernel,
                        RankLink* link)
-    : model_(std::move(model)), link_(link) {
+    : model_(std::move(model)), domain_(link) {
   restore(std::move(r), std::move(membrane), threads, kernel);
 }
 
@@ -69,15 +67,13 @@ void Simulation::restore(SimulationState r, Membrane membrane, int threads, Kern
     throw InputError("restart state does not fit the model, bodies and membrane (plane, body or node count), "
                      "or is not finite");
   NeighborList::checkSaved(r.list, r.bodies.size(), model_.skin, model_.contact_skin);
-  // Where there are ranks, the job's state cut to this rank's window, as the distributed rebuild
-  // that made the saved list left it.
-  detail::RankWindow window;
-  if (link_) window = detail::cutToWindow(r, link_->rank(), link_->size(), kBlock);
+  // Where there are ranks, the job's state cut to this rank's window, as the rebuild that made
+  // the saved list left it.
+  domain_.cut(r, kBlock);
   bodies_ = std::move(r.bodies);
   setThreads(threads);
   setKernel(kernel);
   allocate();
-  if (link_) window_ = std::move(window);
   const std::size_t n = bodies_.size();
   list_.restore(std::move(r.list), n, model_.skin, model_.contact_skin);
   time_ = r.time;
@@ -104,19 +100,21 @@ void Simulation::allocate() {
   plane_rotation_.assign(planes_.size(), Quaternion{});
   pose_given_.assign(planes_.size(), 0);
   wall_contacts_.reset(n, kBlock);
+  resizeRecords(n);
+  plane_loads_.assign(planes_.size(), WallLoad{});
+  plane_contact_loads_.assign(planes_.size(), WallLoad{});
+}
+
+void Simulation::resizeRecords(std::size_t n) {
   kinematics_.resize(n + 1);
   spin_.resize(n + 1);
   orientation_.resize(n);
   // The padding record: far from everything, so a padded vector lane never touches.
   kinematics_[n] = {1e30, 1e30, 1e30, 0.0, 0.0, 0.0, 0.0, 0.0};
-  plane_loads_.assign(planes_.size(), WallLoad{});
-  plane_contact_loads_.assign(planes_.size(), WallLoad{});
-  window_.owned_begin = 0;
-  window_.owned_end = n;
 }
 
 SimulationState Simulation::state() const {
-  if (link_) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
+  if (!domain_.alone()) throw std::logic_error("Simulation::state: on a job of several ranks, gatherState() gives the state");
   return localState();
 }
 
@@ -173,7 +171,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
   for (std::int64_t s = 0; s < steps; ++s) {
     step_threads_ = tuner_.threadsForStep();
     const auto t0 = detail::Clock::now();
-    const double inside0 = detail::secondsInside(link_);
+    const double inside0 = domain_.secondsInside();
     for (std::size_t k = 0; k < planes_.size(); ++k) {
       if (!pose_given_[k]) planes_[k].point += model_.dt * planes_[k].velocity;
       pose_given_[k] = 0;
@@ -185,7 +183,7 @@ void Simulation::advance(std::int64_t steps, const std::function<void()>& betwee
     addMembraneForces(s + 1 < steps && between ? &between : nullptr, true);
     const double took = detail::secondsSince(t0);
     tuner_.stepTook(took);
-    busy_seconds_ += took - (detail::secondsInside(link_) - inside0);
+    domain_.countWork(took, inside0);
   }
   step_threads_ = threads_;
   if (sync == BodySync::Now) syncBodies();
@@ -201,7 +199,7 @@ void Simulation::setMembrane(Membrane membrane, std::vector<int> carried_by) {
 
 void Simulation::attachMembrane(Membrane membrane, std::vector<int> carried_by) {
   membrane_ = detail::AttachedMembrane(std::move(membrane), std::move(carried_by), planes_.size(), bodies_,
-                                       {window_.owned_begin, window_.owned_end, link_});
+                                       {domain_.ownedBegin(), domain_.ownedEnd(), domain_.link()});
   membrane_.setSliding(carried_slide_);
 }
 
@@ -213,18 +211,6 @@ void Simulation::addMembraneForces(const std::function<void()>* between, bool st
   const auto t0 = Clock::now();
   membrane_.addForces(bodies_.wrench, kinematics_, frames(), plane_loads_, model_.dt, step_threads_, between, step);
   times_.membrane += secondsSince(t0);
-}
-
-std::vector<std::uint32_t> Simulation::rebuildNeighbors() {
-  syncBodies();
-  std::vector<std::uint32_t> order = list_.build(bodies_, model_.skin, model_.contact_skin, threads_);
-  displacement_bound_ = 0.0;
-  wall_contacts_.reorder(order);
-  std::vector<double> mobility(order.size());  // this step's, in the new order
-  for (std::size_t k = 0; k < order.size(); ++k) mobility[k] = kinematics_[order[k]].mobility;
-  membrane_.reorder(order);
-  packRecords(&mobility);
-  return order;
 }
 
 void Simulation::packRecords(const std::vector<double>* mobility) {
@@ -325,8 +311,8 @@ void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallCont
 
 std::size_t Simulation::pairContactCount() const {
   std::array<double, 1> touching{0.0};  // contacts counted at both ends, walls' once
-  for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i) touching[0] += bodies_.wrench[i].contacts;
-  if (link_) link_->sumCounts(touching);
+  for (std::size_t i = domain_.ownedBegin(); i < domain_.ownedEnd(); ++i) touching[0] += bodies_.wrench[i].contacts;
+  domain_.sumCounts(touching);
   std::size_t wall = static_cast<std::size_t>(cylinder_load_.contacts);
   for (const auto& l : plane_loads_) wall += static_cast<std::size_t>(l.contacts);
   return (static_cast<std::size_t>(touching[0]) - wall) / 2;
@@ -334,22 +320,20 @@ std::size_t Simulation::pairContactCount() const {
 
 std::vector<std::pair<std::int64_t, std::int64_t>> Simulation::calcTouchingPairs() const {
   const BodyStore& b = bodies_;
-  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
-  // Where there are ranks, the rows of the owned bodies: each pair is in one of them.
-  const std::size_t begin = list_.offsets[window_.owned_begin], end = list_.offsets[window_.owned_end];
+  // The rows of the owned bodies: each pair is in one of them. The ids, of every rank, travel as
+  // doubles: whole numbers far below 2^53, exact.
+  const std::size_t begin = list_.offsets[domain_.ownedBegin()], end = list_.offsets[domain_.ownedEnd()];
   const std::vector<double> overlap = pairOverlaps(begin, end);
+  std::vector<double> mine;
   for (std::size_t e = begin; e < end; ++e) {
     const auto i = list_.owners[e], j = list_.partners[e];
-    if (overlap[e - begin] > 0.0) pairs.emplace_back(std::min(b.id[i], b.id[j]), std::max(b.id[i], b.id[j]));
+    if (overlap[e - begin] > 0.0)
+      mine.insert(mine.end(), {static_cast<double>(std::min(b.id[i], b.id[j])), static_cast<double>(std::max(b.id[i], b.id[j]))});
   }
-  if (link_) {  // ids are whole numbers far below 2^53: exact as doubles
-    std::vector<double> mine;
-    for (const auto& [low, high] : pairs) mine.insert(mine.end(), {static_cast<double>(low), static_cast<double>(high)});
-    const std::vector<double> all = link_->gatherAll(mine);
-    pairs.clear();
-    for (std::size_t k = 0; k + 1 < all.size(); k += 2)
-      pairs.emplace_back(static_cast<std::int64_t>(all[k]), static_cast<std::int64_t>(all[k + 1]));
-  }
+  const std::vector<double> all = domain_.gatherAll(std::move(mine));
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
+  for (std::size_t k = 0; k + 1 < all.size(); k += 2)
+    pairs.emplace_back(static_cast<std::int64_t>(all[k]), static_cast<std::int64_t>(all[k + 1]));
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }
@@ -402,12 +386,13 @@ void Simulation::steerVelocities(double keep, double toward) {
 template <std::size_t K, class PerBody>
 std::array<double, K> Simulation::sumByBlocks(const PerBody& add) const {
   std::vector<double> blocks;
-  for (std::size_t begin = window_.owned_begin; begin < window_.owned_end; begin += kBlock) {
+  const std::size_t owned_end = domain_.ownedEnd();
+  for (std::size_t begin = domain_.ownedBegin(); begin < owned_end; begin += kBlock) {
     std::array<double, K> sums{};
-    for (std::size_t i = begin; i < std::min(window_.owned_end, begin + kBlock); ++i) add(i, sums);
+    for (std::size_t i = begin; i < std::min(owned_end, begin + kBlock); ++i) add(i, sums);
     blocks.insert(blocks.end(), sums.begin(), sums.end());
   }
-  if (link_) blocks = link_->gatherAll(blocks);
+  blocks = domain_.gatherAll(std::move(blocks));
   std::array<double, K> total{};
   for (std::size_t b = 0; b + K <= blocks.size(); b += K)
     for (std::size_t k = 0; k < K; ++k) total[k] += blocks[b + k];

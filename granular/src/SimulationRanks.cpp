@@ -1,7 +1,5 @@
-// The parts of Simulation that a job of several ranks adds (Decomposition.hpp): the job's start,
-// the ghosts of each step, the job's wall loads, the gathers of the bodies and the state (their
-// transfer: RankWindow.cpp). The distributed rebuild is SimulationRebuild.cpp; the membrane's nodes
-// between ranks, AttachedMembrane.cpp.
+// The job's start on its ranks and the gathers of its bodies and state (the rank domain's:
+// RankDomain.hpp; the membrane's nodes between ranks, AttachedMembrane.cpp).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -44,13 +42,9 @@ void broadcastBodies(RankLink& link, BodyStore& bodies) {
 }
 
 BodyStore Simulation::gatherBodies() const {
-  if (!link_) return bodies();
-  return detail::gatherJobBodies(bodies(), window_, *link_);  // bodies() throws while the store is behind
+  return domain_.gatherBodies(bodies());  // bodies() throws while the store is behind
 }
 
-SimulationState Simulation::gatherState() const {
-  if (!link_) return state();
-  return detail::gatherJobState(localState(), window_, *link_);
-}
+SimulationState Simulation::gatherState() const { return domain_.gatherState(localState()); }
 
 }  // namespace triax

@@ -143,6 +143,10 @@ class NeighborList {
   // returns the order applied (new index k held old index order[k]). Histories of pairs still
   // listed are kept. Requires 0 <= contact_skin <= skin [m].
   std::vector<std::uint32_t> build(BodyStore& bodies, double skin, double contact_skin, int threads = 1);
+  // The same build where the caller has put the bodies into cell order on `grid` (over them:
+  // CellGrid::over) by `order`, from the order of the list it replaces.
+  void buildSorted(const BodyStore& bodies, const CellGrid& grid, std::span<const std::uint32_t> order, double skin,
+                   double contact_skin, int threads = 1);
 
   // The order a build sorts bodies into on `grid`: cell, then id.
   static std::vector<std::uint32_t> cellOrder(const BodyStore& bodies, const CellGrid& grid);

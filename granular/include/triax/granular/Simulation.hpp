@@ -41,7 +41,7 @@
 #include "triax/granular/SimulationState.hpp"
 #include "triax/granular/detail/AttachedMembrane.hpp"
 #include "triax/granular/detail/Integration.hpp"
-#include "triax/granular/detail/RankWindow.hpp"
+#include "triax/granular/detail/RankDomain.hpp"
 #include "triax/granular/detail/KernelSet.hpp"
 #include "triax/granular/detail/PairKernels.hpp"
 #include "triax/granular/detail/ThreadTuner.hpp"
@@ -165,9 +165,9 @@ class Simulation {
   const std::vector<std::size_t>& membraneNodeIndex() const { return membrane_.nodeIndex(); }
   static constexpr std::size_t kAbsentNode = detail::AttachedMembrane::kAbsentNode;
   // The other ranks of the job, or null on a job of one rank.
-  RankLink* rankLink() const { return link_; }
+  RankLink* rankLink() const { return domain_.link(); }
   // The bodies this rank owns, and those it holds as ghosts (none on a job of one rank).
-  std::size_t ownedCount() const { return window_.owned_end - window_.owned_begin; }
+  std::size_t ownedCount() const { return domain_.ownedEnd() - domain_.ownedBegin(); }
   std::size_t ghostCount() const { return bodies_.size() - ownedCount(); }
 
   // What the grains put on each wall at the last force pass, with what acts on the membrane nodes
@@ -215,23 +215,15 @@ class Simulation {
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
   void sumWallLoads(std::span<const WallLoad> block_loads);  // the job's blocks' wall loads, in block order
-  // The distributed rebuild (RankParts afresh; Decomposition.hpp): bodies, their wall histories
-  // and their rows' pair histories to the ranks whose windows hold them, each window sorted and
-  // its part of the list built. `row_deferred` (per body, or empty): its row's contacts wait for the
-  // new list; returned per new body with its old job index (for remakeContactList).
-  struct RedistributedList {
+  // The rebuild (RankDomain::rebuild): the bodies with all they carry re-sorted into the job's
+  // cell order (across ranks, each to the ranks whose windows hold it), the lists made on them.
+  // `row_deferred` (per body, or empty): its row's contacts wait for the new list; returned per
+  // new body with its old job storage index (for remakeContactList). Collective.
+  struct RebuiltRows {
     std::vector<std::uint64_t> old_index;
     std::vector<std::uint8_t> row_deferred;
   };
-  RedistributedList redistribute(const std::vector<std::uint8_t>& row_deferred);
-  struct JobPlan;
-  JobPlan planJob();  // the job's grid and new parts (collective)
-  // Per rank, the histories of this rank's owned rows that its new rows need (none for itself).
-  std::vector<std::vector<PairHistory>> historiesForOthers(const JobPlan& plan) const;
-  // The ranks' shares of the bodies for the next plan, from their work since the last (empty:
-  // too little of it timed, shares by bodies). Collective.
-  std::vector<double> workShares();
-  static constexpr double kMinBusySeconds = 0.05;  // a rank's timed work before it shares by work
+  RebuiltRows rebuild(std::vector<std::uint8_t> row_deferred);
   detail::IntegrationSweep sweepBlock(std::size_t block, const detail::SweepContext& context, double dt_history);
   void remakeContactList(bool slabs_deferred, double dt_history);
   std::vector<std::size_t> teamPairs(std::size_t threads) const;
@@ -240,17 +232,16 @@ class Simulation {
   // sliding carried nodes move on by them (not when a state is only being completed).
   void addMembraneForces(const std::function<void()>* between, bool step);
   detail::PlaneFrames frames() const { return {planes_, plane_rotation_}; }
-  std::vector<std::uint32_t> rebuildNeighbors();  // returns the order applied (NeighborList::build)
+  void resizeRecords(std::size_t bodies);  // the packed records for `bodies` bodies, and the padding one
   // kinematics_, spin_ and orientation_ from bodies_; the damping mobility from `mobility` (per body),
   // else kept as the records hold it.
   void packRecords(const std::vector<double>* mobility = nullptr);
   void syncPositions();      // bodies_'s positions alone from kinematics_
 
   Model model_;
-  RankLink* link_ = nullptr;  // the other ranks of the job; null: this is the only one
-  // Where there are ranks: the job's parts, where local body 0 is in the job, which bodies this
-  // rank owns; alone: every body owned.
-  detail::RankWindow window_;
+  // Which of the job's bodies this rank holds and owns, and what passes between the ranks (alone:
+  // every body owned).
+  detail::RankDomain domain_;
   // Positions, velocities, spins and orientations live in kinematics_, spin_ and orientation_ during a
   // step; bodies_ gets them at the end of advance() or from syncBodies().
   BodyStore bodies_;
@@ -258,9 +249,6 @@ class Simulation {
   int threads_ = 1;
   int step_threads_ = 1;         // the threads of the step running (tuner_'s choice, at most threads_)
   detail::ThreadTuner tuner_;
-  // Where there are ranks: this rank's own work since the parts were planned (the steps' time
-  // outside the link) [s], from which the next plan shares the bodies (redistribute).
-  double busy_seconds_ = 0.0;
   double time_ = 0.0;
   std::int64_t step_ = 0;
   // time_ = time_origin_ + (step_ - step_origin_) dt: counted from the step count, never summed.
@@ -279,7 +267,6 @@ class Simulation {
   KernelTarget kernel_ = KernelTarget::Scalar;
   const detail::KernelSet* kernels_ = nullptr;  // the loops of kernel_, set by every constructor (setKernel)
   std::vector<WallLoad> block_loads_;  // per block: the planes' loads, then the cylinder's
-  std::vector<WallLoad> job_loads_;    // where there are ranks: the job's block loads (jobBlockLoads)
   std::vector<double> block_moved2_;   // per block: largest squared displacement since the list was made [m^2]
   // No body has moved more than this since the contact list was made [m] (infinite: unknown).
   double displacement_bound_ = std::numeric_limits<double>::infinity();

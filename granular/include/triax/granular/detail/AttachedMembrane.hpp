@@ -62,10 +62,11 @@ class AttachedMembrane {
   // Whether the carried nodes slide on their planes (Simulation::setCarriedNodesSlide).
   void setSliding(bool slide) { slide_ = slide; }
 
-  // The bodies changed: re-sorted on one rank (new body k was old body order[k]) ...
-  void reorder(std::span<const std::uint32_t> order);
-  // ... or redistributed among the ranks (collective).
-  void reindex(const BodyStore& bodies, std::size_t owned_begin, std::size_t owned_end);
+  // The bodies were rebuilt (re-sorted; across ranks, redistributed): new body k of `bodies` was
+  // at job storage index old_index[k], and the old window held [old_first, old_first + old_count).
+  // Collective where there are ranks.
+  void reindex(const BodyStore& bodies, std::span<const std::uint64_t> old_index, std::uint64_t old_first,
+               std::size_t old_count, const BodyOwnership& own);
 
   // The step's parts, in its order. The carried nodes' velocities from their planes' motion (before
   // the body pass); whether there were any.
@@ -82,7 +83,10 @@ class AttachedMembrane {
                  std::span<WallLoad> plane_loads, double dt, int threads, const std::function<void()>* between, bool step);
 
  private:
-  void index(const BodyStore& bodies, std::size_t owned_begin, std::size_t owned_end);  // node_index_ and the rest
+  void indexById(const BodyStore& bodies);  // node_index_ by the nodes' ids
+  // What follows from node_index_: the nodes by body, and across ranks those owned and their
+  // exchange (collective).
+  void finishIndex(std::size_t owned_begin, std::size_t owned_end);
   void sortByBody();
   // a[k] and b[k] of each k in `owned` (this rank's) to every rank, and the others' from theirs.
   void share(std::span<const std::uint32_t> owned, std::vector<Vec3>& a, std::vector<Vec3>& b) const;

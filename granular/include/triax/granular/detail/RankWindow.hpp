@@ -1,12 +1,11 @@
 #pragma once
 // A rank's window of a job of several ranks (Decomposition.hpp): every rank's part since the last
 // rebuild, where this rank's bodies start in the job's storage order, and which of them it owns.
-// And what passes between the ranks: a saved state cut to a rank's window, the windows' states
-// gathered to rank 0, and each step's ghosts and wall loads. The step's functions take the link
-// as a pointer: on a job of one rank (null) each is trivial. Internal to the granular library.
+// And the transfers of the rank domain (RankDomain.hpp) that are not the step's: a saved state cut
+// to a rank's window, the windows' states gathered to rank 0, and the rows of a rebuild between
+// the ranks. Internal to the granular library.
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <span>
 #include <tuple>
 #include <vector>
@@ -18,8 +17,6 @@
 #include "triax/granular/Decomposition.hpp"
 #include "triax/granular/RankLink.hpp"
 #include "triax/granular/SimulationState.hpp"
-#include "triax/granular/Walls.hpp"
-#include "triax/granular/detail/PairKernels.hpp"
 
 namespace triax::detail {
 
@@ -42,32 +39,6 @@ SimulationState gatherJobState(const SimulationState& local, const RankWindow& w
 // Every body of the job in its storage order on rank 0 (the others get an empty store), from each
 // rank's owned rows of `local`. Collective.
 BodyStore gatherJobBodies(const BodyStore& local, const RankWindow& window, RankLink& link);
-
-// The seconds this rank has spent inside the link so far (0 alone).
-inline double secondsInside(const RankLink* link) { return link ? link->secondsInside() : 0.0; }
-// Each value its largest over the ranks (alone: as it is). Collective.
-inline void maxOverRanks(RankLink* link, std::span<double> values) {
-  if (link) link->maxOver(values);
-}
-
-// Per owned block of `block` bodies, from the first: whether another rank holds it as ghosts.
-// Empty alone, and only then (every rank of a job owns a block at least).
-std::vector<std::uint8_t> blocksHeldElsewhere(const RankLink* link, const RankWindow& window, std::size_t block);
-
-// The owned bodies' records (kinematics, spin) and their blocks' displacements to the ranks that
-// hold them as ghosts, and the ghosts' from their owners; `meanwhile` runs while they travel (it
-// must touch neither; alone it just runs).
-void shareGhosts(RankLink* link, const RankWindow& window, std::size_t block, std::span<KinematicRecord> kinematics,
-                 std::span<SpinRecord> spin, std::span<double> block_moved2, const std::function<void()>& meanwhile);
-
-// The job's per-block wall loads in block order (`per_block` loads a block: the planes', then the
-// cylinder's), every rank's and this one's, gathered into `loads`; the step's findings of the
-// other ranks folded into `moved2`, `speed2` and `non_finite_id` (largest of each). Alone: this
-// rank's `block_loads` as they are. Collective.
-std::span<const WallLoad> jobBlockLoads(RankLink* link, const RankWindow& window, std::size_t block,
-                                        std::span<const WallLoad> block_loads, std::size_t per_block,
-                                        std::vector<WallLoad>& loads, double& moved2, double& speed2,
-                                        double& non_finite_id);
 
 // A rank's bodies at a rebuild, in per-body rows (BodyRows.hpp): what each takes to the rank
 // whose window holds it.
