@@ -9,22 +9,23 @@
 namespace triax::rigid {
 namespace {
 
-// The carrier's coordinates (x0, y0, z0 - u (t - t0)): strain control of the platen's centre.
+// The carrier's coordinates (x0, y0, z0 - d(u (t - t0))): strain control of the platen's centre.
 class AxialDrive : public SimTK::Motion::Custom::Implementation {
  public:
-  AxialDrive(const Eigen::Vector3d& start, double speed, double start_time)
-      : start_(start), speed_(speed), start_time_(start_time) {}
+  AxialDrive(const Eigen::Vector3d& start, double speed, double start_time, const AxialTurns& turns)
+      : start_(start), speed_(speed), start_time_(start_time), turns_(turns) {}
   Implementation* clone() const override { return new AxialDrive(*this); }
   SimTK::Motion::Level getLevel(const SimTK::State&) const override { return SimTK::Motion::Position; }
   void calcPrescribedPosition(const SimTK::State& s, int, SimTK::Real* q) const override {
     q[0] = start_.x();
     q[1] = start_.y();
-    q[2] = start_.z() - speed_ * (s.getTime() - start_time_);
+    const double travel = speed_ * (s.getTime() - start_time_);
+    q[2] = start_.z() - (turns_.cycles == 0 ? travel : turns_.displacement(travel));
   }
-  void calcPrescribedPositionDot(const SimTK::State&, int, SimTK::Real* qdot) const override {
+  void calcPrescribedPositionDot(const SimTK::State& s, int, SimTK::Real* qdot) const override {
     qdot[0] = 0.0;
     qdot[1] = 0.0;
-    qdot[2] = -speed_;
+    qdot[2] = turns_.cycles == 0 ? -speed_ : -speed_ * turns_.direction(speed_ * (s.getTime() - start_time_));
   }
   void calcPrescribedPositionDotDot(const SimTK::State&, int, SimTK::Real* qdotdot) const override {
     qdotdot[0] = qdotdot[1] = qdotdot[2] = 0.0;
@@ -33,6 +34,7 @@ class AxialDrive : public SimTK::Motion::Custom::Implementation {
  private:
   Eigen::Vector3d start_;
   double speed_, start_time_;
+  AxialTurns turns_;
 };
 
 void require(bool ok, const std::string& what) {
@@ -49,12 +51,31 @@ void validate(const PlatenSpec& s) {
   require(std::isfinite(s.step) && s.step > 0, "the step must be positive");
   require(std::isfinite(s.start_time), "the start time must be finite");
   require(s.initial_tilt.allFinite() && s.initial_tilt_rate.allFinite(), "the initial tilt must be finite");
+  const AxialTurns& t = s.turns;
+  require(t.cycles >= 0, "the cycles must be zero or more");
+  require(t.cycles == 0 || (std::isfinite(t.low) && std::isfinite(t.high) && t.low >= 0.0 && t.high > t.low),
+          "the turning points must be finite, with 0 <= low < high");
 }
 
 Eigen::Vector3d toEigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
 SimTK::Vec3 toSimTK(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 }  // namespace
+
+double AxialTurns::displacement(double s) const {
+  if (cycles == 0 || s <= high) return s;
+  const double span = high - low, after = s - high;  // travelled since the first turn
+  if (after >= 2.0 * cycles * span) return high;     // the last cycle is over
+  const double phase = std::fmod(after, 2.0 * span);
+  return phase < span ? high - phase : low + (phase - span);
+}
+
+double AxialTurns::direction(double s) const {
+  if (cycles == 0 || s < high) return 1.0;
+  const double span = high - low, after = s - high;
+  if (after >= 2.0 * cycles * span) return 0.0;
+  return std::fmod(after, 2.0 * span) < span ? -1.0 : 1.0;
+}
 
 class PlatenSystem::Impl {
  public:
@@ -69,7 +90,7 @@ class PlatenSystem::Impl {
                     spec.mass, SimTK::Vec3(0),
                     SimTK::Inertia(spec.tilt_inertia, spec.tilt_inertia, spec.spin_inertia))),
                 SimTK::Transform()) {
-    SimTK::Motion::Custom(carrier_, new AxialDrive(spec.initial_position, spec.axial_speed, spec.start_time));
+    SimTK::Motion::Custom(carrier_, new AxialDrive(spec.initial_position, spec.axial_speed, spec.start_time, spec.turns));
     system_.realizeTopology();
     SimTK::State s = system_.getDefaultState();
     for (int k = 0; k < 2; ++k) {

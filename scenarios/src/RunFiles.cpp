@@ -20,17 +20,17 @@ void put(std::vector<double>& out, const Vec3& v) { out.insert(out.end(), {v.x, 
 std::string seriesHeader() {
   return "step,time_s,axial_strain,sigma_Pa,sigma_over_sigma0,platen_load_N,volume_m3,volumetric_strain,tilt_x_rad,"
          "tilt_y_rad,kinetic_energy_J,coordination,grains_outside,sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,"
-         "lateral_stress_Pa,lateral_friction_angle_deg,steps_per_s\n";
+         "lateral_stress_Pa,lateral_friction_angle_deg,confining_pressure_Pa,p_Pa,q_Pa,steps_per_s\n";
 }
 
 std::string seriesLine(const TestMeasures& m, double steps_per_second) {
-  char line[640];
+  char line[768];
   std::snprintf(line, sizeof line,
-                "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%zu,%.9g,%.6g,%.6g,%.9g,%.6g,%.4g\n",
+                "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%zu,%.9g,%.6g,%.6g,%.9g,%.6g,%.9g,%.9g,%.9g,%.4g\n",
                 static_cast<long long>(m.step), m.time, m.axial_strain, m.stress, m.stress_ratio, m.platen_load, m.volume,
                 m.volumetric_strain, m.tilt_x, m.tilt_y, m.kinetic_energy, m.coordination, m.grains_outside,
                 m.stress_area, m.friction_angle_deg, m.dilatancy_angle_deg, m.lateral_stress,
-                m.lateral_friction_angle_deg, steps_per_second);
+                m.lateral_friction_angle_deg, m.confining_pressure, m.mean_stress, m.deviator_stress, steps_per_second);
   return line;
 }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 
 #include "triax/formats/AtomicFile.hpp"
 #include "triax/granular/Error.hpp"
@@ -40,23 +41,30 @@ double printed(double v) {
 }
 
 // The dilatancy angle of each series line, from the strains of that line and of the last line
-// at least kWidth of axial strain before it (from t0 while the run is younger than that), as
-// series.csv prints them: a resumed run reads them back and gives the same angles.
+// at least kWidth of travel before it (from t0 while the run is younger than that), as series.csv
+// prints them: a resumed run reads them back and gives the same angles. The travel is the axial
+// strain under strain control; under cyclic control, which goes up and down, the platen's
+// travel from the time (travel_rate t, travel_rate = velocity / H0 [1/s]).
 class DilatancyWindow {
  public:
   static constexpr double kWidth = 0.005;
+  explicit DilatancyWindow(std::optional<double> travel_rate) : travel_rate_(travel_rate) {}
 
   // psi [degrees] of a line (NaN for the first).
-  double add(double axial, double volumetric) {
-    lines_.emplace_back(printed(axial), printed(volumetric));
-    const double now = lines_.back().first;
-    while (lines_.size() > 2 && lines_[1].first <= now - kWidth) lines_.pop_front();
+  double add(double time, double axial, double volumetric) {
+    const double at = travel_rate_ ? *travel_rate_ * printed(time) : printed(axial);
+    lines_.push_back({at, printed(axial), printed(volumetric)});
+    while (lines_.size() > 2 && lines_[1].travel <= at - kWidth) lines_.pop_front();
     if (lines_.size() < 2) return std::numeric_limits<double>::quiet_NaN();
-    return dilatancyAngleDeg(lines_.back().second - lines_.front().second, now - lines_.front().first);
+    return dilatancyAngleDeg(lines_.back().volumetric - lines_.front().volumetric, lines_.back().axial - lines_.front().axial);
   }
 
  private:
-  std::deque<std::pair<double, double>> lines_;  // (axial strain, volumetric strain)
+  struct Line {
+    double travel, axial, volumetric;
+  };
+  std::optional<double> travel_rate_;
+  std::deque<Line> lines_;
 };
 
 // Rank 0 of a job (or its only rank) writes the run folder.
@@ -66,13 +74,20 @@ bool writesRunFolder(const RunSettings& s) { return !s.link || s.link->rank() ==
 class Runner {
  public:
   Runner(TriaxialTest& test, const TriaxialConfig& config, RunBookkeeping& run, const RunSettings& settings)
-      : test_(test), config_(config), run_(run), settings_(settings), config_text_(writeTriaxialConfigText(config)) {
+      : test_(test),
+        config_(config),
+        run_(run),
+        settings_(settings),
+        config_text_(writeTriaxialConfigText(config)),
+        dilatancy_(config.test.control == TestParams::Control::Cyclic
+                       ? std::optional<double>(config.test.velocity / test.initialHeight())
+                       : std::nullopt) {
     if (!writes_) return;
     // The lines written so far (a resumed run's) feed the dilatancy window.
     const Series written = readSeries(settings.dir + "/series.csv");
     if (written.size() > 0)
       for (std::size_t k = 0; k < written.size(); ++k)
-        dilatancy_.add(written["axial_strain"][k], written["volumetric_strain"][k]);
+        dilatancy_.add(written["time_s"][k], written["axial_strain"][k], written["volumetric_strain"][k]);
     series_.open(settings.dir + "/series.csv", std::ios::app);
     if (!series_) throw InputError(settings.dir + "/series.csv: cannot write");
   }
@@ -80,7 +95,7 @@ class Runner {
   void writeSeriesLine(double steps_per_second) {
     TestMeasures m = test_.measure();
     if (writes_) {
-      m.dilatancy_angle_deg = dilatancy_.add(m.axial_strain, m.volumetric_strain);
+      m.dilatancy_angle_deg = dilatancy_.add(m.time, m.axial_strain, m.volumetric_strain);
       const std::string line = seriesLine(m, steps_per_second);
       series_ << line << std::flush;  // one whole line at a time
       run_.series_bytes += line.size();
@@ -116,11 +131,12 @@ class Runner {
     return {v[0] != 0.0, v[1] != 0.0};
   }
 
-  RunOutcome run(double to_strain) {
+  // Runs to the platen's travel `to_travel` (TriaxialTest::travel).
+  RunOutcome run(double to_travel) {
     const TestParams& p = config_.test;
-    end_step_ = test_.stepAtStrain(to_strain);
+    end_step_ = test_.stepAtTravel(to_travel);
     auto step = [&] { return test_.granular().stepCount(); };
-    auto nextSnapshotStep = [&] { return test_.stepAtStrain(static_cast<double>(run_.snapshots.size()) * p.snapshot_every); };
+    auto nextSnapshotStep = [&] { return test_.stepAtTravel(static_cast<double>(run_.snapshots.size()) * p.snapshot_every); };
     auto last_line = Clock::now();
     std::int64_t last_line_step = step();
     while (step() < end_step_) {
@@ -145,26 +161,35 @@ class Runner {
         return RunOutcome::Stopped;
       }
     }
-    if (run_.snapshots.back().axial_strain < test_.axialStrain() - 1e-12) snapshot();  // the end
+    // The end, if the last snapshot was taken before it (the same answer on every rank of a job).
+    const double now = static_cast<double>(step() - test_.firstStep()) * config_.model.dt;  // [s] since t0
+    if (run_.snapshots.back().time < now - 1e-3 * config_.model.dt) snapshot();
     checkpoint();
-    const std::string text = report(to_strain);
+    const std::string text = report(to_travel);
     if (writes_) writeText(settings_.dir + "/report.txt", text);
     return RunOutcome::Finished;
   }
 
  private:
-  std::string report(double to_strain) const {
+  std::string report(double to_travel) const {
     const TestMeasures m = test_.measure();
-    char buf[800];
+    const TestParams& p = config_.test;
+    char target[160];
+    if (p.control == TestParams::Control::Cyclic)
+      std::snprintf(target, sizeof target, "after %d cycles between %.5f and %.5f, travel %.5f", p.cycles, p.strain_min,
+                    p.strain_max, to_travel);
+    else
+      std::snprintf(target, sizeof target, "target %.5f", to_travel);
+    char buf[900];
     std::snprintf(buf, sizeof buf,
                   "triaxial test: %lld grains, platen at %.4g m/s, tilt %s\n"
-                  "  reached       axial strain %.5f (target %.5f) at step %lld, t = %.6f s\n"
+                  "  reached       axial strain %.5f (%s) at step %lld, t = %.6f s\n"
                   "  stress        sigma = %.6g Pa, sigma/sigma0 = %.5f (sigma0 = %.6g Pa)\n"
                   "  volume        %.6g m^3, volumetric strain %.5f\n"
                   "  platen tilt   %.4g, %.4g rad\n"
                   "  snapshots     %zu\n",
                   static_cast<long long>(test_.grainCount()), config_.test.velocity, config_.test.tilt ? "on" : "off",
-                  m.axial_strain, to_strain, static_cast<long long>(m.step), m.time, m.stress, m.stress_ratio,
+                  m.axial_strain, target, static_cast<long long>(m.step), m.time, m.stress, m.stress_ratio,
                   test_.initialStress(), m.volume, m.volumetric_strain, m.tilt_x, m.tilt_y, run_.snapshots.size());
     return buf;
   }
@@ -181,15 +206,24 @@ class Runner {
   Clock::time_point last_checkpoint_ = Clock::now();
 };
 
-void checkReachable(const TriaxialTest& test, double to_strain, double grain_diameter) {
-  const double height = test.initialHeight() * (1.0 - to_strain);
-  if (!(to_strain > test.axialStrain()))
+// Whether the test can run to `to_travel` (strain control: that axial strain) and then down to
+// axial strain `deepest`.
+void checkReachable(const TriaxialTest& test, double to_travel, double deepest, double grain_diameter) {
+  const double height = test.initialHeight() * (1.0 - deepest);
+  if (test.params().control == TestParams::Control::Cyclic) {
+    if (!(to_travel > test.travel()))
+      throw InputError("the cyclic test has ended: it has run its " + std::to_string(test.params().cycles) + " cycles");
+  } else if (!(to_travel > test.axialStrain())) {
     throw InputError("the run is at axial strain " + std::to_string(test.axialStrain()) + " already; axial strain " +
-                     std::to_string(to_strain) + " cannot be reached by compressing");
+                     std::to_string(to_travel) + " cannot be reached by compressing");
+  }
   if (height < 4.0 * grain_diameter)
-    throw InputError("axial strain " + std::to_string(to_strain) + " would leave the sample " +
+    throw InputError("axial strain " + std::to_string(deepest) + " would leave the sample " +
                      std::to_string(1e3 * height) + " mm high, under four grain diameters: it cannot be reached");
 }
+
+// The deepest axial strain of a test (strain control: to_strain).
+double deepestStrain(const TestParams& p) { return p.control == TestParams::Control::Cyclic ? p.strain_max : p.to_strain; }
 
 }  // namespace
 
@@ -218,7 +252,7 @@ RunOutcome startRun(const SampleFolder& folder, const TriaxialConfig& run_config
   PreparedSample sample = folder.sample;
   sample.config = config;
   TriaxialTest test(sample, settings.threads, settings.kernel, settings.link);
-  checkReachable(test, config.test.to_strain, config.grains.diameter_mean);
+  checkReachable(test, test.endTravel(), deepestStrain(config.test), config.grains.diameter_mean);
   if (writes) {  // an old folder goes once the test stands (a refusal leaves it as it was)
     fs::remove_all(settings.dir);
     fs::create_directories(settings.dir + "/snapshots");
@@ -233,7 +267,7 @@ RunOutcome startRun(const SampleFolder& folder, const TriaxialConfig& run_config
   runner.writeSeriesLine(0.0);
   runner.snapshot();    // strain 0
   runner.checkpoint();  // a run killed from here on resumes, the settling not lost
-  return runner.run(config.test.to_strain);
+  return runner.run(test.endTravel());
 }
 
 RunOutcome startRun(const SampleFolder& folder, const TestParams& test, const RunSettings& settings, bool overwrite) {
@@ -255,20 +289,24 @@ RunOutcome resumeRun(const RunSettings& settings, std::optional<double> to_strai
   readCheckpoint(dir + "/checkpoint.h5", withMembrane(sample.sample).model, state, run);
   if (fs::file_size(dir + "/series.csv") < run.series_bytes)
     throw InputError(dir + "/series.csv is shorter than at the checkpoint");
+  const bool cyclic = config.test.control == TestParams::Control::Cyclic;
+  if (to_strain && cyclic) throw InputError("a cyclic test ends with its last cycle: --to-strain is for strain control");
   // Every rank has read the folder once the test stands (its construction is collective).
   TriaxialTest test(sample.sample, state, settings.threads, settings.kernel, settings.link);
   const double target = to_strain.value_or(config.test.to_strain);
-  checkReachable(test, target, sample.sample.config.grains.diameter_mean);
-  if (target != config.test.to_strain) sample.sample.config.test.to_strain = target;  // the run's end from now on
+  const double end = cyclic ? test.endTravel() : target;
+  checkReachable(test, end, cyclic ? config.test.strain_max : target, sample.sample.config.grains.diameter_mean);
+  const bool new_end = !cyclic && target != config.test.to_strain;
+  if (new_end) sample.sample.config.test.to_strain = target;  // the run's end from now on
   if (writesRunFolder(settings)) {
-    if (target != config.test.to_strain)
+    if (new_end)
       writeText(dir + "/run.toml",
                 "# The configuration of this run (docs/config.md).\n" + writeTriaxialConfigText(sample.sample.config));
     // series.csv back to where the checkpoint was: lines after it are written again.
     fs::resize_file(dir + "/series.csv", run.series_bytes);
   }
   Runner runner(test, sample.sample.config, run, settings);
-  return runner.run(target);
+  return runner.run(end);
 }
 
 }  // namespace triax

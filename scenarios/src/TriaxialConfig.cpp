@@ -51,6 +51,8 @@ const char* membraneEndsName(TestParams::MembraneEnds e) {
   return e == TestParams::MembraneEnds::Sliding ? "sliding" : "fixed";
 }
 
+const char* controlName(TestParams::Control c) { return c == TestParams::Control::Cyclic ? "cyclic" : "strain"; }
+
 const char* relaxationName(PreparationParams::Relaxation r) {
   return r == PreparationParams::Relaxation::Fire ? "fire" : r == PreparationParams::Relaxation::Quench ? "quench" : "none";
 }
@@ -102,6 +104,24 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
 
 void readTest(const toml::table& root, const std::string& source, TestParams& t) {
   TableReader r(root, "test", source);
+  const std::string control = r.text("control", controlName(t.control));
+  if (control == "strain") t.control = TestParams::Control::Strain;
+  else if (control == "cyclic") t.control = TestParams::Control::Cyclic;
+  else throw r.fail("control", "must be \"strain\" or \"cyclic\", got \"" + control + "\"");
+  if (t.control == TestParams::Control::Cyclic) {
+    for (const char* key : {"strain_max", "cycles"})
+      if (!r.has(key)) throw r.fail(key, "is needed for control = \"cyclic\"");
+    t.strain_min = r.number("strain_min", t.strain_min);
+    t.strain_max = r.positive("strain_max", t.strain_max);
+    t.cycles = static_cast<int>(r.integer("cycles", t.cycles));
+    if (!(t.strain_min >= 0.0)) throw r.fail("strain_min", "must be zero or positive");
+    if (!(t.strain_max > t.strain_min)) throw r.fail("strain_max", "must exceed strain_min");
+    if (!(t.strain_max < 1.0)) throw r.fail("strain_max", "must be below 1 (the platens would meet)");
+    if (t.cycles < 1) throw r.fail("cycles", "must be at least 1");
+  } else {
+    for (const char* key : {"strain_min", "strain_max", "cycles"})
+      if (r.has(key)) throw r.fail(key, "is for control = \"cyclic\"");
+  }
   t.velocity = r.positive("velocity", t.velocity);
   t.tilt = r.boolean("tilt", t.tilt);
   t.tilt_inertia = r.positive("tilt_inertia", t.tilt_inertia);
@@ -230,7 +250,11 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << "\nplaten_speed = " << number(p.platen_speed) << "\ncheck_every = " << p.check_every
     << "\nmax_steps = " << p.max_steps << "\n";
   const TestParams& t = c.test;
-  o << "\n[test]\nvelocity = " << number(t.velocity) << "\ntilt = " << (t.tilt ? "true" : "false")
+  o << "\n[test]\ncontrol = \"" << controlName(t.control) << "\""
+    << (t.control == TestParams::Control::Cyclic ? "\nstrain_min = " + number(t.strain_min) + "\nstrain_max = " +
+                                                       number(t.strain_max) + "\ncycles = " + std::to_string(t.cycles)
+                                                 : std::string())
+    << "\nvelocity = " << number(t.velocity) << "\ntilt = " << (t.tilt ? "true" : "false")
     << "\ntilt_inertia = " << number(t.tilt_inertia) << "\nsettle_steps = " << t.settle_steps
     << "\nto_strain = " << number(t.to_strain)
     << "\nsnapshot_every = " << number(t.snapshot_every) << "\nseries_every = " << t.series_every

@@ -18,6 +18,10 @@ rigid::PlatenSpec platenSpec(const MembraneSystem& system, const TestParams& par
   const Vec3 top = system.model.planes[kTopPlaten].point;
   spec.initial_position = {top.x, top.y, top.z};
   spec.axial_speed = params.velocity;
+  if (params.control == TestParams::Control::Cyclic) {  // the turning points, from the strains over H0
+    const double height = top.z - system.model.planes[kBottomPlaten].point.z;  // [m]
+    spec.turns = {params.strain_min * height, params.strain_max * height, params.cycles};
+  }
   spec.tilt = params.tilt;
   spec.tilt_inertia = params.tilt_inertia;
   spec.spin_inertia = 2.0 * params.tilt_inertia;
@@ -139,9 +143,20 @@ double TriaxialTest::enclosedVolume() const {
   return volume[0];
 }
 
-std::int64_t TriaxialTest::stepAtStrain(double strain) const {
+std::int64_t TriaxialTest::stepAtTravel(double travel) const {
   return first_step_ +
-         static_cast<std::int64_t>(std::ceil(strain * initial_height_ / (params_.velocity * layout_.model.dt) - 1e-9));
+         static_cast<std::int64_t>(std::ceil(travel * initial_height_ / (params_.velocity * layout_.model.dt) - 1e-9));
+}
+
+double TriaxialTest::endTravel() const {
+  if (params_.control == TestParams::Control::Cyclic)
+    return coupler_.platen().spec().turns.travel() / initial_height_;
+  return params_.to_strain;
+}
+
+double TriaxialTest::travel() const {
+  return params_.velocity * static_cast<double>(coupler_.granular().stepCount() - first_step_) * layout_.model.dt /
+         initial_height_;
 }
 
 TestMeasures TriaxialTest::measure() const {
@@ -161,7 +176,7 @@ TestMeasures TriaxialTest::measure() const {
 // own (springs, dashpots, pressure: recomputed from the nodes' positions and velocities, as the
 // step computed them). Their radial parts, summed, over the grains' lateral surface 2 pi R_g H,
 // R_g the nodes' mean distance from the axis less d_m / 2 (where the nodes touch the grains).
-double TriaxialTest::lateralStress(const BodyStore& b, std::span<const std::size_t> node_index) const {
+TriaxialTest::Confinement TriaxialTest::confinement(const BodyStore& b, std::span<const std::size_t> node_index) const {
   const Membrane& membrane = coupler_.granular().membrane();
   std::vector<Vec3> x, v, own(node_index.size());
   x.reserve(node_index.size());
@@ -176,7 +191,7 @@ double TriaxialTest::lateralStress(const BodyStore& b, std::span<const std::size
     radius += r;
   }
   radius = radius / static_cast<double>(node_index.size()) - 0.5 * membrane.params().node_diameter;
-  return push / (2.0 * std::numbers::pi * radius * height());
+  return {push / (2.0 * std::numbers::pi * radius * height()), radius};
 }
 
 TestMeasures TriaxialTest::measureBodies(const BodyStore& b, std::span<const std::size_t> node_index) const {
@@ -192,8 +207,13 @@ TestMeasures TriaxialTest::measureBodies(const BodyStore& b, std::span<const std
   m.volumetric_strain = (initial_volume_ - m.volume) / initial_volume_;
   m.stress_area = m.stress * cross_section_ * height() / m.volume;
   m.friction_angle_deg = frictionAngleDeg(m.stress, confining_pressure_);
-  m.lateral_stress = lateralStress(b, node_index);
+  const Confinement c = confinement(b, node_index);
+  m.lateral_stress = c.lateral_stress;
   m.lateral_friction_angle_deg = frictionAngleDeg(m.stress, m.lateral_stress);
+  m.confining_pressure = confining_pressure_;
+  const double axial = m.stress * cross_section_ / (std::numbers::pi * c.grain_radius * c.grain_radius);  // s1 [Pa]
+  m.mean_stress = (axial + 2.0 * m.lateral_stress) / 3.0;
+  m.deviator_stress = axial - m.lateral_stress;
   m.tilt_x = platen().tilt.x();
   m.tilt_y = platen().tilt.y();
   std::vector<std::size_t> grains;

@@ -118,7 +118,7 @@ TOML
 run_args=(run --sample sample-1600 --config short-a.toml --quiet)
 # same_run A B: the run folders hold the same results.
 same_run() {
-  cmp -s <(cut -d, -f1-16 "$1/series.csv") <(cut -d, -f1-16 "$2/series.csv") &&
+  cmp -s <(sed "s/,[^,]*$//" "$1/series.csv") <(sed "s/,[^,]*$//" "$2/series.csv") &&
     "$python" "$here/h5_same.py" "$1/checkpoint.h5" "$2/checkpoint.h5" @@series_bytes &&
     for k in 0 1 2 3; do "$python" "$here/h5_same.py" "$1/snapshots/snapshot-000$k.h5" "$2/snapshots/snapshot-000$k.h5" || return 1; done
 }

@@ -67,6 +67,14 @@ run law.log run --config law.toml --sample "$sample" --to-strain 0.05% --out m8
 expect_ok "a run may take another contact law and time step than its sample" law.log
 check "run.toml has the run's law and step, the sample's the sample's" \
   bash -c "grep -qx 'mu = 0.10000000000000001' m8/run.toml && grep -qx 'dt = 4.9999999999999998e-07' m8/run.toml && grep -qx 'mu = 0.5' m8/sample/config.toml && grep -qx 'dt = 9.9999999999999995e-07' m8/sample/config.toml"
+run nocycles.log run --test A --sample "$sample" --control cyclic --out m9
+expect_error "a cyclic test without its turning points" nocycles.log m9 "needs [test] strain_min, strain_max and cycles"
+printf '[test]\ncontrol = "cyclic"\nstrain_max = 0.001\n' >cyclic.toml
+run cyclic.log run --config cyclic.toml --sample "$sample" --out m10
+expect_error "a cyclic config without its cycles" cyclic.log m10 "test.cycles" "is needed for control = \"cyclic\""
+printf '[test]\nstrain_max = 0.001\n' >strainmax.toml
+run strainmax.log run --config strainmax.toml --sample "$sample" --out m11
+expect_error "a turning point under strain control" strainmax.log m11 "strain_max" "is for control = \"cyclic\""
 run noresume.log resume no-such-run
 expect_error "resume of a folder that is no run" noresume.log nothing "not a run folder"
 

@@ -37,7 +37,7 @@ check "both runs reached 2 %" bash -c "awk -F, 'NR > 1 && (\$11 < 0.02 || \$11 >
 check "the tilting run tilts, the locked one does not" \
   bash -c "awk -F, 'NR > 1 && \$1 == \"tiny-tilt\" && \$30 > 0 { t = 1 } NR > 1 && \$1 == \"tiny-locked\" && \$30 == 0 { l = 1 } END { exit !(t && l) }' '$ref/summary.csv'"
 check "series.csv has the friction and dilatancy angles" \
-  bash -c "head -1 '$ref/runs/tiny-tilt/series.csv' | grep -q 'sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,lateral_stress_Pa,lateral_friction_angle_deg,steps_per_s'"
+  bash -c "head -1 '$ref/runs/tiny-tilt/series.csv' | grep -q 'sigma_area_Pa,friction_angle_deg,dilatancy_angle_deg,lateral_stress_Pa,lateral_friction_angle_deg,confining_pressure_Pa,p_Pa,q_Pa,steps_per_s'"
 check "the locked run's last checkpoint is at 2 %" \
   bash -c "grep -q 'reached       axial strain 0.020' '$ref/runs/tiny-locked/report.txt'"
 
@@ -46,7 +46,7 @@ run parallel.log study "$study" --out parallel --parallel 2 --threads 2 --no-fig
 expect_ok "the tiny study with two runs at once" parallel.log
 check "two runs at once give the same summary, series and analyses" bash -c "
   cmp -s '$ref/summary.csv' parallel/summary.csv &&
-  cmp -s <(cut -d, -f1-16 '$ref/runs/tiny-tilt/series.csv') <(cut -d, -f1-16 parallel/runs/tiny-tilt/series.csv) &&
+  cmp -s <(sed 's/,[^,]*$//' '$ref/runs/tiny-tilt/series.csv') <(sed 's/,[^,]*$//' parallel/runs/tiny-tilt/series.csv) &&
   cmp -s '$ref/analysis/tiny-locked/strain-2.0.csv' parallel/analysis/tiny-locked/strain-2.0.csv"
 
 # --- a finished study run again does nothing more --------------------------------------------

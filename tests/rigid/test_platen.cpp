@@ -84,6 +84,36 @@ TEST_CASE("The prescribed axial path is followed exactly; the drive carries the 
   }
 }
 
+TEST_CASE("With turns the drive goes between its turning points at the axial speed, then rests", "[platen]") {
+  // 1e-8 m a step: down 100 steps to high = 1 um, then up 60 steps to low = 0.4 um and down
+  // again, twice, then at rest at high. A walker that moves one step's travel a step and turns
+  // at the points is the path's oracle.
+  PlatenSpec spec = paperPlaten(true);
+  spec.turns = {0.4e-6, 1e-6, 2};
+  CHECK(spec.turns.travel() == Approx(3.4e-6).epsilon(1e-15));
+  PlatenSystem platen(spec);
+  const double per_step = spec.axial_speed * spec.step;  // [m]
+  int walker = 0, direction = 1, turns = 0;               // in steps of travel
+  bool resting = false;
+  for (int n = 1; n <= 400; ++n) {
+    platen.step(Vector3d(0, 0, 5.0), Vector3d::Zero());
+    if (!resting) walker += direction;
+    const bool arrived = turns == 4 && walker == 100;  // high after two cycles: the end
+    const bool turning = !arrived && ((direction == 1 && walker == 100) || (direction == -1 && walker == 40));
+    if (turning) direction = -direction, ++turns;
+    const PlatenState& s = platen.state();
+    INFO("step " << n);
+    REQUIRE(std::abs(s.position.z() - (spec.initial_position.z() - walker * per_step)) < 1e-14);
+    if (!turning && !arrived) REQUIRE(s.velocity.z() == (resting ? 0.0 : -direction * spec.axial_speed));
+    resting = resting || arrived;
+    REQUIRE(s.drive_load.z() == Approx(5.0).epsilon(1e-12));
+  }
+  CHECK(turns == 4);
+  CHECK(resting);
+  spec.turns = {1e-6, 1e-6, 1};
+  CHECK_THROWS_WITH(PlatenSystem(spec), Catch::Contains("0 <= low < high"));
+}
+
 TEST_CASE("Tilt off: the platen stays level under any torque and the lock carries it", "[platen]") {
   const PlatenSpec spec = paperPlaten(false);
   PlatenSystem platen(spec);

@@ -15,6 +15,7 @@
 #include "triax/granular/Error.hpp"
 #include "triax/scenarios/Hdf5File.hpp"
 #include "triax/scenarios/RunFiles.hpp"
+#include "triax/scenarios/RunSummary.hpp"
 #include "triax/scenarios/TestRun.hpp"
 
 using namespace triax;
@@ -230,6 +231,84 @@ TEST_CASE("A stopped and resumed run ends bit for bit as the uninterrupted one",
   CHECK(readTriaxialConfigFile(stopped + "/run.toml").test.to_strain == 1.2e-3);
 }
 
+namespace {
+
+// A cyclic test on the 400-grain sample (H0 = 11.7 mm) at 20 mm/s: down to 0.2 % (1170 steps),
+// up to 0.1 % and down again (585 steps each way), twice: 3510 steps.
+TestParams cyclicTest() {
+  TestParams t = shortTest(true);
+  t.control = TestParams::Control::Cyclic;
+  t.strain_min = 1e-3;
+  t.strain_max = 2e-3;
+  t.cycles = 2;
+  t.series_every = 10;
+  t.snapshot_every = 1e-3;
+  t.checkpoint_every = 1000;
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("A cyclic test turns at its strains, ends at strain_max after its cycles, and each cycle dissipates",
+          "[run][cyclic]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  const TestParams params = cyclicTest();
+  const std::string dir = tmp.file("cyclic");
+  REQUIRE(startRun(sample, params, quietRun(dir), false) == RunOutcome::Finished);
+  const Series series = readSeries(dir + "/series.csv");
+  const std::vector<double>& strain = series["axial_strain"];
+  const std::vector<double>& sigma = series["sigma_Pa"];
+  const double per_line = params.velocity * 10 * 1e-6 / (sample.sample.top_z - sample.sample.bottom_z);
+  // The turning lines: where the strain's direction changes.
+  std::vector<std::size_t> turns;
+  for (std::size_t k = 1; k + 1 < strain.size(); ++k)
+    if ((strain[k] - strain[k - 1]) * (strain[k + 1] - strain[k]) < 0.0) turns.push_back(k);
+  REQUIRE(turns.size() == 4);
+  for (std::size_t t = 0; t < turns.size(); ++t) {
+    INFO("turn " << t << " at strain " << strain[turns[t]]);
+    CHECK(std::abs(strain[turns[t]] - (t % 2 == 0 ? params.strain_max : params.strain_min)) < 1.5 * per_line);
+  }
+  CHECK(std::abs(strain.back() - params.strain_max) < 1.5 * per_line);
+  CHECK(readText(dir + "/report.txt").find("after 2 cycles between 0.00100 and 0.00200") != std::string::npos);
+  // Unloading the sample relieves it, and a closed cycle (strain_max, strain_min, strain_max)
+  // takes work: the loop of sigma over the strain encloses a positive area [J/m^3].
+  for (const std::size_t first : {turns[0], turns[2]}) {
+    const std::size_t mid = first == turns[0] ? turns[1] : turns[3], last = first == turns[0] ? turns[2] : strain.size() - 1;
+    CHECK(sigma[mid] < sigma[first]);
+    double work = 0.0;
+    for (std::size_t k = first + 1; k <= last; ++k) work += 0.5 * (sigma[k] + sigma[k - 1]) * (strain[k] - strain[k - 1]);
+    INFO("cycle from line " << first << ": work " << work << " J/m^3, sigma " << sigma[first] << " Pa");
+    CHECK(work > 0.0);
+  }
+}
+
+TEST_CASE("A cyclic test stopped mid-cycle and resumed ends bit for bit as the uninterrupted one", "[run][cyclic]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  const TestParams params = cyclicTest();
+  const std::string straight = tmp.file("straight"), stopped = tmp.file("stopped");
+  REQUIRE(startRun(sample, params, quietRun(straight), false) == RunOutcome::Finished);
+  RunSettings s = quietRun(stopped);
+  int polls = 0;
+  s.stop_requested = [&] { return ++polls == 150; };  // near step settle + 1500, on the way up
+  REQUIRE(startRun(sample, params, s, false) == RunOutcome::Stopped);
+  CHECK_THROWS_WITH(resumeRun(quietRun(stopped), 0.01), Catch::Contains("ends with its last cycle"));
+  REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
+  const Model model = withMembrane(sample.sample).model;
+  TestState a, b;
+  RunBookkeeping ra, rb;
+  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
+  readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
+  CHECK(a == b);
+  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
+    for (auto& r : rows) r.pop_back();
+    return rows;
+  };
+  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
+  CHECK_THROWS_WITH(resumeRun(quietRun(stopped), std::nullopt), Catch::Contains("has ended"));
+}
+
 TEST_CASE("A grain outside the membrane stops the run", "[run]") {
   test::TempDir tmp;
   SampleFolder sample = smallSample();
@@ -317,6 +396,24 @@ TEST_CASE("The lateral stress the grains feel: the membrane's pressure carried i
         Approx(std::asin((measures.stress - measures.lateral_stress) / (measures.stress + measures.lateral_stress)) * 180 /
                std::numbers::pi)
             .epsilon(1e-12));
+}
+
+TEST_CASE("At t0 the grains are confined alike on all sides: q is near zero and p near the confinement",
+          "[run][stress]") {
+  // The axial stress at rest is within 15 % of the membrane's confinement (above) and the lateral
+  // stress within 4 % of it: q = s1 - s3 is at most a fifth of p = (s1 + 2 s3) / 3, where a
+  // shear test reaches q / p of 1 and more. Both stresses over the grains' own radius R_g.
+  PreparedSample sample = smallSample().sample;
+  sample.config.test.tilt = false;
+  const TriaxialTest test(sample, 1);
+  const TestMeasures m = test.measure();
+  INFO("p " << m.mean_stress << " Pa, q " << m.deviator_stress << " Pa, sigma_c " << m.confining_pressure << " Pa");
+  CHECK(m.confining_pressure == sample.config.membrane.pressure);
+  CHECK(3.0 * m.mean_stress - m.deviator_stress == Approx(3.0 * m.lateral_stress).epsilon(1e-12));  // 3 s3
+  // s1 = p + 2 q / 3: the grains' force over pi R_g^2, R_g within a few percent of the prepared R.
+  CHECK(m.mean_stress + 2.0 * m.deviator_stress / 3.0 == Approx(m.stress).epsilon(0.1));
+  CHECK(std::abs(m.deviator_stress) < 0.2 * m.mean_stress);
+  CHECK(m.mean_stress > m.confining_pressure);  // the hoop tension adds to it
 }
 
 TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumetric strain", "[run][stress]") {

@@ -3,7 +3,8 @@
 // and only in its source file).
 //
 // Model: a massless carrier on a Translation mobilizer from Ground whose three coordinates are
-// prescribed at position level, (x0, y0, z0 - u (t - t0)); on it the platen on a Universal
+// prescribed at position level, (x0, y0, z0 - d(u (t - t0))), d the displacement down after a
+// travel s (AxialTurns: d = s, or a path between two turning points); on it the platen on a Universal
 // mobilizer (tilt about x, then about the new y; no spin about the vertical). Tilt off locks the
 // Universal at its angles, so one model serves both. The platen's frame has its origin at the
 // centre of its contact face (the tilt pivot and its mass centre) and its z axis along the
@@ -20,9 +21,23 @@
 
 namespace triax::rigid {
 
+// Where the axial drive turns: it comes down to `high` (displacement down from the start [m]), then
+// goes up to `low` and down to `high` again, `cycles` times, and stays there. cycles 0: no turns
+// (d = s: down at the axial speed for ever).
+struct AxialTurns {
+  double low = 0.0, high = 0.0;  // [m]
+  int cycles = 0;
+  // The displacement down after a travel s [m], and the direction of the motion there (+1 down,
+  // -1 up, 0 at rest after the last cycle).
+  double displacement(double s) const;
+  double direction(double s) const;
+  double travel() const { return high + 2.0 * cycles * (high - low); }  // to the end of the last cycle [m]
+};
+
 struct PlatenSpec {
   Eigen::Vector3d initial_position = Eigen::Vector3d::Zero();  // centre of the contact face at t0 [m]
-  double axial_speed = 0.0;   // u [m/s]: the centre follows z0 - u (t - t0)
+  double axial_speed = 0.0;   // u [m/s]: the centre follows z0 - d(u (t - t0))
+  AxialTurns turns;           // d (no turns: d(s) = s)
   bool tilt = true;           // free to tilt about horizontal axes; false: locked level
   double tilt_inertia = 1e-7; // about any horizontal axis through the centre [kg m^2] (the paper's)
   // About the axis: the spin is locked, so it never enters the motion; a thin disc's 2 I.

@@ -50,15 +50,20 @@ struct PreparationParams {
   std::int64_t max_steps = 3'000'000;       // error if not settled by then
 };
 
-// A strain-controlled test on the prepared sample: the upper platen comes down at `velocity`.
-// The paper's tests: A (0.01 m/s, tilt on), B (0.01, off), C (0.02, on), D (0.02, off).
+// A test on the prepared sample. Strain control: the upper platen comes down at `velocity`. The
+// paper's tests: A (0.01 m/s, tilt on), B (0.01, off), C (0.02, on), D (0.02, off).
 struct TestParams {
+  // How the platen moves: down at `velocity` to to_strain (strain), or at that speed between
+  // strain_max and strain_min, from 0 to strain_max and `cycles` times back and forth (cyclic).
+  enum class Control { Strain, Cyclic } control = Control::Strain;
+  double strain_min = 0.0, strain_max = 0.0;  // cyclic: the turning points' axial strains
+  int cycles = 0;                             // cyclic: at least 1
   double velocity = 0.01;                  // [m/s], downwards
   bool tilt = true;                        // the upper platen may tilt about horizontal axes
   double tilt_inertia = 1e-7;              // [kg m^2]
   std::int64_t settle_steps = 5000;        // steps with the platens held, letting the membrane settle on the grains
-  double to_strain = 0.2;                  // axial strain (H0 - H) / H0 at which the test ends
-  double snapshot_every = 0.01;            // axial strain between two snapshots
+  double to_strain = 0.2;                  // axial strain (H0 - H) / H0 at which the test ends (strain control)
+  double snapshot_every = 0.01;            // axial strain between two snapshots (cyclic: strain travelled)
   std::int64_t series_every = 100;         // steps between two lines of series.csv
   std::int64_t checkpoint_every = 100000;  // steps between two checkpoints
   // The ends of the sample (docs/model.md, "The platens' friction and the membrane's ends"):

@@ -54,6 +54,12 @@ struct TestMeasures {
   double friction_angle_deg = 0.0;    // mobilised: asin((s1 - s3) / (s1 + s3)), s1 = stress, s3 = sigma_c
   double lateral_stress = 0.0;        // the membrane's push on the grains over their lateral surface [Pa]
   double lateral_friction_angle_deg = 0.0;  // the same with s3 = lateral_stress, the confinement the grains feel
+  double confining_pressure = 0.0;    // sigma_c, the membrane's applied pressure [Pa]
+  // The stress invariants of the grains, p = (s1 + 2 s3) / 3 and q = s1 - s3 [Pa]: s3 =
+  // lateral_stress, s1 the grains' axial force over pi R_g^2, R_g the radius at which lateral_stress
+  // is taken (where the membrane touches the grains).
+  double mean_stress = 0.0;
+  double deviator_stress = 0.0;
   double dilatancy_angle_deg = 0.0;   // from the strain rates over the last dilatancy window (TestRun.cpp)
   double volume = 0.0;                // enclosed by the membrane's node centres and the platens [m^3]
   double volumetric_strain = 0.0;     // (V0 - V) / V0
@@ -99,15 +105,23 @@ class TriaxialTest {
   double initialStress() const { return initial_stress_; }
   double initialVolume() const { return initial_volume_; }
   double enclosedVolume() const;
-  // The step at which the strain reaches `strain` (the platen's path is prescribed).
-  std::int64_t stepAtStrain(double strain) const;
+  // The platen's travel since t0 over H0 (its axial strain under strain control; under cyclic
+  // control the strain it has travelled, up and down), the step at which it reaches `travel` (the
+  // platen's path is prescribed), and the travel at which the test ends.
+  double travel() const;
+  std::int64_t stepAtTravel(double travel) const;
+  double endTravel() const;
   std::int64_t firstStep() const { return first_step_; }
   TestMeasures measure() const;
 
  private:
   static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
                                              const TestState* saved, int threads, KernelTarget kernel, RankLink* link);
-  double lateralStress(const BodyStore& b, std::span<const std::size_t> node_index) const;
+  // The grains' lateral stress [Pa] and the radius where the membrane touches them [m].
+  struct Confinement {
+    double lateral_stress = 0.0, grain_radius = 0.0;
+  };
+  Confinement confinement(const BodyStore& b, std::span<const std::size_t> node_index) const;
   TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
   double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
 
