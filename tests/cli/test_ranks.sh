@@ -150,6 +150,16 @@ check "a checkpoint of 1 rank resumed on 2 continues as on 1, bit for bit" same_
 check "a checkpoint of 2 ranks resumed on 1 continues as on 1" same_run half-alone half-r2-on-1
 check "a checkpoint of 2 ranks resumed on 3 continues as on 1" same_run half-alone half-r2-on-3
 
+# Cyclic control on ranks: down to 0.06 %, up to 0.03 % and down again, once (1170 steps).
+sed -e 's/^to_strain = .*/control = "cyclic"\nstrain_min = 0.0003\nstrain_max = 0.0006\ncycles = 1/' \
+  -e 's/^snapshot_every = .*/snapshot_every = 0.0004/' short-a.toml >short-cyclic.toml
+cyclic_args=(run --sample sample-1600 --config short-cyclic.toml --quiet)
+run cyclic-alone.log "${cyclic_args[@]}" --out cyclic-alone --threads 1
+expect_ok "a cyclic test A on its own" cyclic-alone.log
+run_ranks 2 cyclic-r2.log "${cyclic_args[@]}" --out cyclic-r2 --threads 1
+expect_ok "a cyclic test A on 2 ranks" cyclic-r2.log
+check "  the same series, snapshots and checkpoint as one rank" same_run cyclic-alone cyclic-r2
+
 # kill_rank_1 WORD: kill -9 rank 1 of the job whose command line holds WORD, once it is found
 # (victim: its pid, or empty).
 kill_rank_1() {
