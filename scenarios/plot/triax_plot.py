@@ -2,6 +2,7 @@
 """The paper's figures from triax runs (called by `triax plot`, which first writes the analysis).
 
   stress_strain.png          sigma/sigma0 against axial strain for every run, inset for low strains
+  stress_path.png            the stress paths: q against p, and the void ratio e against ln p
   cross_sections_<run>.png   a vertical slice through the axis along the band plane's dip
                              direction, with the velocity field, and horizontal slices at five
                              heights, grains as discs coloured by a per-grain quantity (S by
@@ -33,6 +34,36 @@ def read_series(run):
     strain = np.array([float(r["axial_strain"]) for r in rows])
     ratio = np.array([float(r["sigma_over_sigma0"]) for r in rows])
     return strain, ratio
+
+
+def void_ratio(run, volumetric_strain):
+    """e from the prepared sample's solid fraction phi0 (sample/sample.toml) as at t0, and the
+    volumetric strain since: e = (1 + e0) (1 - eps_v) - 1, e0 = 1 / phi0 - 1."""
+    with open(os.path.join(run, "sample", "sample.toml"), "rb") as f:
+        phi0 = tomllib.load(f)["report"]["solid_fraction"]
+    return (1.0 / phi0) * (1.0 - volumetric_strain) - 1.0
+
+
+def stress_path(runs, out):
+    fig, (qp, ep) = plt.subplots(1, 2, figsize=(11, 5))
+    for run in runs:
+        with open(os.path.join(run, "series.csv")) as f:
+            rows = list(csv.DictReader(f))
+        p = np.array([float(r["p_Pa"]) for r in rows])
+        q = np.array([float(r["q_Pa"]) for r in rows])
+        e = void_ratio(run, np.array([float(r["volumetric_strain"]) for r in rows]))
+        qp.plot(p, q, label=run_label(run))
+        ep.plot(np.log(p), e)
+    qp.set_xlabel("p [Pa]")
+    qp.set_ylabel("q [Pa]")
+    qp.set_title("Stress path")
+    qp.legend(loc="upper left", fontsize=8)
+    ep.set_xlabel("ln(p / 1 Pa)")
+    ep.set_ylabel("void ratio e")
+    ep.set_title("Void ratio against mean stress")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "stress_path.png"), dpi=100)
+    plt.close(fig)
 
 
 def run_label(run):
@@ -166,6 +197,7 @@ def main():
                         help="a run, its analysed snapshot, and the band file whose plane's azimuth the slice follows")
     args = parser.parse_args()
     stress_strain([run for run, _, _ in args.run], args.out)
+    stress_path([run for run, _, _ in args.run], args.out)
     for run, snapshot, bands in args.run:
         cross_sections(run, snapshot, args.quantity, args.out, azimuth_deg=band_azimuth(bands))
     correlation(args.out)

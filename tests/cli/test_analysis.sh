@@ -67,6 +67,7 @@ expect_ok "plot" plot.log
 png_size() { "$python" -c "import struct, sys; d = open(sys.argv[1], 'rb').read(24); assert d[:8] == b'\x89PNG\r\n\x1a\n'; print(*struct.unpack('>II', d[16:24]))" "$1"; }
 check "stress_strain.png is a 960 x 720 PNG" test "$(png_size figures/stress_strain.png)" = "960 720"
 check "correlation.png is an 840 x 720 PNG" test "$(png_size figures/correlation.png)" = "840 720"
+check "stress_path.png is an 1100 x 500 PNG" test "$(png_size figures/stress_path.png)" = "1100 500"
 check "plot writes the band whose plane the vertical slice follows" \
   bash -c "'$python' -c \"import json, sys; j = json.load(open('figures/run-bands.json')); sys.exit(not 'azimuth_deg' in j['plane'])\""
 check "cross_sections_run.png is an 1100 x 1000 PNG" test "$(png_size figures/cross_sections_run.png)" = "1100 1000"

@@ -416,6 +416,28 @@ TEST_CASE("At t0 the grains are confined alike on all sides: q is near zero and 
   CHECK(m.mean_stress > m.confining_pressure);  // the hoop tension adds to it
 }
 
+TEST_CASE("Under a constant confinement the stress path rises with dq/dp = 3", "[run][stress]") {
+  // sigma3 held, sigma1 rising: dq = d sigma1 and dp = d sigma1 / 3. The membrane holds the
+  // confinement only roughly (the lateral stress the grains feel moves by a few percent while
+  // the axial stress doubles), hence the margin.
+  test::TempDir tmp;
+  TestParams params = shortTest(false);
+  params.settle_steps = 5000;  // the membrane on the grains (the default)
+  params.series_every = 10;
+  REQUIRE(startRun(smallSample(), params, quietRun(tmp.file("run")), false) == RunOutcome::Finished);
+  const Series series = readSeries(tmp.file("run/series.csv"));
+  const std::vector<double>& p = series["p_Pa"];
+  const std::vector<double>& q = series["q_Pa"];
+  double mp = 0.0, mq = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) mp += p[k], mq += q[k];
+  mp /= static_cast<double>(p.size()), mq /= static_cast<double>(p.size());
+  double pq = 0.0, pp = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) pq += (p[k] - mp) * (q[k] - mq), pp += (p[k] - mp) * (p[k] - mp);
+  INFO("q from " << q.front() << " to " << q.back() << " Pa over " << p.size() << " lines");
+  REQUIRE(q.back() - q.front() > 0.5 * p.front());  // the path has risen
+  CHECK(pq / pp == Approx(3.0).epsilon(0.1));
+}
+
 TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumetric strain", "[run][stress]") {
   // The membrane's free nodes moved 1 % towards the axis (the end rings stay on their platens):
   // the enclosed volume falls by 1 - 0.99^2 over all but about half the two end bands of rings.
