@@ -1,7 +1,8 @@
 // triax plot: the paper's figures for a set of runs. For each run it analyses the last strain
 // interval (the last two snapshots: the shear band active now), pools the analyses for the
 // correlation, and has a small Python program (scenarios/plot/triax_plot.py, Debian's
-// matplotlib and h5py) draw the stress-strain curves, the cross sections and the correlation.
+// matplotlib and h5py) draw the stress-strain curves, the stress paths, the cross sections and the
+// correlation.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -83,7 +84,7 @@ Runner addPlotCommand(CLI::App& app) {
     if (status != 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
       throw std::runtime_error("drawing the figures failed (" + command +
                                "); it needs Debian's python3-matplotlib and python3-h5py (scripts/common.sh installs them)");
-    std::fprintf(stderr, "figures in %s: stress_strain.png, cross_sections_<run>.png, correlation.png\n", o->out.c_str());
+    std::fprintf(stderr, "figures in %s: stress_strain.png, stress_path.png, cross_sections_<run>.png, correlation.png\n", o->out.c_str());
     return 0;
   };
 }
