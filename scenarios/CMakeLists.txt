@@ -8,6 +8,7 @@ add_library(triax_scenarios
   src/SampleTiling.cpp
   src/Hdf5File.cpp
   src/TriaxialTest.cpp
+  src/StressServo.cpp
   src/RunFiles.cpp
   src/TestRun.cpp
   src/GrainStates.cpp

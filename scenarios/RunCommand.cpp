@@ -101,13 +101,17 @@ void applyTestOptions(const RunOptions& o, TestParams& test) {
   if (!o.control.empty()) {
     if (o.control == "strain") test.control = TestParams::Control::Strain;
     else if (o.control == "cyclic") test.control = TestParams::Control::Cyclic;
-    else throw InputError("--control must be strain or cyclic, got '" + o.control + "'");
+    else if (o.control == "stress") test.control = TestParams::Control::Stress;
+    else throw InputError("--control must be strain, cyclic or stress, got '" + o.control + "'");
   }
   if (test.control == TestParams::Control::Cyclic) {
     if (!(test.strain_max > test.strain_min && test.strain_min >= 0.0 && test.strain_max < 1.0) || test.cycles < 1)
       throw InputError("a cyclic test needs [test] strain_min, strain_max and cycles in its config (docs/config.md)");
     if (!o.to_strain.empty()) throw InputError("a cyclic test ends with its last cycle: --to-strain is for strain control");
   }
+  if (test.control == TestParams::Control::Stress && !(test.axial_stress > 0.0 && test.stress_rate > 0.0 && test.hold_time >= 0.0))
+    throw InputError("a stress-controlled test needs [test] axial_stress_Pa, stress_rate_Pa_s and hold_time_s in its config "
+                     "(docs/config.md)");
   if (!o.test.empty()) {
     if (o.test.size() != 1 || std::string("ABCD").find(o.test[0]) == std::string::npos)
       throw InputError("--test must be A, B, C or D, got '" + o.test + "'");
@@ -193,7 +197,7 @@ Runner addRunCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "Run a strain-controlled triaxial test (the paper's A, B, C, D) into a run folder");
   cmd->add_option("--test", o->test, "A (10 mm/s, tilt on), B (10 mm/s, off), C (20 mm/s, on), D (20 mm/s, off)");
   cmd->add_option("--tilt", o->tilt, "on or off: may the upper platen tilt (overrides --test)");
-  cmd->add_option("--control", o->control, "strain or cyclic: how the platen moves (default: [test] control)");
+  cmd->add_option("--control", o->control, "strain, cyclic or stress: how the platen moves (default: [test] control)");
   CLI::Option* velocity = cmd->add_option("--velocity", o->velocity, "Platen speed downwards [m/s] (overrides --test)");
   cmd->add_option("--sample", o->sample, "Prepared sample folder (triax prepare); without it one is prepared first");
   auto* config_option = cmd->add_option("--config", o->config, "TOML config (docs/config.md); its [test] table sets the test");

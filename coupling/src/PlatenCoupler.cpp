@@ -74,6 +74,8 @@ void PlatenCoupler::stepPlaten() {
     load.force += more.force;
     load.torque += more.torque;
   }
+  if (speed_control_)
+    if (const std::optional<double> speed = speed_control_(sim_, platen_.state())) platen_.setAxialSpeed(*speed);
   platen_.step(toEigen(load.force), toEigen(load.torque));
   const PlanePose pose = planePoseOf(platen_.state());
   if (RankLink* link = sim_.rankLink()) sendPose(*link, pose);

@@ -3,29 +3,39 @@
 #include <Simbody.h>
 
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
 namespace triax::rigid {
 namespace {
 
-// The carrier's coordinates (x0, y0, z0 - d(u (t - t0))): strain control of the platen's centre.
+// A stretch of the axial drive at one speed: from time `time`, where the centre was at `z` [m].
+struct DriveSegment {
+  std::int64_t step = 0;
+  double time = 0.0, z = 0.0, speed = 0.0;
+};
+
+// The carrier's coordinates (x0, y0, z - d(u (t - t_s))) over the drive's segment s: strain
+// control of the platen's centre (one segment, from t0 and z0), or a servo's (a segment from
+// every change of speed).
 class AxialDrive : public SimTK::Motion::Custom::Implementation {
  public:
-  AxialDrive(const Eigen::Vector3d& start, double speed, double start_time, const AxialTurns& turns)
-      : start_(start), speed_(speed), start_time_(start_time), turns_(turns) {}
+  AxialDrive(const Eigen::Vector3d& start, std::shared_ptr<const DriveSegment> segment, const AxialTurns& turns)
+      : start_(start), segment_(std::move(segment)), turns_(turns) {}
   Implementation* clone() const override { return new AxialDrive(*this); }
   SimTK::Motion::Level getLevel(const SimTK::State&) const override { return SimTK::Motion::Position; }
   void calcPrescribedPosition(const SimTK::State& s, int, SimTK::Real* q) const override {
     q[0] = start_.x();
     q[1] = start_.y();
-    const double travel = speed_ * (s.getTime() - start_time_);
-    q[2] = start_.z() - (turns_.cycles == 0 ? travel : turns_.displacement(travel));
+    const double travel = segment_->speed * (s.getTime() - segment_->time);
+    q[2] = segment_->z - (turns_.cycles == 0 ? travel : turns_.displacement(travel));
   }
   void calcPrescribedPositionDot(const SimTK::State& s, int, SimTK::Real* qdot) const override {
     qdot[0] = 0.0;
     qdot[1] = 0.0;
-    qdot[2] = turns_.cycles == 0 ? -speed_ : -speed_ * turns_.direction(speed_ * (s.getTime() - start_time_));
+    const double u = segment_->speed;
+    qdot[2] = turns_.cycles == 0 ? -u : -u * turns_.direction(u * (s.getTime() - segment_->time));
   }
   void calcPrescribedPositionDotDot(const SimTK::State&, int, SimTK::Real* qdotdot) const override {
     qdotdot[0] = qdotdot[1] = qdotdot[2] = 0.0;
@@ -33,7 +43,7 @@ class AxialDrive : public SimTK::Motion::Custom::Implementation {
 
  private:
   Eigen::Vector3d start_;
-  double speed_, start_time_;
+  std::shared_ptr<const DriveSegment> segment_;  // the platen's, which setAxialSpeed changes
   AxialTurns turns_;
 };
 
@@ -90,7 +100,8 @@ class PlatenSystem::Impl {
                     spec.mass, SimTK::Vec3(0),
                     SimTK::Inertia(spec.tilt_inertia, spec.tilt_inertia, spec.spin_inertia))),
                 SimTK::Transform()) {
-    SimTK::Motion::Custom(carrier_, new AxialDrive(spec.initial_position, spec.axial_speed, spec.start_time, spec.turns));
+    *segment_ = specSegment();
+    SimTK::Motion::Custom(carrier_, new AxialDrive(spec.initial_position, segment_, spec.turns));
     system_.realizeTopology();
     SimTK::State s = system_.getDefaultState();
     for (int k = 0; k < 2; ++k) {
@@ -155,12 +166,22 @@ class PlatenSystem::Impl {
     state_.lock_load = lock;
   }
 
+  void setAxialSpeed(double speed) {
+    require(std::isfinite(speed), "the axial speed must be finite");
+    require(spec_.turns.cycles == 0, "a drive with turns has its speed from the spec");
+    // The centre's z now, on the segment that brought it here (what the state holds).
+    *segment_ = {step_, timeOf(step_), state_.position.z(), speed};
+    driven_ = true;
+  }
+  double axialSpeed() const { return segment_->speed; }
+
   PlatenCheckpoint checkpoint() const {
     const SimTK::State& s = state_s_;
     PlatenCheckpoint c;
     c.step = step_;
     c.q.assign(&s.getQ()[0], &s.getQ()[0] + s.getNQ());
     c.u.assign(&s.getU()[0], &s.getU()[0] + s.getNU());
+    if (driven_) c.drive = {static_cast<double>(segment_->step), segment_->z, segment_->speed};
     return c;
   }
 
@@ -168,6 +189,15 @@ class PlatenSystem::Impl {
     SimTK::State s = system_.getDefaultState();
     require(c.q.size() == static_cast<std::size_t>(s.getNQ()) && c.u.size() == static_cast<std::size_t>(s.getNU()),
             "the checkpoint does not fit this platen model");
+    require(c.drive.empty() || (c.drive.size() == 3 && spec_.turns.cycles == 0),
+            "the checkpoint's drive does not fit this platen model");
+    driven_ = !c.drive.empty();
+    if (driven_) {
+      const auto first = static_cast<std::int64_t>(c.drive[0]);
+      *segment_ = {first, timeOf(first), c.drive[1], c.drive[2]};
+    } else {
+      *segment_ = specSegment();
+    }
     for (int k = 0; k < s.getNQ(); ++k) s.updQ()[k] = c.q[static_cast<std::size_t>(k)];
     for (int k = 0; k < s.getNU(); ++k) s.updU()[k] = c.u[static_cast<std::size_t>(k)];
     start(s, c.step);
@@ -179,6 +209,8 @@ class PlatenSystem::Impl {
  private:
   // Times are computed from the step count, never accumulated: the prescribed z is then exact.
   double timeOf(std::int64_t step) const { return spec_.start_time + static_cast<double>(step) * spec_.step; }
+  // The drive as the spec gives it: from t0 and z0 at the axial speed.
+  DriveSegment specSegment() const { return {0, spec_.start_time, spec_.initial_position.z(), spec_.axial_speed}; }
 
   void report(const SimTK::State& s) {
     system_.realize(s, SimTK::Stage::Velocity);
@@ -202,6 +234,8 @@ class PlatenSystem::Impl {
   SimTK::State state_s_;  // at step_
   std::int64_t step_ = 0;
   PlatenState state_;
+  std::shared_ptr<DriveSegment> segment_ = std::make_shared<DriveSegment>();  // the axial drive's
+  bool driven_ = false;  // setAxialSpeed has set the segment
 };
 
 PlatenSystem::PlatenSystem(const PlatenSpec& spec) {
@@ -213,6 +247,8 @@ PlatenSystem::PlatenSystem(PlatenSystem&&) noexcept = default;
 PlatenSystem& PlatenSystem::operator=(PlatenSystem&&) noexcept = default;
 
 void PlatenSystem::step(const Eigen::Vector3d& force, const Eigen::Vector3d& torque) { impl_->step(force, torque); }
+void PlatenSystem::setAxialSpeed(double speed) { impl_->setAxialSpeed(speed); }
+double PlatenSystem::axialSpeed() const { return impl_->axialSpeed(); }
 const PlatenState& PlatenSystem::state() const { return impl_->state(); }
 const PlatenSpec& PlatenSystem::spec() const { return impl_->spec(); }
 PlatenCheckpoint PlatenSystem::checkpoint() const { return impl_->checkpoint(); }

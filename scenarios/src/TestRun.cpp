@@ -86,8 +86,10 @@ class Runner {
     // The lines written so far (a resumed run's) feed the dilatancy window.
     const Series written = readSeries(settings.dir + "/series.csv");
     if (written.size() > 0)
-      for (std::size_t k = 0; k < written.size(); ++k)
+      for (std::size_t k = 0; k < written.size(); ++k) {
         dilatancy_.add(written["time_s"][k], written["axial_strain"][k], written["volumetric_strain"][k]);
+        noteHolding(written["time_s"][k], written["sigma_Pa"][k]);
+      }
     series_.open(settings.dir + "/series.csv", std::ios::app);
     if (!series_) throw InputError(settings.dir + "/series.csv: cannot write");
   }
@@ -100,6 +102,27 @@ class Runner {
       series_ << line << std::flush;  // one whole line at a time
       run_.series_bytes += line.size();
       if (settings_.progress) settings_.progress(m, steps_per_second, end_step_);
+    }
+    if (const std::optional<StressServo>& servo = test_.servo()) {
+      if (m.axial_strain >= config_.test.to_strain) {
+        checkpoint();
+        throw std::runtime_error("the stress servo has run the platen to axial strain " + std::to_string(m.axial_strain) +
+                                 " ([test] to_strain) at t = " + std::to_string(m.time) + " s with sigma = " +
+                                 std::to_string(m.stress) + " Pa: the sample does not carry " +
+                                 std::to_string(servo->target) + " Pa; the run is stopped, its checkpoint written");
+      }
+      noteHolding(m.time, m.stress);
+      if (settings_.link) {  // rank 0's, which read the lines before a resume
+        std::array<double, 1> holding{holding_ ? 1.0 : 0.0};
+        settings_.link->broadcast(holding, 0);
+        holding_ = holding[0] != 0.0;
+      }
+      if (holding_ && std::abs(printed(m.stress) / servo->target - 1.0) > kLostTarget) {
+        checkpoint();
+        throw std::runtime_error("the stress servo lost its target " + std::to_string(servo->target) + " Pa: sigma = " +
+                                 std::to_string(m.stress) + " Pa at t = " + std::to_string(m.time) +
+                                 " s; the run is stopped, its checkpoint written");
+      }
     }
     if (m.grains_outside > 0) {
       checkpoint();
@@ -165,6 +188,11 @@ class Runner {
     const double now = static_cast<double>(step() - test_.firstStep()) * config_.model.dt;  // [s] since t0
     if (run_.snapshots.back().time < now - 1e-3 * config_.model.dt) snapshot();
     checkpoint();
+    if (test_.servo() && !holding_)
+      throw std::runtime_error("the stress servo did not reach its target " + std::to_string(test_.servo()->target) +
+                               " Pa by the end of the hold (sigma = " + std::to_string(test_.axialStress()) +
+                               " Pa): the hold is shorter than the servo takes on this sample (docs/model.md); "
+                               "its checkpoint is written");
     const std::string text = report(to_travel);
     if (writes_) writeText(settings_.dir + "/report.txt", text);
     return RunOutcome::Finished;
@@ -178,6 +206,9 @@ class Runner {
     if (p.control == TestParams::Control::Cyclic)
       std::snprintf(target, sizeof target, "after %d cycles between %.5f and %.5f, travel %.5f", p.cycles, p.strain_min,
                     p.strain_max, to_travel);
+    else if (p.control == TestParams::Control::Stress)
+      std::snprintf(target, sizeof target, "under stress control: sigma to %.6g Pa at %.6g Pa/s, held %.6g s",
+                    p.axial_stress, p.stress_rate, p.hold_time);
     else
       std::snprintf(target, sizeof target, "target %.5f", to_travel);
     char buf[900];
@@ -194,6 +225,16 @@ class Runner {
     return buf;
   }
 
+  // Stress control: whether the servo has reached its target (sigma within kReached of it) by
+  // this line, from the values as series.csv prints them (a resumed run reads them back).
+  static constexpr double kReached = 0.005, kLostTarget = 0.05;
+  bool noteHolding(double time, double stress) {
+    const std::optional<StressServo>& servo = test_.servo();
+    if (servo && printed(time) >= servo->reachedAt() && std::abs(printed(stress) / servo->target - 1.0) <= kReached)
+      holding_ = true;
+    return holding_;
+  }
+
   TriaxialTest& test_;
   const TriaxialConfig& config_;
   RunBookkeeping& run_;
@@ -203,6 +244,7 @@ class Runner {
   std::ofstream series_;
   std::int64_t end_step_ = 0;
   DilatancyWindow dilatancy_;
+  bool holding_ = false;  // stress control: the target reached (noteHolding)
   Clock::time_point last_checkpoint_ = Clock::now();
 };
 
@@ -213,6 +255,11 @@ void checkReachable(const TriaxialTest& test, double to_travel, double deepest, 
   if (test.params().control == TestParams::Control::Cyclic) {
     if (!(to_travel > test.travel()))
       throw InputError("the cyclic test has ended: it has run its " + std::to_string(test.params().cycles) + " cycles");
+  } else if (test.params().control == TestParams::Control::Stress) {
+    if (!(to_travel > test.travel())) throw InputError("the stress-controlled test has ended: its hold is over");
+    if (!(deepest > test.axialStrain()))
+      throw InputError("the run is at axial strain " + std::to_string(test.axialStrain()) +
+                       " already, past its stop at axial strain " + std::to_string(deepest));
   } else if (!(to_travel > test.axialStrain())) {
     throw InputError("the run is at axial strain " + std::to_string(test.axialStrain()) + " already; axial strain " +
                      std::to_string(to_travel) + " cannot be reached by compressing");
@@ -222,7 +269,7 @@ void checkReachable(const TriaxialTest& test, double to_travel, double deepest, 
                      std::to_string(1e3 * height) + " mm high, under four grain diameters: it cannot be reached");
 }
 
-// The deepest axial strain of a test (strain control: to_strain).
+// The deepest axial strain of a test (strain control: to_strain; stress control: its stop).
 double deepestStrain(const TestParams& p) { return p.control == TestParams::Control::Cyclic ? p.strain_max : p.to_strain; }
 
 }  // namespace
@@ -289,14 +336,22 @@ RunOutcome resumeRun(const RunSettings& settings, std::optional<double> to_strai
   readCheckpoint(dir + "/checkpoint.h5", withMembrane(sample.sample).model, state, run);
   if (fs::file_size(dir + "/series.csv") < run.series_bytes)
     throw InputError(dir + "/series.csv is shorter than at the checkpoint");
-  const bool cyclic = config.test.control == TestParams::Control::Cyclic;
-  if (to_strain && cyclic) throw InputError("a cyclic test ends with its last cycle: --to-strain is for strain control");
+  std::string header;
+  std::getline(std::ifstream(dir + "/series.csv") >> std::ws, header);
+  if (header + "\n" != seriesHeader())
+    throw InputError(dir + "/series.csv has the columns of another version of triax; resume the run with the build "
+                           "that started it");
+  const TestParams::Control control = config.test.control;
+  if (to_strain && control == TestParams::Control::Cyclic)
+    throw InputError("a cyclic test ends with its last cycle: --to-strain is for strain control");
   // Every rank has read the folder once the test stands (its construction is collective).
   TriaxialTest test(sample.sample, state, settings.threads, settings.kernel, settings.link);
+  // The strain to reach (strain control) or to stop at (stress control).
   const double target = to_strain.value_or(config.test.to_strain);
-  const double end = cyclic ? test.endTravel() : target;
-  checkReachable(test, end, cyclic ? config.test.strain_max : target, sample.sample.config.grains.diameter_mean);
-  const bool new_end = !cyclic && target != config.test.to_strain;
+  const double end = control == TestParams::Control::Strain ? target : test.endTravel();
+  checkReachable(test, end, control == TestParams::Control::Cyclic ? config.test.strain_max : target,
+                 sample.sample.config.grains.diameter_mean);
+  const bool new_end = control != TestParams::Control::Cyclic && target != config.test.to_strain;
   if (new_end) sample.sample.config.test.to_strain = target;  // the run's end from now on
   if (writesRunFolder(settings)) {
     if (new_end)

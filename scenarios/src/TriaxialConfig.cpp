@@ -51,7 +51,9 @@ const char* membraneEndsName(TestParams::MembraneEnds e) {
   return e == TestParams::MembraneEnds::Sliding ? "sliding" : "fixed";
 }
 
-const char* controlName(TestParams::Control c) { return c == TestParams::Control::Cyclic ? "cyclic" : "strain"; }
+const char* controlName(TestParams::Control c) {
+  return c == TestParams::Control::Cyclic ? "cyclic" : c == TestParams::Control::Stress ? "stress" : "strain";
+}
 
 const char* relaxationName(PreparationParams::Relaxation r) {
   return r == PreparationParams::Relaxation::Fire ? "fire" : r == PreparationParams::Relaxation::Quench ? "quench" : "none";
@@ -107,7 +109,19 @@ void readTest(const toml::table& root, const std::string& source, TestParams& t)
   const std::string control = r.text("control", controlName(t.control));
   if (control == "strain") t.control = TestParams::Control::Strain;
   else if (control == "cyclic") t.control = TestParams::Control::Cyclic;
-  else throw r.fail("control", "must be \"strain\" or \"cyclic\", got \"" + control + "\"");
+  else if (control == "stress") t.control = TestParams::Control::Stress;
+  else throw r.fail("control", "must be \"strain\", \"cyclic\" or \"stress\", got \"" + control + "\"");
+  if (t.control == TestParams::Control::Stress) {
+    for (const char* key : {"axial_stress_Pa", "stress_rate_Pa_s", "hold_time_s"})
+      if (!r.has(key)) throw r.fail(key, "is needed for control = \"stress\"");
+    t.axial_stress = r.positive("axial_stress_Pa", t.axial_stress);
+    t.stress_rate = r.positive("stress_rate_Pa_s", t.stress_rate);
+    t.hold_time = r.number("hold_time_s", t.hold_time);
+    if (!(t.hold_time >= 0.0)) throw r.fail("hold_time_s", "must be zero or positive");
+  } else {
+    for (const char* key : {"axial_stress_Pa", "stress_rate_Pa_s", "hold_time_s"})
+      if (r.has(key)) throw r.fail(key, "is for control = \"stress\"");
+  }
   if (t.control == TestParams::Control::Cyclic) {
     for (const char* key : {"strain_max", "cycles"})
       if (!r.has(key)) throw r.fail(key, "is needed for control = \"cyclic\"");
@@ -254,6 +268,10 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << (t.control == TestParams::Control::Cyclic ? "\nstrain_min = " + number(t.strain_min) + "\nstrain_max = " +
                                                        number(t.strain_max) + "\ncycles = " + std::to_string(t.cycles)
                                                  : std::string())
+    << (t.control == TestParams::Control::Stress
+            ? "\naxial_stress_Pa = " + number(t.axial_stress) + "\nstress_rate_Pa_s = " + number(t.stress_rate) +
+                  "\nhold_time_s = " + number(t.hold_time)
+            : std::string())
     << "\nvelocity = " << number(t.velocity) << "\ntilt = " << (t.tilt ? "true" : "false")
     << "\ntilt_inertia = " << number(t.tilt_inertia) << "\nsettle_steps = " << t.settle_steps
     << "\nto_strain = " << number(t.to_strain)

@@ -88,6 +88,7 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, KernelTarg
   first_step_ = coupler_.granular().stepCount();
   initial_stress_ = axialStress();
   initial_volume_ = enclosedVolume();
+  if (params_.control == TestParams::Control::Stress) attachServo(axialModulusBound());
 }
 
 TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, KernelTarget kernel,
@@ -102,13 +103,41 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved,
       confining_pressure_(sample.config.membrane.pressure),
       first_step_(saved.first_step),
       initial_stress_(saved.initial_stress),
-      initial_volume_(saved.initial_volume) {}
+      initial_volume_(saved.initial_volume) {
+  if (params_.control == TestParams::Control::Stress) attachServo(saved.servo_modulus);
+}
+
+double TriaxialTest::axialModulusBound() const {
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;  // grain-grain, the same on every rank
+  for (const auto& pair : coupler_.granular().calcTouchingPairs())
+    if (pair.second < grain_count_) pairs.push_back(pair);
+  std::array<double, 1> modulus{0.0};
+  visitJobBodies([&](const BodyStore& b, std::span<const std::size_t>) {
+    modulus[0] = voigtAxialModulus(b, pairs, layout_.model.contact, initial_volume_);
+  });
+  if (RankLink* link = coupler_.granular().rankLink()) link->broadcast(modulus, 0);
+  return modulus[0];
+}
+
+void TriaxialTest::attachServo(double modulus) {
+  servo_modulus_ = modulus;
+  double grains_mass = 0.0;  // [kg], of the sample as prepared: the same at a resume
+  for (std::size_t i = 0; i < layout_.bodies.size(); ++i)
+    if (layout_.bodies.id[i] < grain_count_) grains_mass += layout_.bodies.mass[i];
+  const StressServo servo{initial_stress_, params_.axial_stress, params_.stress_rate,
+                          stressServoGain(modulus, grains_mass / initial_volume_), params_.velocity};
+  servo_ = servo;
+  const double area = cross_section_, start = coupler_.platen().spec().start_time;
+  coupler_.setSpeedControl([servo, area, start](const Simulation& sim, const rigid::PlatenState& p) -> std::optional<double> {
+    return servo.speed(sim.planeContactLoads()[kTopPlaten].force.z / area, p.time - start);
+  });
+}
 
 void TriaxialTest::advance(std::int64_t steps) { coupler_.advance(steps); }
 
 TestState TriaxialTest::save() const {
   const Simulation& sim = coupler_.granular();
-  return {sim.gatherState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_};
+  return {sim.gatherState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_, servo_modulus_};
 }
 
 void TriaxialTest::visitJobBodies(const std::function<void(const BodyStore&, std::span<const std::size_t>)>& f) const {
@@ -151,6 +180,8 @@ std::int64_t TriaxialTest::stepAtTravel(double travel) const {
 double TriaxialTest::endTravel() const {
   if (params_.control == TestParams::Control::Cyclic)
     return coupler_.platen().spec().turns.travel() / initial_height_;
+  if (servo_)  // the time to the end of the hold, as the travel at the test's velocity
+    return params_.velocity * (servo_->reachedAt() + params_.hold_time) / initial_height_;
   return params_.to_strain;
 }
 

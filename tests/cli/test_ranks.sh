@@ -159,6 +159,17 @@ expect_ok "a cyclic test A on its own" cyclic-alone.log
 run_ranks 2 cyclic-r2.log "${cyclic_args[@]}" --out cyclic-r2 --threads 1
 expect_ok "a cyclic test A on 2 ranks" cyclic-r2.log
 check "  the same series, snapshots and checkpoint as one rank" same_run cyclic-alone cyclic-r2
+# Stress control on ranks (the servo on rank 0, its speed in the pose every rank gets): a ramp
+# to 1000 Pa at 1e5 Pa/s and a hold of 1 ms, too short for the servo, so both runs end with that
+# error and their checkpoint.
+sed -e 's/^to_strain = .*/control = "stress"\naxial_stress_Pa = 1000\nstress_rate_Pa_s = 1e5\nhold_time_s = 0.001\nto_strain = 0.05/' \
+  short-a.toml >short-stress.toml
+stress_args=(run --sample sample-1600 --config short-stress.toml --quiet)
+run stress-alone.log "${stress_args[@]}" --out stress-alone --threads 1
+check "a stress-controlled test A on its own ends: the hold was too short" grep -q "did not reach its target" stress-alone.log
+run_ranks 2 stress-r2.log "${stress_args[@]}" --out stress-r2 --threads 1
+check "  on 2 ranks the same end" grep -q "did not reach its target" stress-r2.log
+check "  the same series, snapshots and checkpoint as one rank" same_run stress-alone stress-r2
 
 # kill_rank_1 WORD: kill -9 rank 1 of the job whose command line holds WORD, once it is found
 # (victim: its pid, or empty).

@@ -166,6 +166,44 @@ TEST_CASE("A restored checkpoint continues bit for bit", "[platen]") {
   CHECK_THROWS_WITH(resumed.restore(wrong), Catch::Contains("does not fit"));
 }
 
+TEST_CASE("A servo's speeds: the centre moves at each from where it is, and a checkpoint keeps the segment",
+          "[platen]") {
+  // Speeds changed every 37 steps between -0.01 and 0.02 m/s: the centre's z is the sum of speed
+  // times step over the steps (to round-off), its velocity the speed of the step.
+  const PlatenSpec spec = paperPlaten(true);
+  PlatenSystem platen(spec), resumed(spec);
+  double z = spec.initial_position.z(), speed = spec.axial_speed;
+  PlatenCheckpoint saved;
+  for (int n = 1; n <= 400; ++n) {
+    if (n % 37 == 0) {
+      speed = 0.02 * std::sin(0.1 * n) + 0.005;
+      platen.setAxialSpeed(speed);
+    }
+    if (n == 200) saved = platen.checkpoint();
+    platen.step(Vector3d(0, 0, 1.0), Vector3d::Zero());
+    z -= speed * spec.step;
+    INFO("step " << n);
+    REQUIRE(platen.state().position.z() == Approx(z).margin(1e-15));
+    REQUIRE(platen.state().velocity.z() == -speed);
+    REQUIRE(platen.axialSpeed() == speed);
+  }
+  REQUIRE(saved.drive.size() == 3);
+  resumed.restore(saved);
+  for (int n = 200; n <= 400; ++n) {
+    if (n % 37 == 0 && n != 200) resumed.setAxialSpeed(0.02 * std::sin(0.1 * n) + 0.005);
+    resumed.step(Vector3d(0, 0, 1.0), Vector3d::Zero());
+  }
+  CHECK(resumed.state().position == platen.state().position);
+  CHECK(resumed.checkpoint() == platen.checkpoint());
+  // The spec's drive saves no segment, and a drive with turns takes no speed.
+  CHECK(PlatenSystem(spec).checkpoint().drive.empty());
+  PlatenSpec turning = spec;
+  turning.turns = {1e-6, 2e-6, 1};
+  PlatenSystem cyclic(turning);
+  CHECK_THROWS_WITH(cyclic.setAxialSpeed(0.01), Catch::Contains("turns"));
+  CHECK_THROWS_WITH(platen.setAxialSpeed(std::nan("")), Catch::Contains("finite"));
+}
+
 TEST_CASE("Bad platen input is refused with the problem named", "[platen]") {
   PlatenSpec spec = paperPlaten(true);
   spec.tilt_inertia = -1e-7;

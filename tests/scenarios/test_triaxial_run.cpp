@@ -225,6 +225,14 @@ TEST_CASE("A stopped and resumed run ends bit for bit as the uninterrupted one",
   CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
   CHECK(ra.snapshots.size() == rb.snapshots.size());
 
+  // A run folder whose series.csv has another version's columns is refused.
+  const std::string other = tmp.file("other");
+  fs::copy(stopped, other, fs::copy_options::recursive);
+  std::string text = readText(other + "/series.csv");
+  text.replace(text.find(",p_Pa,q_Pa"), 10, ",p_kP,q_kP");  // as long: another header
+  std::ofstream(other + "/series.csv") << text;
+  CHECK_THROWS_WITH(resumeRun(quietRun(other), 1.2e-3), Catch::Contains("another version of triax"));
+
   // Resuming a finished run to the same strain is refused; a later strain extends it.
   CHECK_THROWS_WITH(resumeRun(quietRun(stopped), std::nullopt), Catch::Contains("cannot be reached"));
   REQUIRE(resumeRun(quietRun(stopped), 1.2e-3) == RunOutcome::Finished);
@@ -307,6 +315,100 @@ TEST_CASE("A cyclic test stopped mid-cycle and resumed ends bit for bit as the u
   };
   CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
   CHECK_THROWS_WITH(resumeRun(quietRun(stopped), std::nullopt), Catch::Contains("has ended"));
+}
+
+namespace {
+
+// Stress control on the settled 400-grain sample: sigma from sigma0 (847 Pa) to 1100 Pa at
+// 2e4 Pa/s (12.6 ms), then held for 60 ms, the servo at most at 20 mm/s. The servo's time
+// constant here is about 9 ms (StressServo.hpp): it lags the ramp and comes in without overshoot.
+TestParams stressTest() {
+  TestParams t = shortTest(false);
+  t.control = TestParams::Control::Stress;
+  t.settle_steps = 5000;
+  t.axial_stress = 1100.0;
+  t.stress_rate = 2e4;
+  t.hold_time = 0.06;
+  t.to_strain = 0.05;  // the servo's stop
+  t.series_every = 100;
+  t.checkpoint_every = 50000;
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("A stress-controlled test comes to its target without overshoot and holds it within 1 %",
+          "[run][stress-control]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  const TestParams params = stressTest();
+  const std::string dir = tmp.file("stress");
+  REQUIRE(startRun(sample, params, quietRun(dir), false) == RunOutcome::Finished);
+  const Series series = readSeries(dir + "/series.csv");
+  const std::vector<double>& time = series["time_s"];
+  const std::vector<double>& sigma = series["sigma_Pa"];
+  const double sigma0 = sigma.front(), reached = (params.axial_stress - sigma0) / params.stress_rate;
+  // Reached (within 0.5 %, the approach being from below), then always within 1 %; never past
+  // 2 %.
+  std::size_t within = time.size();
+  double highest = 0.0, worst_after = 0.0;
+  for (std::size_t k = 0; k < time.size(); ++k) {
+    highest = std::max(highest, sigma[k]);
+    const double off = std::abs(sigma[k] / params.axial_stress - 1.0);
+    if (within == time.size() && off <= 0.005) within = k;
+    if (k >= within) worst_after = std::max(worst_after, off);
+  }
+  REQUIRE(within < time.size());
+  INFO("sigma0 " << sigma0 << " Pa; within 0.5 % from t = " << time[within] << " s (the ramp's end " << reached
+                 << " s), then within " << 100 * worst_after << " %; highest " << highest << " Pa");
+  CHECK(time.back() == Approx(reached + params.hold_time).margin(2e-4));
+  CHECK(worst_after <= 0.01);
+  CHECK(highest <= 1.02 * params.axial_stress);
+  CHECK(time[within] < reached + 0.5 * params.hold_time);
+  CHECK(std::abs(sigma.back() / params.axial_stress - 1.0) < 1e-3);  // the hold's end
+}
+
+TEST_CASE("A stress-controlled test stopped and resumed ends bit for bit; a target the sample cannot carry stops it",
+          "[run][stress-control]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  TestParams params = stressTest();
+  params.hold_time = 0.03;  // 42.6 ms in all, the target reached at 37 ms
+  const std::string straight = tmp.file("straight"), stopped = tmp.file("stopped");
+  REQUIRE(startRun(sample, params, quietRun(straight), false) == RunOutcome::Finished);
+  CHECK(readText(straight + "/report.txt").find("under stress control: sigma to 1100 Pa") != std::string::npos);
+  RunSettings s = quietRun(stopped);
+  int polls = 0;
+  s.stop_requested = [&] { return ++polls == 90; };  // on the ramp's lag, the servo moving
+  REQUIRE(startRun(sample, params, s, false) == RunOutcome::Stopped);
+  REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
+  const Model model = withMembrane(sample.sample).model;
+  TestState a, b;
+  RunBookkeeping ra, rb;
+  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
+  readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
+  CHECK(a == b);
+  CHECK(a.platen.drive.size() == 3);
+  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
+    for (auto& r : rows) r.pop_back();
+    return rows;
+  };
+  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
+
+  // A hold of 1 ms, far shorter than the servo's approach: the run ends with an error.
+  params.hold_time = 1e-3;
+  const std::string short_hold = tmp.file("short");
+  CHECK_THROWS_WITH(startRun(sample, params, quietRun(short_hold), false), Catch::Contains("did not reach its target 1100"));
+  CHECK(fs::exists(short_hold + "/checkpoint.h5"));
+  CHECK(!fs::exists(short_hold + "/report.txt"));
+  // 5 kPa, past the sample's peak (about 3 sigma0): the servo drives the platen on to to_strain.
+  params.axial_stress = 5000.0;
+  params.stress_rate = 1e6;
+  params.hold_time = 0.05;
+  params.to_strain = 0.01;
+  const std::string failed = tmp.file("failed");
+  CHECK_THROWS_WITH(startRun(sample, params, quietRun(failed), false), Catch::Contains("does not carry 5000"));
+  CHECK(fs::exists(failed + "/checkpoint.h5"));
 }
 
 TEST_CASE("A grain outside the membrane stops the run", "[run]") {
@@ -463,9 +565,13 @@ TEST_CASE("A sample whose membrane is drawn in has compacted: a positive volumet
 }
 
 TEST_CASE("Every field of a test's state survives the checkpoint", "[run][checkpoint]") {
-  // The state of a tilting test after 150 steps of compression: grains, membrane, platen, lists.
+  // The state of a tilting test after 150 steps under stress control (the servo has set the
+  // drive's segment): grains, membrane, platen, lists.
   test::TempDir tmp;
-  const PreparedSample& sample = smallSample().sample;
+  PreparedSample sample = smallSample().sample;
+  TestParams& p = sample.config.test;
+  p.control = TestParams::Control::Stress;
+  p.axial_stress = 1000.0, p.stress_rate = 1e5, p.hold_time = 1e-3;
   TriaxialTest test(sample, 1);
   test.advance(150);
   const TestState saved = test.save();
@@ -495,7 +601,8 @@ TEST_CASE("Every field of a test's state survives the checkpoint", "[run][checkp
   // The field lists name every member: the paths below are the checkpoint's datasets.
   Hdf5Reader h5(path);
   for (const char* name : {"state/simulation/bodies/wrench", "state/simulation/neighbors/listed_position",
-                           "state/simulation/plane_histories/1", "state/platen/q", "state/initial_volume_m3"})
+                           "state/simulation/plane_histories/1", "state/platen/q", "state/initial_volume_m3",
+                           "state/platen/drive", "state/servo_modulus_Pa"})
     CHECK(h5.has(name));
   CHECK(h5.shape("state/simulation/bodies/wrench")[1] == 7);
   CHECK(h5.shape("state/simulation/planes")[1] == 12);
@@ -536,5 +643,5 @@ TEST_CASE("The field lists' member count follows the structs", "[checkpoint]") {
   STATIC_REQUIRE(detail::aggregateMemberCount<Probe>() == 3);
   STATIC_REQUIRE(detail::aggregateMemberCount<BodyStore>() == 15);
   STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 13);
-  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 5);
+  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 6);
 }

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <optional>
 
 #include "triax/granular/Simulation.hpp"
 #include "triax/rigid/PlatenSystem.hpp"
@@ -31,6 +32,11 @@ struct PlatenLoad {
 // platen's state at the start of the step.
 using ExtraLoad = std::function<PlatenLoad(const rigid::PlatenState&)>;
 
+// A servo on the platen's axial speed: from the grains' state after a step and the platen's, the
+// speed of the next step [m/s, down] (rigid::PlatenSystem::setAxialSpeed), or none to keep it.
+// Rank 0 alone runs it, where the platen steps.
+using SpeedControl = std::function<std::optional<double>(const Simulation&, const rigid::PlatenState&)>;
+
 class PlatenCoupler {
  public:
   // Plane `plane` of `sim` becomes the platen's contact face. The platen must start where the
@@ -40,6 +46,7 @@ class PlatenCoupler {
 
   void advance(std::int64_t steps = 1);
   void setExtraLoad(ExtraLoad load) { extra_ = std::move(load); }
+  void setSpeedControl(SpeedControl control) { speed_control_ = std::move(control); }
 
   Simulation& granular() { return sim_; }
   const Simulation& granular() const { return sim_; }
@@ -59,6 +66,7 @@ class PlatenCoupler {
   std::size_t plane_;
   rigid::PlatenSystem platen_;
   ExtraLoad extra_;
+  SpeedControl speed_control_;
   PlatenLoad last_load_;
   double coupling_seconds_ = 0.0;
 };

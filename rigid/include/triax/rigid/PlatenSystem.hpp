@@ -73,7 +73,10 @@ struct PlatenState {
 struct PlatenCheckpoint {
   std::int64_t step = 0;
   std::vector<double> q, u;
-  bool operator==(const PlatenCheckpoint& o) const { return step == o.step && q == o.q && u == o.u; }
+  // The axial drive's segment since setAxialSpeed (its first step, the centre's z there [m], the
+  // speed [m/s]); empty while the drive follows the spec.
+  std::vector<double> drive;
+  bool operator==(const PlatenCheckpoint& o) const { return step == o.step && q == o.q && u == o.u && drive == o.drive; }
 };
 
 class PlatenSystem {
@@ -86,6 +89,11 @@ class PlatenSystem {
 
   // One step of length h under a load at the centre (ground frame), held over the step.
   void step(const Eigen::Vector3d& force, const Eigen::Vector3d& torque);
+  // From the next step on the centre comes down at `speed` [m/s] (negative: up) from where it is
+  // now: stress control's servo. Not with turns. Throws std::invalid_argument for a speed that
+  // is not finite.
+  void setAxialSpeed(double speed);
+  double axialSpeed() const;  // the drive's speed now [m/s]
 
   const PlatenState& state() const;
   const PlatenSpec& spec() const;

@@ -54,10 +54,15 @@ struct PreparationParams {
 // paper's tests: A (0.01 m/s, tilt on), B (0.01, off), C (0.02, on), D (0.02, off).
 struct TestParams {
   // How the platen moves: down at `velocity` to to_strain (strain), or at that speed between
-  // strain_max and strain_min, from 0 to strain_max and `cycles` times back and forth (cyclic).
-  enum class Control { Strain, Cyclic } control = Control::Strain;
+  // strain_max and strain_min, from 0 to strain_max and `cycles` times back and forth (cyclic),
+  // or as a servo drives sigma from sigma0 to axial_stress at stress_rate and holds it for
+  // hold_time, at most at `velocity` and stopped at to_strain (stress; StressServo.hpp).
+  enum class Control { Strain, Cyclic, Stress } control = Control::Strain;
   double strain_min = 0.0, strain_max = 0.0;  // cyclic: the turning points' axial strains
   int cycles = 0;                             // cyclic: at least 1
+  double axial_stress = 0.0;                  // stress: the target [Pa]
+  double stress_rate = 0.0;                   // stress: of the ramp [Pa/s]
+  double hold_time = 0.0;                     // stress: the target held [s]
   double velocity = 0.01;                  // [m/s], downwards
   bool tilt = true;                        // the upper platen may tilt about horizontal axes
   double tilt_inertia = 1e-7;              // [kg m^2]

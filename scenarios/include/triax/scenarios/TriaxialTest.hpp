@@ -6,11 +6,13 @@
 // And what the test measures.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
 #include "triax/coupling/PlatenCoupler.hpp"
 #include "triax/scenarios/Preparation.hpp"
+#include "triax/scenarios/StressServo.hpp"
 
 namespace triax {
 
@@ -21,6 +23,7 @@ struct TestState {
   std::int64_t first_step = 0;  // the step of t0
   double initial_stress = 0.0;  // sigma0 [Pa]
   double initial_volume = 0.0;  // V0 [m^3]
+  double servo_modulus = 0.0;   // stress control: the Voigt axial modulus at t0 the gain is from [Pa]
   bool operator==(const TestState&) const = default;
 };
 
@@ -28,7 +31,8 @@ template <>
 struct StateFields<rigid::PlatenCheckpoint> {
   static constexpr auto fields() {
     using P = rigid::PlatenCheckpoint;
-    return std::tuple{StateField{"step", &P::step}, StateField{"q", &P::q}, StateField{"u", &P::u}};
+    return std::tuple{StateField{"step", &P::step}, StateField{"q", &P::q}, StateField{"u", &P::u},
+                      StateField{"drive", &P::drive}};
   }
 };
 
@@ -38,7 +42,8 @@ struct StateFields<TestState> {
     using T = TestState;
     return std::tuple{StateField{"simulation", &T::granular}, StateField{"platen", &T::platen},
                       StateField{"first_step", &T::first_step}, StateField{"initial_stress_Pa", &T::initial_stress},
-                      StateField{"initial_volume_m3", &T::initial_volume}};
+                      StateField{"initial_volume_m3", &T::initial_volume},
+                      StateField{"servo_modulus_Pa", &T::servo_modulus}};
   }
 };
 
@@ -113,6 +118,8 @@ class TriaxialTest {
   double endTravel() const;
   std::int64_t firstStep() const { return first_step_; }
   TestMeasures measure() const;
+  // Stress control's servo (its gain from the sample at t0); under other controls, none.
+  const std::optional<StressServo>& servo() const { return servo_; }
 
  private:
   static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
@@ -122,6 +129,8 @@ class TriaxialTest {
     double lateral_stress = 0.0, grain_radius = 0.0;
   };
   Confinement confinement(const BodyStore& b, std::span<const std::size_t> node_index) const;
+  double axialModulusBound() const;  // voigtAxialModulus of the grains now (collective)
+  void attachServo(double modulus);
   TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
   double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
 
@@ -131,7 +140,8 @@ class TriaxialTest {
   std::int64_t grain_count_ = 0;
   double bottom_z_ = 0.0, initial_height_ = 0.0, cross_section_ = 0.0, confining_pressure_ = 0.0;
   std::int64_t first_step_ = 0;
-  double initial_stress_ = 0.0, initial_volume_ = 0.0;
+  double initial_stress_ = 0.0, initial_volume_ = 0.0, servo_modulus_ = 0.0;
+  std::optional<StressServo> servo_;
 };
 
 // Volume enclosed by a membrane of `rings` rings of `per_ring` nodes (ring-major, triangles
