@@ -63,6 +63,30 @@ std::string readText(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
+// A run of `params` on `sample` into `dir` to its end, and its series.
+Series runToEnd(const SampleFolder& sample, const TestParams& params, const std::string& dir) {
+  REQUIRE(startRun(sample, params, quietRun(dir), false) == RunOutcome::Finished);
+  return readSeries(dir + "/series.csv");
+}
+
+// The run stopped and resumed in `resumed` ended as the one in `straight`: every field of the
+// state, and series.csv in every column but the speed.
+void checkResumedAsStraight(const SampleFolder& sample, const std::string& straight, const std::string& resumed) {
+  const Model model = withMembrane(sample.sample).model;
+  TestState a, b;
+  RunBookkeeping ra, rb;
+  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
+  readCheckpoint(resumed + "/checkpoint.h5", model, b, rb);
+  CHECK(a.granular.step == b.granular.step);
+  CHECK(a == b);  // every field of the state
+  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
+    for (auto& r : rows) r.pop_back();
+    return rows;
+  };
+  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(resumed + "/series.csv")));
+  CHECK(ra.snapshots.size() == rb.snapshots.size());
+}
+
 }  // namespace
 
 TEST_CASE("A short test run end to end: series, snapshots, XDMF, checkpoint", "[run]") {
@@ -210,20 +234,7 @@ TEST_CASE("A stopped and resumed run ends bit for bit as the uninterrupted one",
   REQUIRE(!fs::exists(stopped + "/report.txt"));
   REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
 
-  const Model model = withMembrane(sample.sample).model;
-  TestState a, b;
-  RunBookkeeping ra, rb;
-  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
-  readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
-  CHECK(a.granular.step == b.granular.step);
-  CHECK(a == b);  // every field of the state
-  // series.csv alike but for the speed column.
-  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
-    for (auto& r : rows) r.pop_back();
-    return rows;
-  };
-  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
-  CHECK(ra.snapshots.size() == rb.snapshots.size());
+  checkResumedAsStraight(sample, straight, stopped);
 
   // A run folder whose series.csv has another version's columns is refused.
   const std::string other = tmp.file("other");
@@ -263,8 +274,7 @@ TEST_CASE("A cyclic test turns at its strains, ends at strain_max after its cycl
   const SampleFolder sample = smallSample();
   const TestParams params = cyclicTest();
   const std::string dir = tmp.file("cyclic");
-  REQUIRE(startRun(sample, params, quietRun(dir), false) == RunOutcome::Finished);
-  const Series series = readSeries(dir + "/series.csv");
+  const Series series = runToEnd(sample, params, dir);
   const std::vector<double>& strain = series["axial_strain"];
   const std::vector<double>& sigma = series["sigma_Pa"];
   const double per_line = params.velocity * 10 * 1e-6 / (sample.sample.top_z - sample.sample.bottom_z);
@@ -303,17 +313,7 @@ TEST_CASE("A cyclic test stopped mid-cycle and resumed ends bit for bit as the u
   REQUIRE(startRun(sample, params, s, false) == RunOutcome::Stopped);
   CHECK_THROWS_WITH(resumeRun(quietRun(stopped), 0.01), Catch::Contains("ends with its last cycle"));
   REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
-  const Model model = withMembrane(sample.sample).model;
-  TestState a, b;
-  RunBookkeeping ra, rb;
-  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
-  readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
-  CHECK(a == b);
-  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
-    for (auto& r : rows) r.pop_back();
-    return rows;
-  };
-  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
+  checkResumedAsStraight(sample, straight, stopped);
   CHECK_THROWS_WITH(resumeRun(quietRun(stopped), std::nullopt), Catch::Contains("has ended"));
 }
 
@@ -342,9 +342,7 @@ TEST_CASE("A stress-controlled test comes to its target without overshoot and ho
   test::TempDir tmp;
   const SampleFolder sample = smallSample();
   const TestParams params = stressTest();
-  const std::string dir = tmp.file("stress");
-  REQUIRE(startRun(sample, params, quietRun(dir), false) == RunOutcome::Finished);
-  const Series series = readSeries(dir + "/series.csv");
+  const Series series = runToEnd(sample, params, tmp.file("stress"));
   const std::vector<double>& time = series["time_s"];
   const std::vector<double>& sigma = series["sigma_Pa"];
   const double sigma0 = sigma.front(), reached = (params.axial_stress - sigma0) / params.stress_rate;
@@ -382,18 +380,11 @@ TEST_CASE("A stress-controlled test stopped and resumed ends bit for bit; a targ
   s.stop_requested = [&] { return ++polls == 90; };  // on the ramp's lag, the servo moving
   REQUIRE(startRun(sample, params, s, false) == RunOutcome::Stopped);
   REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
-  const Model model = withMembrane(sample.sample).model;
-  TestState a, b;
-  RunBookkeeping ra, rb;
-  readCheckpoint(straight + "/checkpoint.h5", model, a, ra);
-  readCheckpoint(stopped + "/checkpoint.h5", model, b, rb);
-  CHECK(a == b);
-  CHECK(a.platen.drive.size() == 3);
-  auto withoutSpeed = [](std::vector<std::vector<std::string>> rows) {
-    for (auto& r : rows) r.pop_back();
-    return rows;
-  };
-  CHECK(withoutSpeed(readCsv(straight + "/series.csv")) == withoutSpeed(readCsv(stopped + "/series.csv")));
+  checkResumedAsStraight(sample, straight, stopped);
+  TestState saved;
+  RunBookkeeping run;
+  readCheckpoint(stopped + "/checkpoint.h5", withMembrane(sample.sample).model, saved, run);
+  CHECK(saved.platen.drive.size() == 3);  // the servo's last segment
 
   // A hold of 1 ms, far shorter than the servo's approach: the run ends with an error.
   params.hold_time = 1e-3;
@@ -526,8 +517,7 @@ TEST_CASE("Under a constant confinement the stress path rises with dq/dp = 3", "
   TestParams params = shortTest(false);
   params.settle_steps = 5000;  // the membrane on the grains (the default)
   params.series_every = 10;
-  REQUIRE(startRun(smallSample(), params, quietRun(tmp.file("run")), false) == RunOutcome::Finished);
-  const Series series = readSeries(tmp.file("run/series.csv"));
+  const Series series = runToEnd(smallSample(), params, tmp.file("run"));
   const std::vector<double>& p = series["p_Pa"];
   const std::vector<double>& q = series["q_Pa"];
   double mp = 0.0, mq = 0.0;
