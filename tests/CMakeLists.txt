@@ -51,6 +51,7 @@ triax_test_executable(triax_tests_scenarios
   scenarios/test_triaxial_config.cpp
   scenarios/test_preparation.cpp
   scenarios/test_triaxial_run.cpp
+  scenarios/test_stress_servo.cpp
   scenarios/test_run_summary.cpp
   scenarios/test_sample_tiling.cpp
   scenarios/test_band_report.cpp
