@@ -321,7 +321,7 @@ namespace {
 
 // Stress control on the settled 400-grain sample: sigma from sigma0 (847 Pa) to 1100 Pa at
 // 2e4 Pa/s (12.6 ms), then held for 60 ms, the servo at most at 20 mm/s. The servo's time
-// constant here is about 9 ms (StressServo.hpp): it lags the ramp and comes in without overshoot.
+// constant here is about 8 ms (StressServo.hpp): it lags the ramp and comes in without overshoot.
 TestParams stressTest() {
   TestParams t = shortTest(false);
   t.control = TestParams::Control::Stress;
