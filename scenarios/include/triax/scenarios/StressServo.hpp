@@ -14,7 +14,8 @@
 // (every contact strained as the sample is): stiffer than the sample, so the gain lies below the
 // sample's own bound by the square root of the ratio, its margin. Its time constant is then
 // H / (g M), about 2 e sqrt(M_Voigt / M) round trips of a wave: the servo is slow where the wave
-// is (a loose sample, a tall one), by construction.
+// is (a loose sample, a tall one), by construction. Measured, the bound is conservative (the
+// platen's own contacts answer at once, so the effective delay is shorter): docs/model.md.
 #include <cstdint>
 #include <span>
 #include <utility>
