@@ -108,10 +108,13 @@ TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std
 }
 
 // Each wrench gets (force, torque, 1 contact, 0): records of eight fields (Wrench), added a
-// vector at a time. The vector's lanes must divide 8: they do on the fixed-width targets (1, 2,
-// 4, 8), and SVE's at most 4 do (2 or 4), where 8 of them could be 6 (384-bit vectors).
+// vector of at most 4 lanes at a time. Consecutive contacts mostly share body i, so each add
+// reads what the one before stored: on AMD's Zen 4 a 512-bit load waits long for a 512-bit store
+// to the same record (it runs both as two 256-bit halves), and the contact loop ran 25 % longer
+// with whole-record adds than with two 256-bit ones. The lanes must divide 8: 1, 2 or 4 do, and
+// SVE's at most 4 (2 or 4), where 8 of them could be 6 (384-bit vectors).
 HWY_INLINE void addWrenchRecord(double* to, const double* record) {
-  const hn::CappedTag<double, HWY_HAVE_SCALABLE ? 4 : 8> d;
+  const hn::CappedTag<double, 4> d;
   for (std::size_t f = 0; f < 8; f += hn::Lanes(d))
     hn::StoreU(hn::Add(hn::LoadU(d, to + f), hn::Load(d, record + f)), d, to + f);
 }
