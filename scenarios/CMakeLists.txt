@@ -9,6 +9,8 @@ add_library(triax_scenarios
   src/Hdf5File.cpp
   src/TriaxialTest.cpp
   src/StressServo.cpp
+  src/VoigtModulus.cpp
+  src/VolumeServo.cpp
   src/RunFiles.cpp
   src/TestRun.cpp
   src/GrainStates.cpp

@@ -99,10 +99,9 @@ struct RunOptions {
 // The test's parameters after --test, --tilt, --control, --velocity and --to-strain.
 void applyTestOptions(const RunOptions& o, TestParams& test) {
   if (!o.control.empty()) {
-    if (o.control == "strain") test.control = TestParams::Control::Strain;
-    else if (o.control == "cyclic") test.control = TestParams::Control::Cyclic;
-    else if (o.control == "stress") test.control = TestParams::Control::Stress;
-    else throw InputError("--control must be strain, cyclic or stress, got '" + o.control + "'");
+    const std::optional<TestParams::Control> named = controlNamed(o.control);
+    if (!named) throw InputError(std::string("--control must be ") + kControlNames + ", got '" + o.control + "'");
+    test.control = *named;
   }
   if (test.control == TestParams::Control::Cyclic) {
     if (!(test.strain_max > test.strain_min && test.strain_min >= 0.0 && test.strain_max < 1.0) || test.cycles < 1)
@@ -197,7 +196,7 @@ Runner addRunCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "Run a strain-controlled triaxial test (the paper's A, B, C, D) into a run folder");
   cmd->add_option("--test", o->test, "A (10 mm/s, tilt on), B (10 mm/s, off), C (20 mm/s, on), D (20 mm/s, off)");
   cmd->add_option("--tilt", o->tilt, "on or off: may the upper platen tilt (overrides --test)");
-  cmd->add_option("--control", o->control, "strain, cyclic or stress: how the platen moves (default: [test] control)");
+  cmd->add_option("--control", o->control, "strain, cyclic, stress or constant-volume: how the test is loaded (default: [test] control)");
   CLI::Option* velocity = cmd->add_option("--velocity", o->velocity, "Platen speed downwards [m/s] (overrides --test)");
   cmd->add_option("--sample", o->sample, "Prepared sample folder (triax prepare); without it one is prepared first");
   auto* config_option = cmd->add_option("--config", o->config, "TOML config (docs/config.md); its [test] table sets the test");

@@ -30,6 +30,11 @@ inline Vec3 cornerPressureForce(double pressure, const Vec3& a, const Vec3& b, c
   return (-pressure / 6.0) * cross(b - a, c - a);
 }
 
+void checkPressure(double pressure) {
+  if (!(pressure >= 0.0) || !std::isfinite(pressure))
+    throw InputError("membrane pressure must be zero or positive, got " + std::to_string(pressure));
+}
+
 }  // namespace
 
 void MembraneParams::validate() const {
@@ -43,8 +48,7 @@ void MembraneParams::validate() const {
   positive(spring_stiffness, "spring_stiffness");
   if (!(rest_length >= 0.0) || !std::isfinite(rest_length))
     throw InputError("membrane rest_length must be zero or positive, got " + std::to_string(rest_length));
-  if (!(pressure >= 0.0) || !std::isfinite(pressure))
-    throw InputError("membrane pressure must be zero or positive, got " + std::to_string(pressure));
+  checkPressure(pressure);
   if (!(damping >= 0.0) || !std::isfinite(damping))
     throw InputError("membrane damping must be zero or positive, got " + std::to_string(damping));
 }
@@ -72,6 +76,11 @@ Membrane::Membrane(MembraneParams params, std::vector<std::int64_t> node_ids, st
 
 std::span<const std::uint32_t> Membrane::neighbours(std::size_t k) const {
   return {neighbour_.data() + neighbour_begin_[k], neighbour_.data() + neighbour_begin_[k + 1]};
+}
+
+void Membrane::setPressure(double pressure) {
+  checkPressure(pressure);
+  params_.pressure = pressure;
 }
 
 Membrane::Part Membrane::part(std::span<const std::uint32_t> nodes) const {

@@ -124,6 +124,14 @@ class Runner {
                                  " s; the run is stopped, its checkpoint written");
       }
     }
+    if (test_.volumeServo() && std::abs(m.volumetric_strain) > kLostVolume) {
+      checkpoint();
+      throw std::runtime_error(
+          "the volume servo lost the sample's volume: volumetric strain " + std::to_string(m.volumetric_strain) +
+          " at axial strain " + std::to_string(m.axial_strain) + " with sigma_c = " + std::to_string(m.confining_pressure) +
+          " Pa" + (m.confining_pressure == 0.0 ? " (the membrane cannot let a contracting sample out further)" : "") +
+          "; the run is stopped, its checkpoint written");
+    }
     if (m.grains_outside > 0) {
       checkpoint();
       throw std::runtime_error(std::to_string(m.grains_outside) + " grain(s) left the membrane by step " +
@@ -209,6 +217,9 @@ class Runner {
     else if (p.control == TestParams::Control::Stress)
       std::snprintf(target, sizeof target, "under stress control: sigma to %.6g Pa at %.6g Pa/s, held %.6g s",
                     p.axial_stress, p.stress_rate, p.hold_time);
+    else if (p.control == TestParams::Control::ConstantVolume)
+      std::snprintf(target, sizeof target, "target %.5f at constant volume, sigma_c now %.6g Pa", to_travel,
+                    m.confining_pressure);
     else
       std::snprintf(target, sizeof target, "target %.5f", to_travel);
     char buf[900];
@@ -228,6 +239,8 @@ class Runner {
   // Stress control: whether the servo has reached its target (sigma within kReached of it) by
   // this line, from the values as series.csv prints them (a resumed run reads them back).
   static constexpr double kReached = 0.005, kLostTarget = 0.05;
+  // Constant volume: |eps_v| past which the servo has lost the volume (ten times its goal of 1e-4).
+  static constexpr double kLostVolume = 1e-3;
   bool noteHolding(double time, double stress) {
     const std::optional<StressServo>& servo = test_.servo();
     if (servo && printed(time) >= servo->reachedAt() && std::abs(printed(stress) / servo->target - 1.0) <= kReached)
@@ -348,7 +361,8 @@ RunOutcome resumeRun(const RunSettings& settings, std::optional<double> to_strai
   TriaxialTest test(sample.sample, state, settings.threads, settings.kernel, settings.link);
   // The strain to reach (strain control) or to stop at (stress control).
   const double target = to_strain.value_or(config.test.to_strain);
-  const double end = control == TestParams::Control::Strain ? target : test.endTravel();
+  const bool to_its_strain = control == TestParams::Control::Strain || control == TestParams::Control::ConstantVolume;
+  const double end = to_its_strain ? target : test.endTravel();
   checkReachable(test, end, control == TestParams::Control::Cyclic ? config.test.strain_max : target,
                  sample.sample.config.grains.diameter_mean);
   const bool new_end = control != TestParams::Control::Cyclic && target != config.test.to_strain;

@@ -51,10 +51,6 @@ const char* membraneEndsName(TestParams::MembraneEnds e) {
   return e == TestParams::MembraneEnds::Sliding ? "sliding" : "fixed";
 }
 
-const char* controlName(TestParams::Control c) {
-  return c == TestParams::Control::Cyclic ? "cyclic" : c == TestParams::Control::Stress ? "stress" : "strain";
-}
-
 const char* relaxationName(PreparationParams::Relaxation r) {
   return r == PreparationParams::Relaxation::Fire ? "fire" : r == PreparationParams::Relaxation::Quench ? "quench" : "none";
 }
@@ -107,10 +103,9 @@ void readPreparation(const toml::table& root, const std::string& source, Prepara
 void readTest(const toml::table& root, const std::string& source, TestParams& t) {
   TableReader r(root, "test", source);
   const std::string control = r.text("control", controlName(t.control));
-  if (control == "strain") t.control = TestParams::Control::Strain;
-  else if (control == "cyclic") t.control = TestParams::Control::Cyclic;
-  else if (control == "stress") t.control = TestParams::Control::Stress;
-  else throw r.fail("control", "must be \"strain\", \"cyclic\" or \"stress\", got \"" + control + "\"");
+  const std::optional<TestParams::Control> named = controlNamed(control);
+  if (!named) throw r.fail("control", std::string("must be ") + kControlNames + ", got \"" + control + "\"");
+  t.control = *named;
   if (t.control == TestParams::Control::Stress) {
     for (const char* key : {"axial_stress_Pa", "stress_rate_Pa_s", "hold_time_s"})
       if (!r.has(key)) throw r.fail(key, "is needed for control = \"stress\"");
@@ -280,6 +275,23 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
     << (t.platen_friction ? "\nplaten_friction = " + number(*t.platen_friction) : std::string())
     << "\nmembrane_ends = \"" << membraneEndsName(t.membrane_ends) << "\"\n";
   return o.str();
+}
+
+const char* controlName(TestParams::Control c) {
+  switch (c) {
+    case TestParams::Control::Cyclic: return "cyclic";
+    case TestParams::Control::Stress: return "stress";
+    case TestParams::Control::ConstantVolume: return "constant-volume";
+    case TestParams::Control::Strain: break;
+  }
+  return "strain";
+}
+
+std::optional<TestParams::Control> controlNamed(const std::string& name) {
+  for (const auto c : {TestParams::Control::Strain, TestParams::Control::Cyclic, TestParams::Control::Stress,
+                       TestParams::Control::ConstantVolume})
+    if (name == controlName(c)) return c;
+  return std::nullopt;
 }
 
 std::optional<double> parseAxialStrain(const std::string& text) {

@@ -89,6 +89,7 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, KernelTarg
   initial_stress_ = axialStress();
   initial_volume_ = enclosedVolume();
   if (params_.control == TestParams::Control::Stress) attachServo(axialModulusBound());
+  if (params_.control == TestParams::Control::ConstantVolume) attachVolumeServo(measurePressureStep());
 }
 
 TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, KernelTarget kernel,
@@ -104,13 +105,24 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved,
       first_step_(saved.first_step),
       initial_stress_(saved.initial_stress),
       initial_volume_(saved.initial_volume) {
+  confining_pressure_ = saved.membrane_pressure;
+  coupler_.granular().setMembranePressure(confining_pressure_);
   if (params_.control == TestParams::Control::Stress) attachServo(saved.servo_modulus);
+  if (params_.control == TestParams::Control::ConstantVolume) {
+    servo_integral_ = saved.servo_integral;
+    attachVolumeServo({saved.servo_modulus, saved.servo_crossover, saved.servo_gain});
+  }
+}
+
+std::vector<std::pair<std::int64_t, std::int64_t>> TriaxialTest::touchingGrainPairs() const {
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;  // the same on every rank
+  for (const auto& pair : coupler_.granular().calcTouchingPairs())
+    if (pair.second < grain_count_) pairs.push_back(pair);
+  return pairs;
 }
 
 double TriaxialTest::axialModulusBound() const {
-  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;  // grain-grain, the same on every rank
-  for (const auto& pair : coupler_.granular().calcTouchingPairs())
-    if (pair.second < grain_count_) pairs.push_back(pair);
+  const auto pairs = touchingGrainPairs();
   std::array<double, 1> modulus{0.0};
   visitJobBodies([&](const BodyStore& b, std::span<const std::size_t>) {
     modulus[0] = voigtAxialModulus(b, pairs, layout_.model.contact, initial_volume_);
@@ -119,13 +131,54 @@ double TriaxialTest::axialModulusBound() const {
   return modulus[0];
 }
 
+double TriaxialTest::grainsMass() const {
+  double mass = 0.0;  // [kg], of the sample as prepared: the same at a resume
+  for (std::size_t i = 0; i < layout_.bodies.size(); ++i)
+    if (layout_.bodies.id[i] < grain_count_) mass += layout_.bodies.mass[i];
+  return mass;
+}
+
+PressureStepAnswer TriaxialTest::measurePressureStep() const {
+  const Simulation& sim = coupler_.granular();
+  const double delta = VolumeServo::kStepFraction * confining_pressure_;  // [Pa]
+  SimulationState state = sim.gatherState();
+  std::array<double, 3> answer{0.0, 0.0, 0.0};
+  if (!sim.rankLink() || sim.rankLink()->rank() == 0) {
+    Membrane membrane = sim.membrane();
+    membrane.setPressure(confining_pressure_ + delta);
+    Simulation probe(layout_.model, std::move(state), std::move(membrane), sim.threads(), sim.kernel());
+    probe.setCarriedNodesSlide(params_.membrane_ends == TestParams::MembraneEnds::Sliding);
+    const double dt = layout_.model.dt;
+    const auto steps = static_cast<std::int64_t>(std::llround(VolumeServo::kStepTime / dt));
+    std::vector<double> times, strains;
+    for (std::int64_t s = VolumeServo::kEvery; s <= steps; s += VolumeServo::kEvery) {
+      probe.advance(VolumeServo::kEvery);
+      times.push_back(static_cast<double>(s) * dt);
+      strains.push_back((initial_volume_ - volumeOf(probe.bodies(), probe.membraneNodeIndex())) / initial_volume_);
+    }
+    const PressureStepAnswer a = pressureStepAnswer(times, strains, delta, static_cast<double>(VolumeServo::kEvery) * dt);
+    answer = {a.modulus, a.crossover, a.gain};
+  }
+  if (RankLink* link = sim.rankLink()) link->broadcast(answer, 0);
+  return {answer[0], answer[1], answer[2]};
+}
+
+void TriaxialTest::attachVolumeServo(const PressureStepAnswer& answer) {
+  servo_modulus_ = answer.modulus, servo_gain_ = answer.gain, servo_crossover_ = answer.crossover;
+  volume_servo_ = volumeServoFor(answer, static_cast<double>(VolumeServo::kEvery) * layout_.model.dt);
+}
+
+void TriaxialTest::holdVolume() {
+  const double strain = (initial_volume_ - enclosedVolume()) / initial_volume_;
+  const VolumeServo::State next = volume_servo_->next({confining_pressure_, servo_integral_}, strain);
+  confining_pressure_ = next.pressure, servo_integral_ = next.integral;
+  coupler_.granular().setMembranePressure(confining_pressure_);
+}
+
 void TriaxialTest::attachServo(double modulus) {
   servo_modulus_ = modulus;
-  double grains_mass = 0.0;  // [kg], of the sample as prepared: the same at a resume
-  for (std::size_t i = 0; i < layout_.bodies.size(); ++i)
-    if (layout_.bodies.id[i] < grain_count_) grains_mass += layout_.bodies.mass[i];
   const StressServo servo{initial_stress_, params_.axial_stress, params_.stress_rate,
-                          stressServoGain(modulus, grains_mass / initial_volume_), params_.velocity};
+                          stressServoGain(modulus, grainsMass() / initial_volume_), params_.velocity};
   servo_ = servo;
   const double area = cross_section_, start = coupler_.platen().spec().start_time;
   coupler_.setSpeedControl([servo, area, start](const Simulation& sim, const rigid::PlatenState& p) -> std::optional<double> {
@@ -133,11 +186,25 @@ void TriaxialTest::attachServo(double modulus) {
   });
 }
 
-void TriaxialTest::advance(std::int64_t steps) { coupler_.advance(steps); }
+// Under constant volume the servo updates sigma_c before every step whose count since t0 is a
+// multiple of kEvery, however the steps are split into calls: a resumed run updates where the
+// straight one does.
+void TriaxialTest::advance(std::int64_t steps) {
+  if (!volume_servo_) return coupler_.advance(steps);
+  while (steps > 0) {
+    const std::int64_t since = (coupler_.granular().stepCount() - first_step_) % VolumeServo::kEvery;
+    if (since == 0) holdVolume();
+    const std::int64_t chunk = std::min(steps, VolumeServo::kEvery - since);
+    coupler_.advance(chunk);
+    steps -= chunk;
+  }
+}
 
 TestState TriaxialTest::save() const {
   const Simulation& sim = coupler_.granular();
-  return {sim.gatherState(), coupler_.platen().checkpoint(), first_step_, initial_stress_, initial_volume_, servo_modulus_};
+  return {sim.gatherState(), coupler_.platen().checkpoint(), first_step_, initial_stress_,
+          initial_volume_,     servo_modulus_,                servo_gain_, servo_crossover_,
+          servo_integral_,     confining_pressure_};
 }
 
 void TriaxialTest::visitJobBodies(const std::function<void(const BodyStore&, std::span<const std::size_t>)>& f) const {

@@ -4,9 +4,11 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "../support/TestSystems.hpp"
 #include "triax/scenarios/StressServo.hpp"
+#include "triax/scenarios/VolumeServo.hpp"
 
 using namespace triax;
 
@@ -63,4 +65,47 @@ TEST_CASE("The servo's target ramps from sigma0 to the target, its speed is clam
   // g = 1 / (2 e Z), Z = sqrt(M rho): 3.3 MPa and 4300 kg/m^3 give Z = 1.19e5 Pa s/m.
   CHECK(stressServoGain(3.3e6, 4300.0) == Approx(1.0 / (2.0 * std::numbers::e * std::sqrt(3.3e6 * 4300.0))));
   CHECK(stressServoGain(3.3e6, 4300.0) == Approx(1.5441e-6).epsilon(1e-4));
+}
+
+TEST_CASE("The volume servo's pressure step: a first-order answer with dead time gives its modulus, crossover and gain",
+          "[servo]") {
+  // eps_v / delta = (1 - exp(-(t - theta) / tau)) / K after the dead time theta. Its response is
+  // P = exp(-i w theta) / (K (1 + i w tau)); with the reading's age a = 1.5 h the lag reaches 90
+  // degrees where w (theta + a) + atan(w tau) = pi / 2 (found here by bisection), and
+  // G = w180 / (4 |P(w180)|).
+  const double modulus = 6e4, theta = 1e-4, tau = 3e-4, delta = 50.0, interval = 1e-5;  // [Pa], [s], [s], [Pa], [s]
+  std::vector<double> times, strains;
+  for (int k = 1; k <= 2000; ++k) {
+    const double t = k * 1e-5;
+    times.push_back(t);
+    strains.push_back(t > theta ? delta / modulus * (1.0 - std::exp(-(t - theta) / tau)) : 0.0);
+  }
+  const PressureStepAnswer answer = pressureStepAnswer(times, strains, delta, interval);
+  const double age = 1.5 * interval;
+  double low = 1.0, high = 1e6;
+  for (int k = 0; k < 200; ++k) {
+    const double w = 0.5 * (low + high);
+    (w * (theta + age) + std::atan(w * tau) < 0.5 * std::numbers::pi ? low : high) = w;
+  }
+  const double w180 = low, gain = w180 * modulus * std::sqrt(1.0 + w180 * w180 * tau * tau) / 4.0;
+  CHECK(answer.modulus == Approx(modulus).epsilon(1e-3));
+  CHECK(answer.crossover == Approx(w180).epsilon(0.02));  // the search's grid: 1.7 % a point
+  CHECK(answer.gain == Approx(gain).epsilon(0.04));
+  const VolumeServo servo = volumeServoFor(answer, interval);
+  CHECK(servo.second_rate == Approx(0.1 * answer.gain / modulus));
+
+  // A sample that swells under the step has no servo.
+  for (double& e : strains) e = -e;
+  CHECK_THROWS_WITH(pressureStepAnswer(times, strains, delta, interval), Catch::Contains("did not compact"));
+}
+
+TEST_CASE("The volume servo's two integrators: dilation presses in, compaction lets out, never below zero", "[servo]") {
+  const VolumeServo servo{2e8, 400.0, 1e-5};
+  const VolumeServo::State a = servo.next({500.0, 0.0}, -1e-4);  // dilated: I = -1e-9 s
+  CHECK(a.integral == Approx(-1e-9));
+  CHECK(a.pressure == Approx(500.0 + 2e8 * 1e-5 * (1e-4 + 400.0 * 1e-9)));
+  const VolumeServo::State b = servo.next(a, 0.0);  // no error: the second integrator alone
+  CHECK(b.pressure == Approx(a.pressure + 2e8 * 1e-5 * 400.0 * 1e-9));
+  CHECK(servo.next({500.0, 0.0}, 1e-4).pressure < 500.0);
+  CHECK(servo.next({1.0, 0.0}, 1e-2).pressure == 0.0);
 }

@@ -402,6 +402,82 @@ TEST_CASE("A stress-controlled test stopped and resumed ends bit for bit; a targ
   CHECK(fs::exists(failed + "/checkpoint.h5"));
 }
 
+namespace {
+
+// Constant volume on the settled 400-grain sample: 1.5 % of axial strain at 10 mm/s (17 600
+// steps). The sample dilates: the servo lets sigma_c fall at first, and its eps_v carries the
+// sample's own noise (400 grains), some 1e-4.
+TestParams constantVolumeTest() {
+  TestParams t = shortTest(false);
+  t.control = TestParams::Control::ConstantVolume;
+  t.velocity = 0.01;
+  t.settle_steps = 5000;
+  t.to_strain = 0.015;
+  t.series_every = 100;
+  t.checkpoint_every = 50000;
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("A constant-volume test holds the volume while the confinement moves, and resumes bit for bit",
+          "[run][volume-control]") {
+  test::TempDir tmp;
+  const SampleFolder sample = smallSample();
+  const TestParams params = constantVolumeTest();
+  const std::string straight = tmp.file("straight"), stopped = tmp.file("stopped");
+  const Series series = runToEnd(sample, params, straight);
+  const std::vector<double>& ev = series["volumetric_strain"];
+  const std::vector<double>& pressure = series["confining_pressure_Pa"];
+  double worst = 0.0, worst_late = 0.0;
+  for (std::size_t k = 0; k < ev.size(); ++k) {
+    worst = std::max(worst, std::abs(ev[k]));
+    if (series["time_s"][k] > 3e-3) worst_late = std::max(worst_late, std::abs(ev[k]));
+  }
+  INFO("|eps_v| at most " << worst << ", after 3 ms " << worst_late << "; sigma_c from " << pressure.front() << " to "
+                          << pressure.back() << " Pa");
+  CHECK(series["axial_strain"].back() == Approx(params.to_strain).margin(1e-4));
+  CHECK(worst <= 3e-4);
+  CHECK(worst_late <= 2e-4);
+  CHECK(std::abs(pressure.back() - pressure.front()) > 50.0);  // the servo worked
+  CHECK(readText(straight + "/report.txt").find("at constant volume") != std::string::npos);
+
+  RunSettings s = quietRun(stopped);
+  int polls = 0;
+  s.stop_requested = [&] { return ++polls == 60; };
+  REQUIRE(startRun(sample, params, s, false) == RunOutcome::Stopped);
+  REQUIRE(resumeRun(quietRun(stopped), std::nullopt) == RunOutcome::Finished);
+  checkResumedAsStraight(sample, straight, stopped);
+}
+
+TEST_CASE("The servo's pressure step measures the lateral modulus two settled samples give, below its Voigt bound",
+          "[run][volume-control]") {
+  // Independent of the servo's code: the same sample settled (platens held) 20 ms under 500 and
+  // under 550 Pa; K_r = 50 Pa over the difference of their volumetric strains.
+  PreparedSample sample = smallSample().sample;
+  sample.config.test.settle_steps = 20000;
+  const TriaxialTest at500(sample, 1);
+  sample.config.membrane.pressure = 550.0;
+  const TriaxialTest at550(sample, 1);
+  const double settled = 50.0 / ((at500.initialVolume() - at550.initialVolume()) / at500.initialVolume());  // [Pa]
+  // The servo's own step on a constant-volume test at t0.
+  sample.config.test = constantVolumeTest();
+  sample.config.membrane.pressure = 500.0;
+  const TriaxialTest test(sample, 1);
+  const TestState state = test.save();
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
+  for (const auto& pair : test.granular().calcTouchingPairs())
+    if (pair.second < test.grainCount()) pairs.push_back(pair);
+  const double voigt = voigtLateralModulus(test.granular().bodies(), pairs, withMembrane(sample).model.contact,
+                                           test.initialVolume());
+  INFO("K_r: the servo's step " << state.servo_modulus << " Pa, two settled samples " << settled << " Pa, Voigt bound "
+                                << voigt << " Pa; G " << state.servo_gain << " Pa/s, w180 " << state.servo_crossover);
+  CHECK(state.servo_modulus == Approx(settled).epsilon(0.2));
+  CHECK(voigt > 5.0 * state.servo_modulus);
+  CHECK(state.servo_gain > 0.0);
+  CHECK(state.membrane_pressure == 500.0);
+}
+
 TEST_CASE("A grain outside the membrane stops the run", "[run]") {
   test::TempDir tmp;
   SampleFolder sample = smallSample();
@@ -592,7 +668,7 @@ TEST_CASE("Every field of a test's state survives the checkpoint", "[run][checkp
   Hdf5Reader h5(path);
   for (const char* name : {"state/simulation/bodies/wrench", "state/simulation/neighbors/listed_position",
                            "state/simulation/plane_histories/1", "state/platen/q", "state/initial_volume_m3",
-                           "state/platen/drive", "state/servo_modulus_Pa"})
+                           "state/platen/drive", "state/servo_modulus_Pa", "state/membrane_pressure_Pa"})
     CHECK(h5.has(name));
   CHECK(h5.shape("state/simulation/bodies/wrench")[1] == 7);
   CHECK(h5.shape("state/simulation/planes")[1] == 12);
@@ -633,5 +709,5 @@ TEST_CASE("The field lists' member count follows the structs", "[checkpoint]") {
   STATIC_REQUIRE(detail::aggregateMemberCount<Probe>() == 3);
   STATIC_REQUIRE(detail::aggregateMemberCount<BodyStore>() == 15);
   STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 13);
-  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 6);
+  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 10);
 }

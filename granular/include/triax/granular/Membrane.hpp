@@ -39,6 +39,8 @@ class Membrane {
   Membrane(MembraneParams params, std::vector<std::int64_t> node_ids, std::vector<Triangle> triangles);
 
   const MembraneParams& params() const { return params_; }
+  // The confining pressure sigma_c from now on [Pa]: zero or positive (a membrane does not pull).
+  void setPressure(double pressure);
   std::size_t nodeCount() const { return node_ids_.size(); }
   const std::vector<std::int64_t>& nodeIds() const { return node_ids_; }
   const std::vector<Triangle>& triangles() const { return triangles_; }

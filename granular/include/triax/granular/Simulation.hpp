@@ -160,6 +160,9 @@ class Simulation {
     membrane_.setSliding(slide);
   }
   const Membrane& membrane() const { return membrane_.membrane(); }
+  // The membrane's confining pressure from the next step on [Pa] (a servo's). Not state: the
+  // membrane a restart is given carries it.
+  void setMembranePressure(double pressure) { membrane_.setPressure(pressure); }
   // Body index of each membrane node (changes when the bodies are re-sorted); on a rank of a job,
   // kAbsentNode for the nodes outside its window.
   const std::vector<std::size_t>& membraneNodeIndex() const { return membrane_.nodeIndex(); }

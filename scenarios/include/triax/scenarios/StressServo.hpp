@@ -16,12 +16,7 @@
 // H / (g M), about 2 e sqrt(M_Voigt / M) round trips of a wave: the servo is slow where the wave
 // is (a loose sample, a tall one), by construction. Measured, the bound is conservative (the
 // platen's own contacts answer at once, so the effective delay is shorter): docs/model.md.
-#include <cstdint>
-#include <span>
-#include <utility>
-
-#include "triax/granular/BodyStore.hpp"
-#include "triax/granular/ContactLaw.hpp"
+#include "triax/scenarios/VoigtModulus.hpp"
 
 namespace triax {
 
@@ -36,12 +31,6 @@ struct StressServo {
   double targetAt(double time) const;    // since t0 [s]
   double speed(double stress, double time) const;  // down [m/s]
 };
-
-// The Voigt bound of the axial modulus M = C_zzzz [Pa] of grains in `volume` [m^3], from their
-// touching pairs (ids) and the contact law: each contact's tangent stiffnesses (1.5 k_n d^0.5
-// normal, k_t tangential) strained as the sample is: M = sum l^2 (k_n' n_z^4 + k_t n_z^2 (1 - n_z^2)) / V.
-double voigtAxialModulus(const BodyStore& bodies, std::span<const std::pair<std::int64_t, std::int64_t>> pairs,
-                         const ContactParams& law, double volume);
 
 // The servo's gain [m/s per Pa]: the dead-time bound 1 / (2 e sqrt(M rho_b)).
 double stressServoGain(double axial_modulus, double bulk_density);

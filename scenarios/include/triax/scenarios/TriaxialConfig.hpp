@@ -56,8 +56,10 @@ struct TestParams {
   // How the platen moves: down at `velocity` to to_strain (strain), or at that speed between
   // strain_max and strain_min, from 0 to strain_max and `cycles` times back and forth (cyclic),
   // or as a servo drives sigma from sigma0 to axial_stress at stress_rate and holds it for
-  // hold_time, at most at `velocity` and stopped at to_strain (stress; StressServo.hpp).
-  enum class Control { Strain, Cyclic, Stress } control = Control::Strain;
+  // hold_time, at most at `velocity` and stopped at to_strain (stress; StressServo.hpp), or as
+  // under strain control while a servo on sigma_c holds the sample's volume (constant-volume;
+  // VolumeServo.hpp).
+  enum class Control { Strain, Cyclic, Stress, ConstantVolume } control = Control::Strain;
   double strain_min = 0.0, strain_max = 0.0;  // cyclic: the turning points' axial strains
   int cycles = 0;                             // cyclic: at least 1
   double axial_stress = 0.0;                  // stress: the target [Pa]
@@ -76,6 +78,12 @@ struct TestParams {
   // The membrane's end rings fixed to the platens, or free to slide on their faces.
   enum class MembraneEnds { Fixed, Sliding } membrane_ends = MembraneEnds::Fixed;
 };
+
+// A control's name in the config ("strain", "cyclic", "stress", "constant-volume"), and back
+// (nullopt for a name that is none of them).
+const char* controlName(TestParams::Control control);
+std::optional<TestParams::Control> controlNamed(const std::string& name);
+inline constexpr const char* kControlNames = "\"strain\", \"cyclic\", \"stress\" or \"constant-volume\"";
 
 struct TriaxialConfig {
   Model model;  // contact law (mu is the test's friction; preparation runs with mu = 0), dt, skin

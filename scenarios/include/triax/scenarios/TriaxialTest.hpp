@@ -13,6 +13,7 @@
 #include "triax/coupling/PlatenCoupler.hpp"
 #include "triax/scenarios/Preparation.hpp"
 #include "triax/scenarios/StressServo.hpp"
+#include "triax/scenarios/VolumeServo.hpp"
 
 namespace triax {
 
@@ -23,7 +24,13 @@ struct TestState {
   std::int64_t first_step = 0;  // the step of t0
   double initial_stress = 0.0;  // sigma0 [Pa]
   double initial_volume = 0.0;  // V0 [m^3]
-  double servo_modulus = 0.0;   // stress control: the Voigt axial modulus at t0 the gain is from [Pa]
+  // What a servo's gain is from [Pa]: the Voigt axial modulus at t0 (stress control), or the
+  // lateral modulus a pressure step measured at t0 (constant volume); 0 under the others.
+  double servo_modulus = 0.0;
+  double servo_gain = 0.0;         // constant volume: the servo's gain from that step [Pa/s]
+  double servo_crossover = 0.0;    // constant volume: that step's phase crossover w180 [rad/s]
+  double servo_integral = 0.0;     // constant volume: the servo's second integrator I [s]
+  double membrane_pressure = 0.0;  // sigma_c the membrane applies now [Pa] (constant volume: the servo's)
   bool operator==(const TestState&) const = default;
 };
 
@@ -43,7 +50,11 @@ struct StateFields<TestState> {
     return std::tuple{StateField{"simulation", &T::granular}, StateField{"platen", &T::platen},
                       StateField{"first_step", &T::first_step}, StateField{"initial_stress_Pa", &T::initial_stress},
                       StateField{"initial_volume_m3", &T::initial_volume},
-                      StateField{"servo_modulus_Pa", &T::servo_modulus}};
+                      StateField{"servo_modulus_Pa", &T::servo_modulus},
+                      StateField{"servo_gain_Pa_s", &T::servo_gain},
+                      StateField{"servo_crossover_rad_s", &T::servo_crossover},
+                      StateField{"servo_integral_s", &T::servo_integral},
+                      StateField{"membrane_pressure_Pa", &T::membrane_pressure}};
   }
 };
 
@@ -105,7 +116,7 @@ class TriaxialTest {
   double height() const;                                      // platen centre above the bottom plane [m]
   double axialStrain() const;
   double crossSection() const { return cross_section_; }  // pi R^2 of the prepared sample [m^2]
-  double confiningPressure() const { return confining_pressure_; }  // sigma_c [Pa]
+  double confiningPressure() const { return confining_pressure_; }  // sigma_c now [Pa]
   double axialStress() const;                              // the grains' [Pa]
   double initialStress() const { return initial_stress_; }
   double initialVolume() const { return initial_volume_; }
@@ -120,6 +131,8 @@ class TriaxialTest {
   TestMeasures measure() const;
   // Stress control's servo (its gain from the sample at t0); under other controls, none.
   const std::optional<StressServo>& servo() const { return servo_; }
+  // Constant-volume control's servo (its gain from the sample at t0); under other controls, none.
+  const std::optional<VolumeServo>& volumeServo() const { return volume_servo_; }
 
  private:
   static coupling::PlatenCoupler makeCoupler(const MembraneSystem& system, const TestParams& params,
@@ -130,9 +143,16 @@ class TriaxialTest {
   };
   Confinement confinement(const BodyStore& b, std::span<const std::size_t> node_index) const;
   double axialModulusBound() const;  // voigtAxialModulus of the grains now (collective)
+  std::vector<std::pair<std::int64_t, std::int64_t>> touchingGrainPairs() const;
   void attachServo(double modulus);
+  // The sample's answer to a step of sigma_c, both platens held, on a copy of the simulation now
+  // (VolumeServo.hpp; collective: rank 0 runs the copy alone and sends the answer).
+  PressureStepAnswer measurePressureStep() const;
+  void attachVolumeServo(const PressureStepAnswer& answer);
+  void holdVolume();  // the volume servo's update (collective)
   TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
   double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
+  double grainsMass() const;  // [kg]
 
   TestParams params_;
   MembraneSystem layout_;  // the model, membrane and rings (its bodies are the initial ones)
@@ -140,8 +160,10 @@ class TriaxialTest {
   std::int64_t grain_count_ = 0;
   double bottom_z_ = 0.0, initial_height_ = 0.0, cross_section_ = 0.0, confining_pressure_ = 0.0;
   std::int64_t first_step_ = 0;
-  double initial_stress_ = 0.0, initial_volume_ = 0.0, servo_modulus_ = 0.0;
+  double initial_stress_ = 0.0, initial_volume_ = 0.0, servo_modulus_ = 0.0, servo_gain_ = 0.0,
+         servo_crossover_ = 0.0, servo_integral_ = 0.0;
   std::optional<StressServo> servo_;
+  std::optional<VolumeServo> volume_servo_;
 };
 
 // Volume enclosed by a membrane of `rings` rings of `per_ring` nodes (ring-major, triangles

@@ -46,6 +46,7 @@ class AttachedMembrane {
 
   bool present() const { return membrane_.nodeCount() > 0; }
   const Membrane& membrane() const { return membrane_; }
+  void setPressure(double pressure) { membrane_.setPressure(pressure); }
   // Per node its body index; on a rank of a job, kAbsentNode for the nodes outside its window.
   const std::vector<std::size_t>& nodeIndex() const { return node_index_; }
   bool carriesNodes() const { return !carried_nodes_.empty(); }
