@@ -171,6 +171,19 @@ run_ranks 2 stress-r2.log "${stress_args[@]}" --out stress-r2 --threads 1
 check "  on 2 ranks the same end" grep -q "did not reach its target" stress-r2.log
 check "  the same series, snapshots and checkpoint as one rank" same_run stress-alone stress-r2
 
+# Constant volume on ranks (the pressure step at t0 run on rank 0 alone, the volume the job's,
+# the membrane's pressure set alike on every rank): test A to its short strain, after 3000 steps
+# of settling (after 300 the membrane is still closing in, 3.6e-3 of the volume, and the servo
+# stops the run: it cannot undo that).
+sed -e 's/^to_strain = .*/control = "constant-volume"\n&/' -e 's/^settle_steps = .*/settle_steps = 3000/' \
+  short-a.toml >short-cv.toml
+cv_args=(run --sample sample-1600 --config short-cv.toml --quiet)
+run cv-alone.log "${cv_args[@]}" --out cv-alone --threads 1
+expect_ok "a constant-volume test A on its own" cv-alone.log
+run_ranks 2 cv-r2.log "${cv_args[@]}" --out cv-r2 --threads 1
+expect_ok "a constant-volume test A on 2 ranks" cv-r2.log
+check "  the same series, snapshots and checkpoint as one rank" same_run cv-alone cv-r2
+
 # kill_rank_1 WORD: kill -9 rank 1 of the job whose command line holds WORD, once it is found
 # (victim: its pid, or empty).
 kill_rank_1() {
