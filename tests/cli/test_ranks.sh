@@ -150,15 +150,19 @@ check "a checkpoint of 1 rank resumed on 2 continues as on 1, bit for bit" same_
 check "a checkpoint of 2 ranks resumed on 1 continues as on 1" same_run half-alone half-r2-on-1
 check "a checkpoint of 2 ranks resumed on 3 continues as on 1" same_run half-alone half-r2-on-3
 
+# same_on_two_ranks NAME WHAT: test A of NAME.toml on 1 rank and on 2 ends well, alike.
+same_on_two_ranks() {
+  local args=(run --sample sample-1600 --config "$1.toml" --quiet)
+  run "$1-alone.log" "${args[@]}" --out "$1-alone" --threads 1
+  expect_ok "$2 on its own" "$1-alone.log"
+  run_ranks 2 "$1-r2.log" "${args[@]}" --out "$1-r2" --threads 1
+  expect_ok "$2 on 2 ranks" "$1-r2.log"
+  check "  the same series, snapshots and checkpoint as one rank" same_run "$1-alone" "$1-r2"
+}
 # Cyclic control on ranks: down to 0.06 %, up to 0.03 % and down again, once (1170 steps).
 sed -e 's/^to_strain = .*/control = "cyclic"\nstrain_min = 0.0003\nstrain_max = 0.0006\ncycles = 1/' \
   -e 's/^snapshot_every = .*/snapshot_every = 0.0004/' short-a.toml >short-cyclic.toml
-cyclic_args=(run --sample sample-1600 --config short-cyclic.toml --quiet)
-run cyclic-alone.log "${cyclic_args[@]}" --out cyclic-alone --threads 1
-expect_ok "a cyclic test A on its own" cyclic-alone.log
-run_ranks 2 cyclic-r2.log "${cyclic_args[@]}" --out cyclic-r2 --threads 1
-expect_ok "a cyclic test A on 2 ranks" cyclic-r2.log
-check "  the same series, snapshots and checkpoint as one rank" same_run cyclic-alone cyclic-r2
+same_on_two_ranks short-cyclic "a cyclic test A"
 # Stress control on ranks (the servo on rank 0, its speed in the pose every rank gets): a ramp
 # to 1000 Pa at 1e5 Pa/s and a hold of 1 ms, too short for the servo, so both runs end with that
 # error and their checkpoint.
@@ -177,12 +181,7 @@ check "  the same series, snapshots and checkpoint as one rank" same_run stress-
 # stops the run: it cannot undo that).
 sed -e 's/^to_strain = .*/control = "constant-volume"\n&/' -e 's/^settle_steps = .*/settle_steps = 3000/' \
   short-a.toml >short-cv.toml
-cv_args=(run --sample sample-1600 --config short-cv.toml --quiet)
-run cv-alone.log "${cv_args[@]}" --out cv-alone --threads 1
-expect_ok "a constant-volume test A on its own" cv-alone.log
-run_ranks 2 cv-r2.log "${cv_args[@]}" --out cv-r2 --threads 1
-expect_ok "a constant-volume test A on 2 ranks" cv-r2.log
-check "  the same series, snapshots and checkpoint as one rank" same_run cv-alone cv-r2
+same_on_two_ranks short-cv "a constant-volume test A"
 
 # kill_rank_1 WORD: kill -9 rank 1 of the job whose command line holds WORD, once it is found
 # (victim: its pid, or empty).

@@ -38,6 +38,16 @@ TestParams shortTest(bool tilt) {
   return t;
 }
 
+// A servo's test on the settled sample (5000 steps of settling), a line every 100 steps.
+TestParams servoTest(TestParams::Control control) {
+  TestParams t = shortTest(false);
+  t.control = control;
+  t.settle_steps = 5000;
+  t.series_every = 100;
+  t.checkpoint_every = 50000;
+  return t;
+}
+
 RunSettings quietRun(const std::string& dir) {
   RunSettings s;
   s.dir = dir;
@@ -323,15 +333,11 @@ namespace {
 // 2e4 Pa/s (12.6 ms), then held for 60 ms, the servo at most at 20 mm/s. The servo's time
 // constant here is about 8 ms (StressServo.hpp): it lags the ramp and comes in without overshoot.
 TestParams stressTest() {
-  TestParams t = shortTest(false);
-  t.control = TestParams::Control::Stress;
-  t.settle_steps = 5000;
+  TestParams t = servoTest(TestParams::Control::Stress);
   t.axial_stress = 1100.0;
   t.stress_rate = 2e4;
   t.hold_time = 0.06;
   t.to_strain = 0.05;  // the servo's stop
-  t.series_every = 100;
-  t.checkpoint_every = 50000;
   return t;
 }
 
@@ -408,13 +414,9 @@ namespace {
 // steps). The sample dilates: the servo lets sigma_c fall at first, and its eps_v carries the
 // sample's own noise (400 grains), some 1e-4.
 TestParams constantVolumeTest() {
-  TestParams t = shortTest(false);
-  t.control = TestParams::Control::ConstantVolume;
+  TestParams t = servoTest(TestParams::Control::ConstantVolume);
   t.velocity = 0.01;
-  t.settle_steps = 5000;
   t.to_strain = 0.015;
-  t.series_every = 100;
-  t.checkpoint_every = 50000;
   return t;
 }
 
