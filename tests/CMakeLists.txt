@@ -78,6 +78,9 @@ add_test(NAME cli_study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.
 add_test(NAME cli_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ranks.sh $<TARGET_FILE:triax>
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set_tests_properties(cli_sim cli_prepare cli_run cli_analysis cli_study cli_ranks PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+# The result writers' arithmetic (the critical state line, the kept section).
+add_test(NAME result_writers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_result_writers.py
+         ${PROJECT_SOURCE_DIR}/scripts)
 
 # The shear-band analysis against exact answers.
 triax_test_executable(triax_tests_analysis
