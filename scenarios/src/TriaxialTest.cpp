@@ -89,7 +89,12 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, int threads, KernelTarg
   initial_stress_ = axialStress();
   initial_volume_ = enclosedVolume();
   if (params_.control == TestParams::Control::Stress) attachServo(axialModulusBound());
-  if (params_.control == TestParams::Control::ConstantVolume) attachVolumeServo(measurePressureStep());
+  if (params_.control == TestParams::Control::ConstantVolume) {
+    const PressureStepAnswer answer = measurePressureStep();
+    servo_pressure_ = confining_pressure_;
+    const double interval = static_cast<double>(VolumeServo::kEvery) * layout_.model.dt;
+    attachVolumeServo(answer, feedforwardOf(answer, interval, measureStartCompaction(startCompactionTime(answer))));
+  }
 }
 
 TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved, int threads, KernelTarget kernel,
@@ -109,8 +114,8 @@ TriaxialTest::TriaxialTest(const PreparedSample& sample, const TestState& saved,
   coupler_.granular().setMembranePressure(confining_pressure_);
   if (params_.control == TestParams::Control::Stress) attachServo(saved.servo_modulus);
   if (params_.control == TestParams::Control::ConstantVolume) {
-    servo_integral_ = saved.servo_integral;
-    attachVolumeServo({saved.servo_modulus, saved.servo_crossover, saved.servo_gain});
+    servo_integral_ = saved.servo_integral, servo_pressure_ = saved.servo_pressure;
+    attachVolumeServo({saved.servo_modulus, saved.servo_crossover, saved.servo_gain}, saved.servo_feedforward);
   }
 }
 
@@ -163,15 +168,36 @@ PressureStepAnswer TriaxialTest::measurePressureStep() const {
   return {answer[0], answer[1], answer[2]};
 }
 
-void TriaxialTest::attachVolumeServo(const PressureStepAnswer& answer) {
+std::vector<double> TriaxialTest::measureStartCompaction(double duration) const {
+  const Simulation& sim = coupler_.granular();
+  const double dt = layout_.model.dt;
+  std::vector<double> strains(static_cast<std::size_t>(std::ceil(duration / (static_cast<double>(VolumeServo::kEvery) * dt))));
+  SimulationState state = sim.gatherState();
+  if (!sim.rankLink() || sim.rankLink()->rank() == 0) {
+    Simulation probe(layout_.model, std::move(state), sim.membrane(), sim.threads(), sim.kernel());
+    probe.setCarriedNodesSlide(params_.membrane_ends == TestParams::MembraneEnds::Sliding);
+    // The platen level and coming down at the test's speed, as the test starts (its tilt, if
+    // free, grows from zero over many milliseconds).
+    probe.setPlanePose(kTopPlaten, {probe.planes()[kTopPlaten].point, Quaternion{}, {0.0, 0.0, -params_.velocity}, {}});
+    for (double& strain : strains) {
+      strain = (initial_volume_ - volumeOf(probe.bodies(), probe.membraneNodeIndex())) / initial_volume_;
+      probe.advance(VolumeServo::kEvery);
+    }
+  }
+  if (RankLink* link = sim.rankLink()) link->broadcast(strains, 0);
+  return strains;
+}
+
+void TriaxialTest::attachVolumeServo(const PressureStepAnswer& answer, std::vector<double> feedforward) {
   servo_modulus_ = answer.modulus, servo_gain_ = answer.gain, servo_crossover_ = answer.crossover;
-  volume_servo_ = volumeServoFor(answer, static_cast<double>(VolumeServo::kEvery) * layout_.model.dt);
+  volume_servo_ = volumeServoFor(answer, static_cast<double>(VolumeServo::kEvery) * layout_.model.dt, std::move(feedforward));
 }
 
 void TriaxialTest::holdVolume() {
   const double strain = (initial_volume_ - enclosedVolume()) / initial_volume_;
-  const VolumeServo::State next = volume_servo_->next({confining_pressure_, servo_integral_}, strain);
-  confining_pressure_ = next.pressure, servo_integral_ = next.integral;
+  const VolumeServo::State next = volume_servo_->next({servo_pressure_, servo_integral_}, strain);
+  servo_pressure_ = next.pressure, servo_integral_ = next.integral;
+  confining_pressure_ = volume_servo_->pressure(next, (coupler_.granular().stepCount() - first_step_) / VolumeServo::kEvery);
   coupler_.granular().setMembranePressure(confining_pressure_);
 }
 
@@ -204,7 +230,8 @@ TestState TriaxialTest::save() const {
   const Simulation& sim = coupler_.granular();
   return {sim.gatherState(), coupler_.platen().checkpoint(), first_step_, initial_stress_,
           initial_volume_,     servo_modulus_,                servo_gain_, servo_crossover_,
-          servo_integral_,     confining_pressure_};
+          servo_integral_,     servo_pressure_,               volume_servo_ ? volume_servo_->feedforward : std::vector<double>{},
+          confining_pressure_};
 }
 
 void TriaxialTest::visitJobBodies(const std::function<void(const BodyStore&, std::span<const std::size_t>)>& f) const {

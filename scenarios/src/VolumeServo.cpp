@@ -6,12 +6,13 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace triax {
 
 VolumeServo::State VolumeServo::next(const State& now, double volumetric_strain) const {
   const double integral = now.integral + interval * volumetric_strain;
-  return {std::max(0.0, now.pressure - gain * interval * (volumetric_strain + second_rate * integral)), integral};
+  return {now.pressure - gain * interval * (volumetric_strain + second_rate * integral), integral};
 }
 
 PressureStepAnswer pressureStepAnswer(std::span<const double> times, std::span<const double> strains, double delta,
@@ -52,8 +53,28 @@ PressureStepAnswer pressureStepAnswer(std::span<const double> times, std::span<c
   return {1.0 / p_inf, w180, w180 / (VolumeServo::kGainMargin * std::abs(response(w180)))};
 }
 
-VolumeServo volumeServoFor(const PressureStepAnswer& answer, double interval) {
-  return {answer.gain, 0.1 * answer.gain / answer.modulus, interval};
+double VolumeServo::pressure(const State& state, std::int64_t reading) const {
+  if (feedforward.empty()) return std::max(0.0, state.pressure);
+  const auto k = static_cast<std::size_t>(std::min<std::int64_t>(reading, std::ssize(feedforward) - 1));
+  return std::max(0.0, state.pressure + feedforward[k]);
+}
+
+// The plant's lag at w180 (90 degrees there) as a time: pi / (2 w180).
+double feedforwardLead(const PressureStepAnswer& answer) { return 0.5 * std::numbers::pi / answer.crossover; }
+
+std::vector<double> feedforwardOf(const PressureStepAnswer& answer, double interval, std::span<const double> start_compaction) {
+  std::vector<double> feedforward;
+  const auto lead = static_cast<std::size_t>(std::llround(feedforwardLead(answer) / interval));  // [readings]
+  for (std::size_t k = lead; k < start_compaction.size(); ++k) feedforward.push_back(-answer.modulus * start_compaction[k]);
+  return feedforward;
+}
+
+VolumeServo volumeServoFor(const PressureStepAnswer& answer, double interval, std::vector<double> feedforward) {
+  return {answer.gain, 0.1 * answer.gain / answer.modulus, interval, std::move(feedforward)};
+}
+
+double startCompactionTime(const PressureStepAnswer& answer) {
+  return 2.0 * answer.modulus / answer.gain + feedforwardLead(answer);
 }
 
 }  // namespace triax

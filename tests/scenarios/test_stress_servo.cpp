@@ -91,21 +91,36 @@ TEST_CASE("The volume servo's pressure step: a first-order answer with dead time
   CHECK(answer.modulus == Approx(modulus).epsilon(1e-3));
   CHECK(answer.crossover == Approx(w180).epsilon(0.02));  // the search's grid: 1.7 % a point
   CHECK(answer.gain == Approx(gain).epsilon(0.04));
-  const VolumeServo servo = volumeServoFor(answer, interval);
+  // The feed-forward led by pi / (2 w180) (about 23 readings here), over 2 K_r / G and that lead.
+  const auto lead = static_cast<std::size_t>(std::llround(0.5 * std::numbers::pi / answer.crossover / interval));
+  CHECK(startCompactionTime(answer) == Approx(2.0 * answer.modulus / answer.gain + 0.5 * std::numbers::pi / answer.crossover));
+  std::vector<double> start(lead + 3);
+  for (std::size_t k = 0; k < start.size(); ++k) start[k] = 1e-6 * static_cast<double>(k);
+  const VolumeServo servo = volumeServoFor(answer, interval, feedforwardOf(answer, interval, start));
   CHECK(servo.second_rate == Approx(0.1 * answer.gain / modulus));
+  REQUIRE(servo.feedforward.size() == 3);
+  CHECK(servo.feedforward[0] == Approx(-answer.modulus * 1e-6 * static_cast<double>(lead)));  // lets the sample out ahead
+  CHECK(servo.feedforward[2] == Approx(-answer.modulus * 1e-6 * static_cast<double>(lead + 2)));
 
   // A sample that swells under the step has no servo.
   for (double& e : strains) e = -e;
   CHECK_THROWS_WITH(pressureStepAnswer(times, strains, delta, interval), Catch::Contains("did not compact"));
 }
 
-TEST_CASE("The volume servo's two integrators: dilation presses in, compaction lets out, never below zero", "[servo]") {
-  const VolumeServo servo{2e8, 400.0, 1e-5};
+TEST_CASE("The volume servo's two integrators and its feed-forward: dilation presses in, compaction lets out, never below zero",
+          "[servo]") {
+  const VolumeServo servo{2e8, 400.0, 1e-5, {-5.0, -12.0}};
   const VolumeServo::State a = servo.next({500.0, 0.0}, -1e-4);  // dilated: I = -1e-9 s
   CHECK(a.integral == Approx(-1e-9));
   CHECK(a.pressure == Approx(500.0 + 2e8 * 1e-5 * (1e-4 + 400.0 * 1e-9)));
   const VolumeServo::State b = servo.next(a, 0.0);  // no error: the second integrator alone
   CHECK(b.pressure == Approx(a.pressure + 2e8 * 1e-5 * 400.0 * 1e-9));
   CHECK(servo.next({500.0, 0.0}, 1e-4).pressure < 500.0);
-  CHECK(servo.next({1.0, 0.0}, 1e-2).pressure == 0.0);
+  CHECK(servo.pressure(servo.next({1.0, 0.0}, 1e-2), 0) == 0.0);
+  // The feed-forward of reading k, the last one held after.
+  CHECK(servo.pressure({500.0, 0.0}, 0) == 495.0);
+  CHECK(servo.pressure({500.0, 0.0}, 1) == 488.0);
+  CHECK(servo.pressure({500.0, 0.0}, 40) == 488.0);
+  const VolumeServo plain{2e8, 400.0, 1e-5, {}};
+  CHECK(plain.pressure({500.0, 0.0}, 3) == 500.0);
 }

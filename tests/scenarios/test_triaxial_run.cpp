@@ -642,7 +642,8 @@ TEST_CASE("Every field of a test's state survives the checkpoint", "[run][checkp
   p.axial_stress = 1000.0, p.stress_rate = 1e5, p.hold_time = 1e-3;
   TriaxialTest test(sample, 1);
   test.advance(150);
-  const TestState saved = test.save();
+  TestState saved = test.save();
+  saved.servo_feedforward = {-1.5, -3.0};  // constant volume's, set by hand: a stress test has none
   // Every array holds something, so that each is carried through the file (one empty array
   // would round-trip whatever the reader did with it).
   forEachStateField(saved, [](const std::string& name, const auto& value) {
@@ -670,7 +671,8 @@ TEST_CASE("Every field of a test's state survives the checkpoint", "[run][checkp
   Hdf5Reader h5(path);
   for (const char* name : {"state/simulation/bodies/wrench", "state/simulation/neighbors/listed_position",
                            "state/simulation/plane_histories/1", "state/platen/q", "state/initial_volume_m3",
-                           "state/platen/drive", "state/servo_modulus_Pa", "state/membrane_pressure_Pa"})
+                           "state/platen/drive", "state/servo_modulus_Pa", "state/membrane_pressure_Pa",
+                           "state/servo_feedforward_Pa", "state/servo_pressure_Pa"})
     CHECK(h5.has(name));
   CHECK(h5.shape("state/simulation/bodies/wrench")[1] == 7);
   CHECK(h5.shape("state/simulation/planes")[1] == 12);
@@ -711,5 +713,5 @@ TEST_CASE("The field lists' member count follows the structs", "[checkpoint]") {
   STATIC_REQUIRE(detail::aggregateMemberCount<Probe>() == 3);
   STATIC_REQUIRE(detail::aggregateMemberCount<BodyStore>() == 15);
   STATIC_REQUIRE(detail::aggregateMemberCount<SimulationState>() == 13);
-  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 10);
+  STATIC_REQUIRE(detail::aggregateMemberCount<TestState>() == 12);
 }

@@ -30,6 +30,8 @@ struct TestState {
   double servo_gain = 0.0;         // constant volume: the servo's gain from that step [Pa/s]
   double servo_crossover = 0.0;    // constant volume: that step's phase crossover w180 [rad/s]
   double servo_integral = 0.0;     // constant volume: the servo's second integrator I [s]
+  double servo_pressure = 0.0;     // constant volume: the servo's integrated pressure s [Pa]
+  std::vector<double> servo_feedforward;  // constant volume: its feed-forward f_k [Pa]
   double membrane_pressure = 0.0;  // sigma_c the membrane applies now [Pa] (constant volume: the servo's)
   bool operator==(const TestState&) const = default;
 };
@@ -54,6 +56,8 @@ struct StateFields<TestState> {
                       StateField{"servo_gain_Pa_s", &T::servo_gain},
                       StateField{"servo_crossover_rad_s", &T::servo_crossover},
                       StateField{"servo_integral_s", &T::servo_integral},
+                      StateField{"servo_pressure_Pa", &T::servo_pressure},
+                      StateField{"servo_feedforward_Pa", &T::servo_feedforward},
                       StateField{"membrane_pressure_Pa", &T::membrane_pressure}};
   }
 };
@@ -148,7 +152,10 @@ class TriaxialTest {
   // The sample's answer to a step of sigma_c, both platens held, on a copy of the simulation now
   // (VolumeServo.hpp; collective: rank 0 runs the copy alone and sends the answer).
   PressureStepAnswer measurePressureStep() const;
-  void attachVolumeServo(const PressureStepAnswer& answer);
+  // eps_v at readings 0, 1, ... over `duration` [s] of the platen at the test's speed, sigma_c held,
+  // on a copy of the simulation now (collective, as the step).
+  std::vector<double> measureStartCompaction(double duration) const;
+  void attachVolumeServo(const PressureStepAnswer& answer, std::vector<double> feedforward);
   void holdVolume();  // the volume servo's update (collective)
   TestMeasures measureBodies(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
   double volumeOf(const BodyStore& bodies, std::span<const std::size_t> node_index) const;
@@ -161,7 +168,7 @@ class TriaxialTest {
   double bottom_z_ = 0.0, initial_height_ = 0.0, cross_section_ = 0.0, confining_pressure_ = 0.0;
   std::int64_t first_step_ = 0;
   double initial_stress_ = 0.0, initial_volume_ = 0.0, servo_modulus_ = 0.0, servo_gain_ = 0.0,
-         servo_crossover_ = 0.0, servo_integral_ = 0.0;
+         servo_crossover_ = 0.0, servo_integral_ = 0.0, servo_pressure_ = 0.0;
   std::optional<StressServo> servo_;
   std::optional<VolumeServo> volume_servo_;
 };
