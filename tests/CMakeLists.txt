@@ -77,7 +77,10 @@ add_test(NAME cli_study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.
 # One rank on its own and under mpiexec; more ranks refused.
 add_test(NAME cli_ranks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ranks.sh $<TARGET_FILE:triax>
          ${CMAKE_CURRENT_SOURCE_DIR}/data)
-set_tests_properties(cli_sim cli_prepare cli_run cli_analysis cli_study cli_ranks PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+# The servos' tracking goals on the small preset.
+add_test(NAME cli_servos COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_servos.sh $<TARGET_FILE:triax>
+         ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli_sim cli_prepare cli_run cli_analysis cli_study cli_ranks cli_servos PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 # The result writers' arithmetic (the critical state line, the kept section).
 add_test(NAME result_writers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_result_writers.py
          ${PROJECT_SOURCE_DIR}/scripts)
