@@ -143,48 +143,43 @@ double TriaxialTest::grainsMass() const {
   return mass;
 }
 
-PressureStepAnswer TriaxialTest::measurePressureStep() const {
+std::vector<double> TriaxialTest::compactionOnCopy(double pressure, double platen_speed, std::size_t readings) const {
   const Simulation& sim = coupler_.granular();
-  const double delta = VolumeServo::kStepFraction * confining_pressure_;  // [Pa]
+  std::vector<double> strains(readings + 1);
   SimulationState state = sim.gatherState();
-  std::array<double, 3> answer{0.0, 0.0, 0.0};
   if (!sim.rankLink() || sim.rankLink()->rank() == 0) {
     Membrane membrane = sim.membrane();
-    membrane.setPressure(confining_pressure_ + delta);
-    Simulation probe(layout_.model, std::move(state), std::move(membrane), sim.threads(), sim.kernel());
-    probe.setCarriedNodesSlide(params_.membrane_ends == TestParams::MembraneEnds::Sliding);
-    const double dt = layout_.model.dt;
-    const auto steps = static_cast<std::int64_t>(std::llround(VolumeServo::kStepTime / dt));
-    std::vector<double> times, strains;
-    for (std::int64_t s = VolumeServo::kEvery; s <= steps; s += VolumeServo::kEvery) {
-      probe.advance(VolumeServo::kEvery);
-      times.push_back(static_cast<double>(s) * dt);
-      strains.push_back((initial_volume_ - volumeOf(probe.bodies(), probe.membraneNodeIndex())) / initial_volume_);
-    }
-    const PressureStepAnswer a = pressureStepAnswer(times, strains, delta, static_cast<double>(VolumeServo::kEvery) * dt);
-    answer = {a.modulus, a.crossover, a.gain};
-  }
-  if (RankLink* link = sim.rankLink()) link->broadcast(answer, 0);
-  return {answer[0], answer[1], answer[2]};
-}
-
-std::vector<double> TriaxialTest::measureStartCompaction(double duration) const {
-  const Simulation& sim = coupler_.granular();
-  const double dt = layout_.model.dt;
-  std::vector<double> strains(static_cast<std::size_t>(std::ceil(duration / (static_cast<double>(VolumeServo::kEvery) * dt))));
-  SimulationState state = sim.gatherState();
-  if (!sim.rankLink() || sim.rankLink()->rank() == 0) {
-    Simulation probe(layout_.model, std::move(state), sim.membrane(), sim.threads(), sim.kernel());
-    probe.setCarriedNodesSlide(params_.membrane_ends == TestParams::MembraneEnds::Sliding);
-    // The platen level and coming down at the test's speed, as the test starts (its tilt, if
-    // free, grows from zero over many milliseconds).
-    probe.setPlanePose(kTopPlaten, {probe.planes()[kTopPlaten].point, Quaternion{}, {0.0, 0.0, -params_.velocity}, {}});
-    for (double& strain : strains) {
-      strain = (initial_volume_ - volumeOf(probe.bodies(), probe.membraneNodeIndex())) / initial_volume_;
-      probe.advance(VolumeServo::kEvery);
+    membrane.setPressure(pressure);
+    Simulation copy(layout_.model, std::move(state), std::move(membrane), sim.threads(), sim.kernel());
+    copy.setCarriedNodesSlide(params_.membrane_ends == TestParams::MembraneEnds::Sliding);
+    // The platen level, held or coming down (as the test starts: its tilt, if free, grows from
+    // zero over many milliseconds).
+    copy.setPlanePose(kTopPlaten, {copy.planes()[kTopPlaten].point, Quaternion{}, {0.0, 0.0, -platen_speed}, {}});
+    for (std::size_t k = 0; k <= readings; ++k) {
+      if (k > 0) copy.advance(VolumeServo::kEvery);
+      strains[k] = (initial_volume_ - volumeOf(copy.bodies(), copy.membraneNodeIndex())) / initial_volume_;
     }
   }
   if (RankLink* link = sim.rankLink()) link->broadcast(strains, 0);
+  return strains;
+}
+
+PressureStepAnswer TriaxialTest::measurePressureStep() const {
+  const double delta = VolumeServo::kStepFraction * confining_pressure_;            // [Pa]
+  const double interval = static_cast<double>(VolumeServo::kEvery) * layout_.model.dt;  // [s]
+  const auto readings = static_cast<std::size_t>(std::llround(VolumeServo::kStepTime / interval));
+  const std::vector<double> strains = compactionOnCopy(confining_pressure_ + delta, 0.0, readings);
+  std::vector<double> times(readings);
+  for (std::size_t k = 0; k < readings; ++k)
+    times[k] = static_cast<double>(static_cast<std::int64_t>(k + 1) * VolumeServo::kEvery) * layout_.model.dt;
+  return pressureStepAnswer(times, std::span(strains).subspan(1), delta, interval);
+}
+
+std::vector<double> TriaxialTest::measureStartCompaction(double duration) const {
+  const double interval = static_cast<double>(VolumeServo::kEvery) * layout_.model.dt;  // [s]
+  std::vector<double> strains =
+      compactionOnCopy(confining_pressure_, params_.velocity, static_cast<std::size_t>(std::ceil(duration / interval)));
+  strains.pop_back();  // readings 0 .. n - 1, as the servo's
   return strains;
 }
 

@@ -149,11 +149,13 @@ class TriaxialTest {
   double axialModulusBound() const;  // voigtAxialModulus of the grains now (collective)
   std::vector<std::pair<std::int64_t, std::int64_t>> touchingGrainPairs() const;
   void attachServo(double modulus);
-  // The sample's answer to a step of sigma_c, both platens held, on a copy of the simulation now
-  // (VolumeServo.hpp; collective: rank 0 runs the copy alone and sends the answer).
+  // eps_v at readings 0 .. `readings` (kEvery steps apart) of a copy of the simulation now under
+  // `pressure` [Pa], its upper platen level and coming down at `platen_speed` [m/s] (collective:
+  // rank 0 runs the copy alone and sends the readings).
+  std::vector<double> compactionOnCopy(double pressure, double platen_speed, std::size_t readings) const;
+  // The sample's answer to a step of sigma_c, both platens held (VolumeServo.hpp).
   PressureStepAnswer measurePressureStep() const;
-  // eps_v at readings 0, 1, ... over `duration` [s] of the platen at the test's speed, sigma_c held,
-  // on a copy of the simulation now (collective, as the step).
+  // eps_v at readings 0, 1, ... over `duration` [s] of the platen at the test's speed, sigma_c held.
   std::vector<double> measureStartCompaction(double duration) const;
   void attachVolumeServo(const PressureStepAnswer& answer, std::vector<double> feedforward);
   void holdVolume();  // the volume servo's update (collective)

@@ -5,11 +5,10 @@
 // kEvery steps (h = kEvery dt) it reads eps_v = (V0 - V) / V0 (compaction positive) and integrates
 //   I <- I + h eps_v,   s <- s - G h (eps_v + w_I I),   sigma_c = max(0, s + f_k)
 // (s from sigma_c at t0, f_k the feed-forward of reading k): a sample that contracts is let out,
-// one that dilates is pressed in. The second integrator (I,
-// at w_I = w_c / 10, a decade below the loop's gain crossover w_c = G / K_r) takes away the error
-// a steady drift r (the sample's own dilatancy) would leave, G's integrator alone holding eps_v
-// at r / w_c; at w_c it adds 6 degrees of lag, at w180 (above 4 w_c) under 1.5. Its state:
-// s and I.
+// one that dilates is pressed in. The second integrator (I, at w_I = w_c / 10, a decade below the
+// loop's gain crossover w_c = G / K_r) takes away the error a steady drift r (the sample's own
+// dilatancy) would leave, G's integrator alone holding eps_v at r / w_c; at w_c it adds 6 degrees
+// of lag, at w180 (above 4 w_c) under 1.5. Its state: s and I.
 //
 // The feed-forward: the platen starts at full speed at t0, and the sample compacts at once, faster
 // than the loop can answer (it answers in 1 / w_c). A second copy at t0, the platen moving at the
@@ -29,9 +28,9 @@
 // at w180, where P's own phase lag reaches 90 degrees; G makes |L(i w180)| = 1 / kGainMargin, so
 // the loop stays stable while the sample answers up to kGainMargin times more at w180 than at t0.
 // Under shear it does answer more: with a margin of 2 the 3000-grain sample's loop oscillated at
-// 10 mm/s, with 4 it held (docs/model.md). Bounds from the contacts alone fail here: the Voigt bound of K_r is about 19 times the
-// measured one on the 400-grain test sample, and its wave's round trip 2 R / c is not the answer's
-// time (docs/model.md).
+// 10 mm/s, with 4 it held (docs/model.md). Bounds from the contacts alone fail here: the Voigt
+// bound of K_r is 16 times the step's on the 400-grain test sample, and its wave's round trip
+// 2 R / c is not the answer's time (docs/model.md).
 #include <cstdint>
 #include <span>
 #include <vector>
