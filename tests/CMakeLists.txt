@@ -24,6 +24,7 @@ triax_test_executable(triax_tests_physics
   granular/test_neighbor_list.cpp
   granular/test_threads.cpp
   granular/test_dashpot.cpp
+  granular/test_rolling.cpp
   granular/test_integration.cpp
   granular/test_membrane.cpp
   granular/test_restart.cpp

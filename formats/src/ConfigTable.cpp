@@ -136,6 +136,9 @@ void readContactTable(const toml::table& root, const std::string& source, Model&
   m.contact.kt = contact.number("kt", m.contact.kt);
   m.contact.gamma_t = contact.number("gamma_t", m.contact.gamma_t);
   m.contact.mu = contact.number("mu", m.contact.mu);
+  m.contact.rolling_friction = contact.number("rolling_friction", m.contact.rolling_friction);
+  m.contact.rolling_stiffness = contact.number("rolling_stiffness", m.contact.rolling_stiffness);
+  m.contact.rolling_damping = contact.number("rolling_damping", m.contact.rolling_damping);
   m.tangential_damping = parseDamping(contact.text("tangential_damping", "implicit-network"), contact);
   contact.finish();
 }

@@ -169,7 +169,8 @@ class PassThread {
     } else {
       NeighborList& l = s_.list;
       s_.pair_forces(s_.pair_context, {l.owners.data(), l.partners.data(), l.history_x.data(), l.history_y.data(),
-                                       l.history_z.data(), l.slabEntryBegin(k), l.slabEntryEnd(k)});
+                                       l.history_z.data(), l.slabEntryBegin(k), l.slabEntryEnd(k), l.rolling_x.data(),
+                                       l.rolling_y.data(), l.rolling_z.data()});
     }
     if (k % 2 == 0) raise(s_.even_done[k], 1);
   }
@@ -400,7 +401,8 @@ void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
     for (std::size_t k = 0; slabs_deferred && k < slab_deferred_.size(); ++k)
       if (slab_deferred_[k])
         kernel(context, {list_.owners.data(), list_.partners.data(), list_.history_x.data(), list_.history_y.data(),
-                         list_.history_z.data(), list_.slabEntryBegin(k), list_.slabEntryEnd(k)});
+                         list_.history_z.data(), list_.slabEntryBegin(k), list_.slabEntryEnd(k), list_.rolling_x.data(),
+                         list_.rolling_y.data(), list_.rolling_z.data()});
     return;
   }
   const RebuiltRows rebuilt = rebuild(std::move(row_deferred));
@@ -419,13 +421,15 @@ void Simulation::remakeContactList(bool slabs_deferred, double dt_history) {
     }
   }
   std::vector<double> sx(entries.size()), sy(entries.size()), sz(entries.size());
+  std::vector<double> ax(entries.size()), ay(entries.size()), az(entries.size());
   for (std::size_t m = 0; m < entries.size(); ++m) {
-    sx[m] = list_.history_x[entries[m]];
-    sy[m] = list_.history_y[entries[m]];
-    sz[m] = list_.history_z[entries[m]];
+    const ContactHistory h = list_.histories(entries[m]);
+    sx[m] = h.displacement.x, sy[m] = h.displacement.y, sz[m] = h.displacement.z;
+    ax[m] = h.rolling.x, ay[m] = h.rolling.y, az[m] = h.rolling.z;
   }
-  kernel(rebuilt_context, {owners.data(), partners.data(), sx.data(), sy.data(), sz.data(), 0, entries.size()});
-  for (std::size_t m = 0; m < entries.size(); ++m) list_.setHistory(entries[m], {sx[m], sy[m], sz[m]});
+  kernel(rebuilt_context, {owners.data(), partners.data(), sx.data(), sy.data(), sz.data(), 0, entries.size(), ax.data(),
+                           ay.data(), az.data()});
+  for (std::size_t m = 0; m < entries.size(); ++m) list_.setHistories(entries[m], {{sx[m], sy[m], sz[m]}, {ax[m], ay[m], az[m]}});
 }
 
 // Of `threads` threads in teams of two, team m takes pairs of slabs [P_m, P_m+1): a run holding

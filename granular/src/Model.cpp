@@ -28,6 +28,9 @@ void Model::validate() const {
   requirePositive(contact.kt, "contact.kt");
   requireNonNegative(contact.gamma_t, "contact.gamma_t");
   requireNonNegative(contact.mu, "contact.mu");
+  requireNonNegative(contact.rolling_friction, "contact.rolling_friction");
+  requirePositive(contact.rolling_stiffness, "contact.rolling_stiffness");
+  requireNonNegative(contact.rolling_damping, "contact.rolling_damping");
   if (plane_friction) requireNonNegative(*plane_friction, "test.platen_friction");
   requirePositive(dt, "time.dt");
   requireNonNegative(skin, "neighbor.skin");

@@ -18,10 +18,11 @@ std::vector<PairHistory> toIdFrame(const NeighborList& list, std::span<const std
   std::vector<PairHistory> out;
   for (std::size_t i = row_begin; i < row_end; ++i)
     for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
-      const Vec3 s = list.history(e);
-      if (s == Vec3{}) continue;
+      const ContactHistory h = list.histories(e);
+      if (h == ContactHistory{}) continue;
       const auto a = ids[i], b = ids[list.partners[e]];
-      out.push_back(a < b ? PairHistory{a, b, s} : PairHistory{b, a, -s});
+      const ContactHistory seen = a < b ? h : -h;
+      out.push_back({std::min(a, b), std::max(a, b), seen.displacement, seen.rolling});
     }
   std::sort(out.begin(), out.end(), [](const PairHistory& p, const PairHistory& q) {
     return p.id_a != q.id_a ? p.id_a < q.id_a : p.id_b < q.id_b;
@@ -55,9 +56,9 @@ std::size_t PairHistoryTable::KeyHash::operator()(const std::pair<std::int64_t, 
   return static_cast<std::size_t>(h ^ (h >> 29));
 }
 
-void PairHistoryTable::insert(const PairHistory& h) { map_[{h.id_a, h.id_b}] = h.displacement; }
+void PairHistoryTable::insert(const PairHistory& h) { map_[{h.id_a, h.id_b}] = {h.displacement, h.rolling}; }
 
-Vec3 PairHistoryTable::find(std::int64_t id_a, std::int64_t id_b) const {
+ContactHistory PairHistoryTable::find(std::int64_t id_a, std::int64_t id_b) const {
   const bool flip = id_b < id_a;
   const auto it = map_.find(flip ? std::pair{id_b, id_a} : std::pair{id_a, id_b});
   if (it == map_.end()) return {};
@@ -237,6 +238,9 @@ void NeighborList::makeContactList(const BodyStore& b, int threads, const Histor
   std::swap(old.x, history_x);
   std::swap(old.y, history_y);
   std::swap(old.z, history_z);
+  std::swap(old.rx, rolling_x);
+  std::swap(old.ry, rolling_y);
+  std::swap(old.rz, rolling_z);
   const std::size_t old_rows = old.offsets.empty() ? 0 : old.offsets.size() - 1;
   const bool same_order = histories == nullptr && old_rows == n;
   const bool listed = histories && histories->rows_begin < histories->rows_end;
@@ -247,25 +251,28 @@ void NeighborList::makeContactList(const BodyStore& b, int threads, const Histor
   // row of i, whose partners ascend like the candidates', is walked along (cursor). Otherwise
   // the pair sits in the old row of its lower old index, where a binary search finds it, or
   // it was not listed there and comes by ids.
-  auto oldHistory = [&](std::uint32_t i, std::uint32_t j, std::size_t& cursor) -> Vec3 {
+  const auto oldEntry = [&](std::size_t k) -> ContactHistory {
+    return {{old.x[k], old.y[k], old.z[k]}, {old.rx[k], old.ry[k], old.rz[k]}};
+  };
+  auto oldHistory = [&](std::uint32_t i, std::uint32_t j, std::size_t& cursor) -> ContactHistory {
     if (same_order) {
       const std::size_t row_end = old.offsets[i + 1];
       while (cursor < row_end && old.partners[cursor] < j) ++cursor;
       if (cursor == row_end || old.partners[cursor] != j) return {};
-      return {old.x[cursor], old.y[cursor], old.z[cursor]};
+      return oldEntry(cursor);
     }
     if (!histories) return {};
     const std::uint32_t a = listed ? histories->old_index[i] : HistorySource::kNotListed;
     const std::uint32_t c = listed ? histories->old_index[j] : HistorySource::kNotListed;
     const std::uint32_t lo = std::min(a, c), hi = std::max(a, c);
     if (hi == HistorySource::kNotListed || lo < histories->rows_begin || lo >= histories->rows_end)
-      return histories->received ? histories->received->find(b.id[i], b.id[j]) : Vec3{};
+      return histories->received ? histories->received->find(b.id[i], b.id[j]) : ContactHistory{};
     const auto first = old.partners.begin() + old.offsets[lo], last = old.partners.begin() + old.offsets[lo + 1];
     const auto it = std::lower_bound(first, last, hi);
     if (it == last || *it != hi) return {};
     const auto k = static_cast<std::size_t>(it - old.partners.begin());
-    const double sign = a == lo ? 1.0 : -1.0;  // stored: s of the lower storage index relative to the higher
-    return {sign * old.x[k], sign * old.y[k], sign * old.z[k]};
+    // Stored: of the lower storage index relative to the higher.
+    return a == lo ? oldEntry(k) : -oldEntry(k);
   };
 
   // Pass 1: row i's kept partners go to the start of its candidate row in a scratch array.
@@ -294,6 +301,9 @@ void NeighborList::makeContactList(const BodyStore& b, int threads, const Histor
   history_x.resize(entries);
   history_y.resize(entries);
   history_z.resize(entries);
+  rolling_x.resize(entries);
+  rolling_y.resize(entries);
+  rolling_z.resize(entries);
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (std::int64_t row = 0; row < rows; ++row) {
     const auto i = static_cast<std::uint32_t>(row);
@@ -301,10 +311,11 @@ void NeighborList::makeContactList(const BodyStore& b, int threads, const Histor
     std::size_t cursor = same_order ? old.offsets[i] : 0;
     for (std::size_t e = offsets[i]; e < offsets[i + 1]; ++e) {
       const std::uint32_t j = *in++;
-      const Vec3 h = oldHistory(i, j, cursor);
+      const ContactHistory h = oldHistory(i, j, cursor);
       partners[e] = j;
       owners[e] = i;
-      history_x[e] = h.x, history_y[e] = h.y, history_z[e] = h.z;
+      history_x[e] = h.displacement.x, history_y[e] = h.displacement.y, history_z[e] = h.displacement.z;
+      rolling_x[e] = h.rolling.x, rolling_y[e] = h.rolling.y, rolling_z[e] = h.rolling.z;
     }
   }
   listed_position_ = b.position;
@@ -320,9 +331,8 @@ std::vector<PairHistory> NeighborList::pairHistories(std::span<const std::int64_
 }
 
 NeighborListState NeighborList::state() const {
-  return {offsets,   partners,           owners,
-          slab_begin_, history_x,          history_y,
-          history_z,   candidate_offsets_, candidate_partners_,
+  return {offsets,   partners,  owners,    slab_begin_,        history_x,           history_y,
+          history_z, rolling_x, rolling_y, rolling_z,          candidate_offsets_, candidate_partners_,
           {build_position_, listed_position_}};
 }
 
@@ -338,7 +348,8 @@ void NeighborList::checkSaved(const NeighborListState& s, std::size_t bodies, do
   const std::size_t entries = s.partners.size();
   bool ok = rowsFit(s.offsets, s.partners) && rowsFit(s.candidate_offsets, s.candidate_partners) &&
             s.owners.size() == entries && s.history_x.size() == entries && s.history_y.size() == entries &&
-            s.history_z.size() == entries && hasRows(s.body_rows, bodies) &&
+            s.history_z.size() == entries && s.rolling_x.size() == entries && s.rolling_y.size() == entries &&
+            s.rolling_z.size() == entries && hasRows(s.body_rows, bodies) &&
             s.slab_begin.size() >= 2 && s.slab_begin.front() == 0 && s.slab_begin.back() == bodies &&
             std::is_sorted(s.slab_begin.begin(), s.slab_begin.end()) && contact_skin >= 0.0 && contact_skin <= skin;
   for (std::size_t k = 0; ok && k < bodies; ++k)
@@ -354,6 +365,9 @@ void NeighborList::restore(NeighborListState s, std::size_t bodies, double skin,
   history_x = std::move(s.history_x);
   history_y = std::move(s.history_y);
   history_z = std::move(s.history_z);
+  rolling_x = std::move(s.rolling_x);
+  rolling_y = std::move(s.rolling_y);
+  rolling_z = std::move(s.rolling_z);
   slab_begin_ = std::move(s.slab_begin);
   build_position_ = std::move(s.body_rows.build_position);
   candidate_offsets_ = std::move(s.candidate_offsets);
@@ -390,6 +404,9 @@ NeighborListState NeighborList::windowOf(const NeighborListState& job, std::uint
           s.history_x.push_back(job.history_x[e]);
           s.history_y.push_back(job.history_y[e]);
           s.history_z.push_back(job.history_z[e]);
+          s.rolling_x.push_back(job.rolling_x[e]);
+          s.rolling_y.push_back(job.rolling_y[e]);
+          s.rolling_z.push_back(job.rolling_z[e]);
         }
     }
     s.offsets.push_back(static_cast<std::uint32_t>(s.partners.size()));

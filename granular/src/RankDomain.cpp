@@ -126,11 +126,12 @@ std::vector<std::vector<PairHistory>> RankDomain::historiesForOthers(const JobPl
   if (ranks == 1 || list.offsets.size() != bodies.size() + 1) return to;  // no other rank, or no list yet
   for (std::size_t i = window_.owned_begin; i < window_.owned_end; ++i)  // half rows: each partner j is above i
     for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
-      const Vec3 s = list.history(e);  // of i relative to j
-      if (s == Vec3{}) continue;
+      const ContactHistory s = list.histories(e);  // of i relative to j
+      if (s == ContactHistory{}) continue;
       const std::size_t j = list.partners[e];
       const std::int64_t a = bodies.id[i], b = bodies.id[j];
-      const PairHistory h = a < b ? PairHistory{a, b, s} : PairHistory{b, a, -s};
+      const ContactHistory seen = a < b ? s : -s;
+      const PairHistory h{std::min(a, b), std::max(a, b), seen.displacement, seen.rolling};
       const std::int64_t z = plan.slabOf(plan.cell[i] <= plan.cell[j] ? i : j);
       for (int q = 0; q < ranks; ++q) {
         const RankPart& p = plan.parts[q];

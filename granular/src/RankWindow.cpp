@@ -64,6 +64,7 @@ SimulationState gatherJobState(const SimulationState& local, const RankWindow& w
     for (auto e = list.offsets[i]; e < list.offsets[i + 1]; ++e) {
       w.put(list.partners[e] + first);
       w.put(Vec3{list.history_x[e], list.history_y[e], list.history_z[e]});
+      w.put(Vec3{list.rolling_x[e], list.rolling_y[e], list.rolling_z[e]});
     }
   }
   // The owned bodies of each slab, for the job's slab starts.
@@ -88,7 +89,7 @@ SimulationState gatherJobState(const SimulationState& local, const RankWindow& w
                     local.plane_loads,
                     local.plane_contact_loads,
                     local.cylinder_load,
-                    WallRows{std::vector<std::vector<Vec3>>(planes), {}, {}},
+                    WallRows{std::vector<std::vector<Vec3>>(planes), {}, std::vector<std::vector<Vec3>>(planes), {}, {}},
                     {},
                     local.carried_by,
                     local.carried_offsets,
@@ -116,6 +117,10 @@ SimulationState gatherJobState(const SimulationState& local, const RankWindow& w
         job.history_x.push_back(h.x);
         job.history_y.push_back(h.y);
         job.history_z.push_back(h.z);
+        const Vec3 a = r.get<Vec3>();
+        job.rolling_x.push_back(a.x);
+        job.rolling_y.push_back(a.y);
+        job.rolling_z.push_back(a.z);
       }
       job.offsets.push_back(static_cast<std::uint32_t>(job.partners.size()));
     }
@@ -164,6 +169,7 @@ ArrivedRows exchangeRows(RankLink& link, const TravellingRows& departing,
   const std::vector<std::vector<std::byte>> in = link.exchange(out);
   ArrivedRows arrived;
   arrived.rows.walls.plane_histories.resize(planes);
+  arrived.rows.walls.plane_rolling.resize(planes);
   for (int q = 0; q < ranks; ++q) {
     if (q == me) {
       appendRows(departing, rows_to[q], arrived.rows);  // what putRows then getRows give

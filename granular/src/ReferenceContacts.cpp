@@ -23,6 +23,8 @@ bool sphereContact(const Side& i, const Side& j, PlainContact& c) {
   c.arm_j = j.radius - c.overlap / 2;
   // j's contact point lies at +arm_j n from its centre.
   c.velocity = surfaceVelocity(i, c.n, c.arm_i) - surfaceVelocity(j, -1.0 * c.n, c.arm_j);
+  c.spin = i.spin - j.spin;
+  c.rolling_radius = i.radius * j.radius / (i.radius + j.radius);
   return true;
 }
 
@@ -34,6 +36,8 @@ bool planeContact(const Side& i, const PlaneWall& w, PlainContact& c) {
   c.arm_j = 0.0;
   const Vec3 point = i.position - c.arm_i * c.n;
   c.velocity = surfaceVelocity(i, c.n, c.arm_i) - (w.velocity + cross(w.angular_velocity, point - w.point));
+  c.spin = i.spin - w.angular_velocity;
+  c.rolling_radius = i.radius;
   return true;
 }
 
@@ -46,6 +50,8 @@ bool cylinderContact(const Side& i, const CylinderWall& w, PlainContact& c) {
   c.arm_i = i.radius - c.overlap / 2;
   c.arm_j = 0.0;
   c.velocity = surfaceVelocity(i, c.n, c.arm_i);
+  c.spin = i.spin;
+  c.rolling_radius = i.radius;
   return true;
 }
 
@@ -61,6 +67,19 @@ PlainForce contactLaw(const ContactParams& p, double dt, const PlainContact& c, 
   Vec3 ft = -p.kt * s - gamma * vt;
   if (norm(ft) > limit) ft = (limit / norm(ft)) * ft;
   return {fn * c.n + ft, ft, fn};
+}
+
+Vec3 rollingTorque(const ContactParams& p, const PlainContact& c, double normal_force, double inv_inertia,
+                   double dt_history, Vec3& theta) {
+  const Vec3 rolling_spin = c.spin - dot(c.spin, c.n) * c.n;
+  theta = theta - dot(theta, c.n) * c.n + dt_history * rolling_spin;
+  const double stiffness = p.rolling_stiffness * p.kt * c.rolling_radius * c.rolling_radius;
+  const double limit = p.rolling_friction * c.rolling_radius * normal_force;
+  if (stiffness * norm(theta) > limit) theta = (limit / (stiffness * norm(theta))) * theta;
+  const double dashpot = inv_inertia > 0.0 ? 2.0 * p.rolling_damping * std::sqrt(3.5 * stiffness / inv_inertia) : 0.0;
+  Vec3 torque = -stiffness * theta - dashpot * rolling_spin;
+  if (norm(torque) > limit) torque = (limit / norm(torque)) * torque;
+  return torque;
 }
 
 double mobilityOf(TangentialDamping scheme, double inv_mass, double inv_inertia, double radius, double contacts) {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace triax {
 namespace {
@@ -60,7 +61,7 @@ void ReferenceSimulation::computeForces(double dt_history) {
     ++wrench[i].contacts;
   };
   // Histories live while their pair touches.
-  std::map<std::pair<std::int64_t, std::int64_t>, Vec3> pair_history;
+  std::map<std::pair<std::int64_t, std::int64_t>, Vec3> pair_history, pair_rolling;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j) {
       if (j == i || b.id[i] > b.id[j]) continue;  // each pair once, i the lower id
@@ -76,10 +77,20 @@ void ReferenceSimulation::computeForces(double dt_history) {
       wrench[j].force = wrench[j].force - f.on_i;
       wrench[j].torque = wrench[j].torque - c.arm_j * cross(c.n, f.tangential);
       ++wrench[j].contacts;
+      if (model_.contact.rolls()) {
+        const auto old_angle = pair_rolling_.find(key);
+        Vec3 theta = old_angle == pair_rolling_.end() ? Vec3{} : old_angle->second;
+        const Vec3 m = reference::rollingTorque(model_.contact, c, f.normal, b.inv_inertia[i] + b.inv_inertia[j],
+                                                dt_history, theta);
+        if (theta != Vec3{}) pair_rolling[key] = theta;
+        wrench[i].torque = wrench[i].torque + m;
+        wrench[j].torque = wrench[j].torque - m;
+      }
       touching_.push_back(key);
     }
   pair_history_ = std::move(pair_history);
-  std::map<std::pair<std::size_t, std::int64_t>, Vec3> wall_history;
+  pair_rolling_ = std::move(pair_rolling);
+  std::map<std::pair<std::size_t, std::int64_t>, Vec3> wall_history, wall_rolling;
   const auto onWall = [&](std::size_t i, std::size_t wall, const PlainContact& c) {
     const auto key = std::make_pair(wall, b.id[i]);
     const auto old = wall_history_.find(key);
@@ -89,23 +100,32 @@ void ReferenceSimulation::computeForces(double dt_history) {
     const PlainForce f = reference::contactLaw(law, model_.dt, c, mobility[i], dt_history, s);
     if (s != Vec3{}) wall_history[key] = s;
     apply(i, c, f);
-    return f;
+    Vec3 m;  // the rolling torque on the body; the wall takes -m
+    if (law.rolls()) {
+      const auto old_angle = wall_rolling_.find(key);
+      Vec3 theta = old_angle == wall_rolling_.end() ? Vec3{} : old_angle->second;
+      m = reference::rollingTorque(law, c, f.normal, b.inv_inertia[i], dt_history, theta);
+      if (theta != Vec3{}) wall_rolling[key] = theta;
+      wrench[i].torque = wrench[i].torque + m;
+    }
+    return std::make_pair(f, m);
   };
   for (std::size_t i = 0; i < n; ++i) {
     if (!b.touches_walls[i]) continue;
     for (std::size_t w = 0; w < planes_.size(); ++w) {
       PlainContact c;
       if (!reference::planeContact(sideOf(b, i), planes_[w], c)) continue;
-      const PlainForce f = onWall(i, w, c);
+      const auto [f, rolling] = onWall(i, w, c);
       const Vec3 point = b.position[i] - c.arm_i * c.n;
       plane_loads_[w].force = plane_loads_[w].force - f.on_i;
-      plane_loads_[w].torque = plane_loads_[w].torque - cross(point - planes_[w].point, f.on_i);
+      plane_loads_[w].torque = plane_loads_[w].torque - cross(point - planes_[w].point, f.on_i) - rolling;
       ++plane_loads_[w].contacts;
     }
     PlainContact c;
     if (model_.cylinder && reference::cylinderContact(sideOf(b, i), *model_.cylinder, c)) onWall(i, planes_.size(), c);
   }
   wall_history_ = std::move(wall_history);
+  wall_rolling_ = std::move(wall_rolling);
   for (std::size_t i = 0; i < n; ++i) b.wrench[i] = wrench[i];
   std::sort(touching_.begin(), touching_.end());
 }

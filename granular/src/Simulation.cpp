@@ -8,6 +8,7 @@
 #include <cstring>
 #include <exception>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -36,7 +37,7 @@ bool restartFits(const SimulationState& r, std::size_t planes, std::size_t nodes
   const auto finite = [](const Vec3& v) { return isFinite(v); };
   return hasRows(b, n) && hasRows(r.walls, n) && r.planes.size() == planes && r.plane_rotations.size() == planes &&
          r.plane_loads.size() == planes && r.plane_contact_loads.size() == planes &&
-         r.walls.plane_histories.size() == planes && r.carried_by.size() == nodes &&
+         r.walls.plane_histories.size() == planes && r.walls.plane_rolling.size() == planes && r.carried_by.size() == nodes &&
          r.carried_offsets.size() == nodes && r.carried_velocities.size() == nodes &&
          std::all_of(b.position.begin(), b.position.end(), finite) &&
          std::all_of(b.velocity.begin(), b.velocity.end(), finite) &&
@@ -268,6 +269,11 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
   next.clear();
   std::size_t old = 0;
   detail::ContactBatch batch;
+  // Rolling resistance's part of the batch: only where the law has it (the law is the same on
+  // every wall but for the planes' friction).
+  std::optional<detail::RollingBatch> rolling_batch;
+  if (model_.contact.rolls()) rolling_batch.emplace();
+  detail::RollingBatch* rolling = rolling_batch ? &*rolling_batch : nullptr;
   // One wall at a time, in wall order: a body's wrench gets its walls' forces in wall order and
   // a wall's load its bodies' in body order, whatever the batches.
   const ContactParams plane_law = model_.planeContact();
@@ -279,33 +285,40 @@ void Simulation::addWallForces(std::size_t block, double dt_history, WallLoad* p
       for (std::size_t k = 0; k < batch.size; ++k) {
         const std::uint32_t i = batch.body[k];
         while (old < last.size() && (last[old].wall < w || (last[old].wall == w && last[old].body < i))) ++old;
-        const Vec3 s = old < last.size() && last[old].wall == w && last[old].body == i ? last[old].s : Vec3{};
+        const bool had = old < last.size() && last[old].wall == w && last[old].body == i;
+        const Vec3 s = had ? last[old].s : Vec3{}, a = had ? last[old].rolling : Vec3{};
         batch.sx[k] = s.x, batch.sy[k] = s.y, batch.sz[k] = s.z;
-        next.push_back({s, i, w});
+        if (rolling) rolling->ax[k] = a.x, rolling->ay[k] = a.y, rolling->az[k] = a.z;
+        next.push_back({s, i, w, a});
       }
-      applyWallContacts(batch, next.data() + slot, law, reference, load, dt_history);
+      applyWallContacts(batch, rolling, next.data() + slot, law, reference, load, dt_history);
     }
   };
   for (std::uint32_t w = 0; w < planes_.size(); ++w)
     contactsWith(
-        w, [&](std::size_t first) { return kernels.collect_plane(candidates, first, planes_[w], 1u << w, batch); },
+        w,
+        [&](std::size_t first) { return kernels.collect_plane(candidates, first, planes_[w], 1u << w, batch, rolling); },
         plane_law, planes_[w].point, plane_loads[w]);
   if (model_.cylinder)
     contactsWith(
         static_cast<std::uint32_t>(planes_.size()),
-        [&](std::size_t first) { return kernels.collect_cylinder(candidates, first, *model_.cylinder, batch); },
+        [&](std::size_t first) { return kernels.collect_cylinder(candidates, first, *model_.cylinder, batch, rolling); },
         model_.contact, model_.cylinder->center, cylinder_load);
   wall_contacts_.commit(block);
 }
 
 // The law over the batch (one wall's contacts), then each contact's force, torque and count into
 // its body's wrench and the wall's load, in the order they were collected; their displacements
-// into `contacts`, one per batch entry.
-void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const ContactParams& law,
-                                   const Vec3& reference, WallLoad& load, double dt_history) {
+// (and rolling angles, where `rolling` is given) into `contacts`, one per batch entry.
+void Simulation::applyWallContacts(detail::ContactBatch& batch, detail::RollingBatch* rolling,
+                                   detail::WallContact* contacts, const ContactParams& law, const Vec3& reference,
+                                   WallLoad& load, double dt_history) {
   kernels_->contact_law(law, model_.dt, dt_history, batch);
-  kernels_->apply_wall_forces(batch, kinematics_.data(), bodies_.wrench.data(), reference, load);
+  if (rolling) kernels_->rolling_law(law, dt_history, batch, *rolling);
+  kernels_->apply_wall_forces(batch, rolling, kinematics_.data(), bodies_.wrench.data(), reference, load);
   for (std::size_t k = 0; k < batch.size; ++k) contacts[k].s = {batch.sx[k], batch.sy[k], batch.sz[k]};
+  if (rolling)
+    for (std::size_t k = 0; k < batch.size; ++k) contacts[k].rolling = {rolling->ax[k], rolling->ay[k], rolling->az[k]};
   batch.size = 0;
 }
 
@@ -416,7 +429,9 @@ double Simulation::calcElasticEnergy() const {
   double e = 0.0;
   const std::vector<double> overlap = pairOverlaps(0, list_.entryCount());
   for (std::size_t k = 0; k < list_.entryCount(); ++k)
-    if (overlap[k] > 0.0) e += contactElasticEnergy(law, overlap[k], list_.history(k));
+    if (overlap[k] > 0.0)
+      e += contactElasticEnergy(law, overlap[k], list_.history(k),
+                                rollingRadius(b.radius[list_.owners[k]], b.radius[list_.partners[k]]), list_.rolling(k));
   // The walls' contacts, found by the wall pass's collection with every body a candidate.
   std::vector<std::uint32_t> body, near;
   for (std::size_t i = 0; i < b.size(); ++i)
@@ -426,17 +441,20 @@ double Simulation::calcElasticEnergy() const {
   const auto add = [&](std::size_t wall, const auto& collect) {
     for (std::size_t first = 0; first < candidates.count; batch.size = 0) {
       first = collect(first);
-      for (std::size_t k = 0; k < batch.size; ++k)
-        e += contactElasticEnergy(law, batch.overlap[k], wall_contacts_.history(batch.body[k], wall));
+      for (std::size_t k = 0; k < batch.size; ++k) {
+        const detail::WallContact* c = wall_contacts_.find(batch.body[k], wall);
+        if (c) e += contactElasticEnergy(law, batch.overlap[k], c->s, b.radius[batch.body[k]], c->rolling);
+        else e += contactElasticEnergy(law, batch.overlap[k], {});
+      }
     }
   };
   for (std::size_t w = 0; w < planes_.size(); ++w)
     add(w, [&](std::size_t first) {
-      return kernels_->collect_plane(candidates, first, planes_[w], 1u << w, batch);
+      return kernels_->collect_plane(candidates, first, planes_[w], 1u << w, batch, nullptr);
     });
   if (model_.cylinder)
     add(planes_.size(), [&](std::size_t first) {
-      return kernels_->collect_cylinder(candidates, first, *model_.cylinder, batch);
+      return kernels_->collect_cylinder(candidates, first, *model_.cylinder, batch, nullptr);
     });
   return e;
 }

@@ -19,12 +19,12 @@ void WallContactList::reset(std::size_t bodies, std::size_t block_size) {
   next_.assign(blocks, {});
 }
 
-Vec3 WallContactList::history(std::size_t body, std::size_t wall) const {
+const WallContact* WallContactList::find(std::size_t body, std::size_t wall) const {
   const std::vector<WallContact>& block = last_[body / block_size_];
-  const WallContact key{{}, static_cast<std::uint32_t>(body), static_cast<std::uint32_t>(wall)};
+  const WallContact key{{}, static_cast<std::uint32_t>(body), static_cast<std::uint32_t>(wall), {}};
   const auto it = std::lower_bound(block.begin(), block.end(), key,
                                    [this](const WallContact& a, const WallContact& b) { return before(a, b); });
-  return it != block.end() && it->body == body && it->wall == wall ? it->s : Vec3{};
+  return it != block.end() && it->body == body && it->wall == wall ? &*it : nullptr;
 }
 
 std::size_t WallContactList::size() const {
@@ -39,22 +39,25 @@ void WallContactList::fromPerBody(const WallRows& rows, std::uint16_t cylinder_b
   for (std::uint32_t i = 0; i < rows.wall_touch.size(); ++i) {
     const std::uint16_t touch = rows.wall_touch[i];
     for (std::uint32_t w = 0; w < planes; ++w)
-      if (touch & (1u << w)) all.push_back({rows.plane_histories[w][i], i, w});
-    if (touch & cylinder_bit) all.push_back({rows.cylinder_history[i], i, planes});
+      if (touch & (1u << w)) all.push_back({rows.plane_histories[w][i], i, w, rows.plane_rolling[w][i]});
+    if (touch & cylinder_bit) all.push_back({rows.cylinder_history[i], i, planes, rows.cylinder_rolling[i]});
   }
   sortAndDistribute(std::move(all));
 }
 
 WallRows WallContactList::toPerBody(std::size_t planes, std::uint16_t cylinder_bit) const {
   WallRows rows{std::vector<std::vector<Vec3>>(planes, std::vector<Vec3>(bodies_)), std::vector<Vec3>(bodies_),
+                std::vector<std::vector<Vec3>>(planes, std::vector<Vec3>(bodies_)), std::vector<Vec3>(bodies_),
                 std::vector<std::uint16_t>(bodies_, 0)};
   for (const auto& block : last_)
     for (const WallContact& c : block) {
       if (c.wall < planes) {
         rows.plane_histories[c.wall][c.body] = c.s;
+        rows.plane_rolling[c.wall][c.body] = c.rolling;
         rows.wall_touch[c.body] |= static_cast<std::uint16_t>(1u << c.wall);
       } else {
         rows.cylinder_history[c.body] = c.s;
+        rows.cylinder_rolling[c.body] = c.rolling;
         rows.wall_touch[c.body] |= cylinder_bit;
       }
     }

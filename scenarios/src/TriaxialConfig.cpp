@@ -234,7 +234,9 @@ std::string writeTriaxialConfigText(const TriaxialConfig& c) {
                         : c.model.tangential_damping == TangentialDamping::ImplicitPair  ? "implicit-pair"
                                                                                           : "explicit";
   o << "[contact]\nkn = " << number(k.kn) << "\ngamma_n = " << number(k.gamma_n) << "\nkt = " << number(k.kt)
-    << "\ngamma_t = " << number(k.gamma_t) << "\nmu = " << number(k.mu) << "\ntangential_damping = \"" << damping
+    << "\ngamma_t = " << number(k.gamma_t) << "\nmu = " << number(k.mu)
+    << "\nrolling_friction = " << number(k.rolling_friction) << "\nrolling_stiffness = " << number(k.rolling_stiffness)
+    << "\nrolling_damping = " << number(k.rolling_damping) << "\ntangential_damping = \"" << damping
     << "\"\n\n[time]\ndt = " << number(c.model.dt) << "\n\n[neighbor]\nskin = " << number(c.model.skin)
     << "\ncontact_skin = " << number(c.model.contact_skin)
     << "\n\n[particles]\ncount = " << c.grains.count << "\ndiameter_mean = " << number(c.grains.diameter_mean)

@@ -64,6 +64,18 @@ for job in "1 2" "2 1" "2 2" "3 1" "3 2"; do
     test "$(grep -cE "\\($ranks ranks? x $threads threads?\\)" "r$ranks-t$threads.log")" -eq 1
   check "  the same bodies, forces and contacts as one rank, bit for bit" cmp -s alone.csv "r$ranks-t$threads.csv"
 done
+# With rolling resistance: the rolling angles travel with the tangential histories.
+{ cat compression.toml; printf '\n[contact]\nrolling_friction = 0.3\n'; } >compression-rolling.toml
+rolling_args=(sim --particles grains.csv --config compression-rolling.toml --steps 1000)
+run rolling-alone.log "${rolling_args[@]}" --out rolling-alone.csv --threads 1
+expect_ok "sim with rolling resistance on its own" rolling-alone.log
+check "  its forces differ from those without it" bash -c "! cmp -s alone.csv rolling-alone.csv"
+for job in "2 1" "3 2"; do
+  read -r ranks threads <<<"$job"
+  run_ranks "$ranks" "rolling-r$ranks-t$threads.log" "${rolling_args[@]}" --out "rolling-r$ranks-t$threads.csv" --threads "$threads"
+  expect_ok "  on $ranks ranks x $threads threads" "rolling-r$ranks-t$threads.log"
+  check "  the same bodies, forces and contacts as one rank, bit for bit" cmp -s rolling-alone.csv "rolling-r$ranks-t$threads.csv"
+done
 
 # A test step with the membrane (its nodes move between ranks with the grains), then with test
 # A's free-tilting Simbody platen (on rank 0, its pose sent to every rank): bench --sample ends
@@ -182,6 +194,9 @@ check "  the same series, snapshots and checkpoint as one rank" same_run stress-
 sed -e 's/^to_strain = .*/control = "constant-volume"\n&/' -e 's/^settle_steps = .*/settle_steps = 3000/' \
   short-a.toml >short-cv.toml
 same_on_two_ranks short-cv "a constant-volume test A"
+# Rolling resistance on ranks, the membrane's nodes and the platens among the contacts.
+{ cat short-a.toml; printf '\n[contact]\nrolling_friction = 0.3\n'; } >short-rolling.toml
+same_on_two_ranks short-rolling "test A with rolling resistance"
 
 # kill_rank_1 WORD: kill -9 rank 1 of the job whose command line holds WORD, once it is found
 # (victim: its pid, or empty).

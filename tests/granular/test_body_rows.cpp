@@ -28,7 +28,8 @@ bool rowsAgree(const ProbeRows& r) {
   for (std::size_t i = 0; i < r.bodies.size(); ++i) {
     const double id = static_cast<double>(r.bodies.id[i]);
     if (r.tag[i] != tagOf(r.bodies.id[i]) || r.walls.cylinder_history[i] != Vec3{id, 0.0, 0.0} ||
-        r.walls.plane_histories[1][i] != Vec3{0.0, id, 0.0} || r.walls.wall_touch[i] != (r.bodies.id[i] & 3))
+        r.walls.plane_histories[1][i] != Vec3{0.0, id, 0.0} || r.walls.plane_rolling[0][i] != Vec3{0.0, 0.0, id} ||
+        r.walls.cylinder_rolling[i] != Vec3{-id, 0.0, 0.0} || r.walls.wall_touch[i] != (r.bodies.id[i] & 3))
       return false;
   }
   return true;
@@ -37,6 +38,7 @@ bool rowsAgree(const ProbeRows& r) {
 ProbeRows probeRows(std::size_t n) {
   ProbeRows r;
   r.walls.plane_histories.resize(2);
+  r.walls.plane_rolling.resize(2);
   for (std::size_t i = 0; i < n; ++i) {
     const auto id = static_cast<std::int64_t>(10 + 3 * i);
     r.bodies.add(sphere(id, {0.0, 0.0, 1e-3 * static_cast<double>(i)}, 1e-4));
@@ -44,6 +46,9 @@ ProbeRows probeRows(std::size_t n) {
     r.walls.plane_histories[0].push_back({});
     r.walls.plane_histories[1].push_back({0.0, static_cast<double>(id), 0.0});
     r.walls.cylinder_history.push_back({static_cast<double>(id), 0.0, 0.0});
+    r.walls.plane_rolling[0].push_back({0.0, 0.0, static_cast<double>(id)});
+    r.walls.plane_rolling[1].push_back({});
+    r.walls.cylinder_rolling.push_back({-static_cast<double>(id), 0.0, 0.0});
     r.walls.wall_touch.push_back(static_cast<std::uint16_t>(id & 3));
   }
   return r;
@@ -83,7 +88,8 @@ TEST_CASE("A per-body field is carried by its member and its line in StateFields
     detail::ByteWriter out(bytes);
     detail::putRows(rows, which, out);
     ProbeRows sent;
-    sent.walls.plane_histories.resize(2);  // a set of columns: the reader knows their count
+    sent.walls.plane_histories.resize(2);  // sets of columns: the reader knows their count
+    sent.walls.plane_rolling.resize(2);
     detail::ByteReader in(bytes);
     detail::getRows(sent, which.size(), in);
     CHECK(in.done());

@@ -131,12 +131,25 @@ void checkPlaneLoads(const Simulation& fast, const ReferenceSimulation& plain) {
   }
 }
 
+// The engine's rolling angles of the pairs are the reference's.
+void checkRollingAngles(const Simulation& fast, const ReferenceSimulation& plain) {
+  std::size_t rolling = 0;
+  for (const auto& h : fast.pairHistories()) {
+    if (h.rolling == Vec3{}) continue;
+    ++rolling;
+    CHECK(norm(h.rolling - plain.pairRollingAngles().at({h.id_a, h.id_b})) <= 1e-9 * norm(h.rolling));
+  }
+  CHECK(rolling == plain.pairRollingAngles().size());
+}
+
 }  // namespace
 
 TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   const KernelTarget kernel = GENERATE(from_range(availableKernels()));
-  INFO(kernelName(kernel) << " contact loop");
+  const double rolling = GENERATE(0.0, 0.3);
+  INFO(kernelName(kernel) << " contact loop, rolling friction " << rolling);
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
+  sys.model.contact.rolling_friction = rolling;
   Simulation fast(sys.model, sys.bodies, 2, kernel);
   ReferenceSimulation plain(sys.model, sys.bodies);
   CHECK(worstWrenchDifference(fast.bodies(), plain.bodies()) <= 1e-13);
@@ -148,6 +161,8 @@ TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   CHECK(histories.size() == plain.pairHistories().size());
   for (const auto& h : histories)
     CHECK(norm(h.displacement - plain.pairHistories().at({h.id_a, h.id_b})) <= 1e-9 * norm(h.displacement));
+  checkRollingAngles(fast, plain);
+  if (rolling > 0.0) CHECK(plain.pairRollingAngles().size() > histories.size() / 2);
   checkPlaneLoads(fast, plain);
 }
 
@@ -155,10 +170,13 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   // Everything the packing test above leaves out: gravity off the axis, every seventh grain fixed
   // (moving on with its velocity), every fifth without rotation (keeping its spin), some spinning
   // grains, the bottom plane tilted and its surface turning about its point (a moving belt), the
-  // top plane coming down, and the planes' friction other than the grains' (a lubricated belt).
+  // top plane coming down, and the planes' friction other than the grains' (a lubricated belt);
+  // with rolling resistance and without.
   const KernelTarget kernel = GENERATE(from_range(availableKernels()));
-  INFO(kernelName(kernel) << " contact loop");
+  const double rolling = GENERATE(0.0, 0.3);
+  INFO(kernelName(kernel) << " contact loop, rolling friction " << rolling);
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
+  sys.model.contact.rolling_friction = rolling;
   sys.model.gravity = {0.8, -0.5, -9.81};
   PlaneWall& bottom = sys.model.planes[0];
   REQUIRE(bottom.normal == Vec3{0, 0, 1});
@@ -193,6 +211,7 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   for (std::size_t i = 0; i < fast.bodies().size(); ++i)
     position_error = std::max(position_error, norm(fast.bodies().position[i] - plain.bodies().position[at.at(fast.bodies().id[i])]));
   CHECK(position_error <= 1e-15);
+  checkRollingAngles(fast, plain);
   checkPlaneLoads(fast, plain);
 }
 
@@ -202,10 +221,12 @@ TEST_CASE("The engine's forces equal the reference loop's at every step while a 
   // contacts of the slabs around the fast grains wait for the remade list (BodyContactPass.cpp);
   // those, and only those, must run on it.
   const KernelTarget kernel = GENERATE(from_range(availableKernels()));
-  INFO(kernelName(kernel) << " contact loop");
+  const double rolling = GENERATE(0.0, 0.3);
+  INFO(kernelName(kernel) << " contact loop, rolling friction " << rolling);
   Model model;
   model.skin = 2e-5;
   model.contact_skin = 5e-6;
+  model.contact.rolling_friction = rolling;
   PackedSystem sys = lowerPacking(4.5e-3, 0.05, model);
   std::vector<std::size_t> by_height(sys.bodies.size());
   std::iota(by_height.begin(), by_height.end(), 0);

@@ -11,8 +11,9 @@ using namespace triax::test;
 
 TEST_CASE("A restarted simulation continues bit for bit", "[restart]") {
   PackedSystem sys = lowerPacking(3e-3, 0.05);  // the lowest grains, the top plane coming down fast
+  sys.model.contact.rolling_friction = GENERATE(0.0, 0.3);
   for (const int threads : {1, 2}) {
-    DYNAMIC_SECTION(threads << " threads") {
+    DYNAMIC_SECTION(threads << " threads, rolling friction " << sys.model.contact.rolling_friction) {
       Simulation straight(sys.model, sys.bodies, threads);
       straight.advance(300);
       const SimulationState saved = straight.state();
@@ -32,6 +33,7 @@ TEST_CASE("A restarted simulation continues bit for bit", "[restart]") {
       CHECK(straight.planeLoads()[1].force == resumed.planeLoads()[1].force);
       CHECK(straight.pairHistories().size() == resumed.pairHistories().size());
       CHECK(straight.time() == resumed.time());
+      CHECK(straight.state() == resumed.state());
     }
   }
 }

@@ -20,8 +20,10 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
 
 TEST_CASE("1, 2, 3 and 4 threads give bitwise identical states after 1000 steps", "[threads]") {
   const KernelTarget kernel = GENERATE(from_range(availableKernels()));
-  INFO(kernelName(kernel) << " contact loop");
+  const double rolling = GENERATE(0.0, 0.3);
+  INFO(kernelName(kernel) << " contact loop, rolling friction " << rolling);
   PackedSystem sys = lowerPacking(3.8e-3, 0.01);  // about 2000 grains, dense, confined
+  sys.model.contact.rolling_friction = rolling;
   REQUIRE(sys.bodies.size() > 1900);
   auto run = [&](int threads) {
     Simulation sim(sys.model, sys.bodies, threads, kernel);
@@ -42,6 +44,7 @@ TEST_CASE("1, 2, 3 and 4 threads give bitwise identical states after 1000 steps"
     CHECK(sameBits(a.orientation, b.orientation));
     CHECK(sameBits(a.wrench, b.wrench));
     CHECK(std::memcmp(&one.planeLoads()[1], &many.planeLoads()[1], sizeof(WallLoad)) == 0);
+    CHECK(one.state().list == many.state().list);
   }
 }
 

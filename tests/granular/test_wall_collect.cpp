@@ -85,14 +85,14 @@ Outcome collectAll(const detail::KernelSet& kernels, const Scene& s, std::size_t
         batch.fn[k] = 1.0 + std::sin(phase), batch.ftx[k] = 0.3 * std::cos(phase);
         batch.fty[k] = -0.2 * std::sin(2 * phase), batch.ftz[k] = 0.1;
       }
-      kernels.apply_wall_forces(batch, s.kin.data(), out.wrench.data(), reference, out.loads[wall]);
+      kernels.apply_wall_forces(batch, nullptr, s.kin.data(), out.wrench.data(), reference, out.loads[wall]);
       batch.size = 0;
     }
   };
   for (std::uint32_t w = 0; w < s.planes.size(); ++w)
-    drain(w, s.planes[w].point, [&](std::size_t first) { return kernels.collect_plane(c, first, s.planes[w], 1u << w, batch); });
+    drain(w, s.planes[w].point, [&](std::size_t first) { return kernels.collect_plane(c, first, s.planes[w], 1u << w, batch, nullptr); });
   const auto cyl = static_cast<std::uint32_t>(s.planes.size());
-  drain(cyl, s.cylinder.center, [&](std::size_t first) { return kernels.collect_cylinder(c, first, s.cylinder, batch); });
+  drain(cyl, s.cylinder.center, [&](std::size_t first) { return kernels.collect_cylinder(c, first, s.cylinder, batch, nullptr); });
   return out;
 }
 

@@ -100,15 +100,16 @@ struct ChainEntries {
   }
 };
 
-// The reference's contact on each entry (e, e + 1), in entry order, into wrenches and histories.
+// The reference's contact on each entry (e, e + 1), in entry order, into wrenches and histories
+// (s tangential, a rolling, where the law rolls).
 void referencePairs(const ContactParams& p, double dt, const Chain& chain, std::size_t entries,
-                    std::vector<Wrench>& wrench, std::vector<Vec3>& s) {
+                    std::vector<Wrench>& wrench, std::vector<Vec3>& s, std::vector<Vec3>& a) {
   const auto& kin = chain.kin;
   const auto& spin = chain.spin;
   for (std::size_t e = 0; e < entries; ++e) {
     reference::PlainContact c;
     if (!reference::sphereContact(sideOf(kin[e], spin[e]), sideOf(kin[e + 1], spin[e + 1]), c)) {
-      s[e] = {};
+      s[e] = a[e] = {};
       continue;
     }
     const reference::PlainForce f = reference::contactLaw(p, dt, c, kin[e].mobility + kin[e + 1].mobility, dt, s[e]);
@@ -119,6 +120,10 @@ void referencePairs(const ContactParams& p, double dt, const Chain& chain, std::
     wrench[e + 1].force = wrench[e + 1].force - f.on_i;
     wrench[e + 1].torque = wrench[e + 1].torque - c.arm_j * cross(c.n, f.tangential);
     wrench[e + 1].contacts += 1;
+    if (!p.rolls()) continue;
+    const Vec3 m = reference::rollingTorque(p, c, f.normal, spin[e].inv_inertia + spin[e + 1].inv_inertia, dt, a[e]);
+    wrench[e].torque = wrench[e].torque + m;
+    wrench[e + 1].torque = wrench[e + 1].torque - m;
   }
 }
 
@@ -141,28 +146,38 @@ void forEveryChain(std::mt19937_64& rng, const F& f) {
 }  // namespace
 
 TEST_CASE("The pair loop writes inside its batch and its range for every count of touching pairs", "[bounds]") {
-  const ContactParams p;
+  ContactParams p;
+  p.rolling_friction = GENERATE(0.0, 0.3);
   const double dt = 1e-6;
   std::mt19937_64 rng(29);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   forEveryChain(rng, [&](const detail::KernelSet& kernels, Chain& chain, ChainEntries& list, std::size_t entries, const auto&) {
+    INFO("rolling friction " << p.rolling_friction);
     Guarded<double> sx(entries, kGuardValue), sy(entries, kGuardValue), sz(entries, kGuardValue);
-    std::vector<Vec3> s(entries);
+    Guarded<double> ax(entries, kGuardValue), ay(entries, kGuardValue), az(entries, kGuardValue);
+    std::vector<Vec3> s(entries), a(entries);
     for (std::size_t e = 0; e < entries; ++e) {
       s[e] = {1e-8 * u(rng), 1e-8 * u(rng), 1e-8 * u(rng)};
+      a[e] = {1e-4 * u(rng), 1e-4 * u(rng), 1e-4 * u(rng)};
       sx[e] = s[e].x, sy[e] = s[e].y, sz[e] = s[e].z;
+      ax[e] = a[e].x, ay[e] = a[e].y, az[e] = a[e].z;
     }
+    const std::vector<Vec3> a0 = a;
     std::vector<Wrench> expected(entries + 1);
-    referencePairs(p, dt, chain, entries, expected, s);
+    referencePairs(p, dt, chain, entries, expected, s, a);
 
     // The range starts kGuard entries into the arrays, as a slab's does.
     const detail::PairContext context{p, dt, dt, chain.kin.all.data(), chain.spin.all.data(), chain.wrench.all.data(), 0};
     const detail::PairRange range{list.owner.all.data(), list.partner.all.data(), sx.all.data(), sy.all.data(),
-                                  sz.all.data(), kGuard, kGuard + entries};
+                                  sz.all.data(),         kGuard,                  kGuard + entries, ax.all.data(),
+                                  ay.all.data(),         az.all.data()};
     REQUIRE_NOTHROW(kernels.pair_forces(context, range));  // the flushes check the batch's guards
     REQUIRE(sx.intact());
     REQUIRE(sy.intact());
     REQUIRE(sz.intact());
+    REQUIRE(ax.intact());
+    REQUIRE(ay.intact());
+    REQUIRE(az.intact());
     REQUIRE(chain.wrench.intact());
     REQUIRE(chain.kin.intact());
     double scale = 1e-30;
@@ -176,6 +191,9 @@ TEST_CASE("The pair loop writes inside its batch and its range for every count o
     for (std::size_t e = 0; e < entries; ++e) {
       INFO("entry " << e);
       REQUIRE(close({sx[e], sy[e], sz[e]}, s[e], kRoundOff * norm(s[e]) + 1e-30));
+      // Without rolling resistance the angles are not touched.
+      const Vec3 angle = p.rolls() ? a[e] : a0[e];
+      REQUIRE(close({ax[e], ay[e], az[e]}, angle, kRoundOff * norm(angle) + 1e-30));
     }
   });
 }
@@ -202,7 +220,9 @@ TEST_CASE("The overlap loop writes the overlaps of its range and nothing past th
 }
 
 TEST_CASE("The wall collectors and the wall forces write inside the batch for every count of contacts", "[bounds]") {
-  const ContactParams p;
+  ContactParams p;
+  p.rolling_friction = GENERATE(0.0, 0.3);
+  INFO("rolling friction " << p.rolling_friction);
   const double dt = 1e-6;
   std::mt19937_64 rng(37);
   std::uniform_real_distribution<double> u(-1.0, 1.0), r(4e-4, 5e-4), overlap(1e-7, 2e-5);
@@ -234,17 +254,24 @@ TEST_CASE("The wall collectors and the wall forces write inside the batch for ev
           }
           const detail::WallCandidates candidates{kin.data(), spin.data(), body.data(), near.data(), n};
           detail::ContactBatch batch;
+          detail::RollingBatch rolling_batch;
+          detail::RollingBatch* rolling = p.rolls() ? &rolling_batch : nullptr;
           WallLoad load;
           std::size_t collected = 0, passes = 0;
           for (std::size_t first = 0; first < n; ++passes) {
-            first = on_cylinder ? kernels.collect_cylinder(candidates, first, cylinder, batch)
-                                : kernels.collect_plane(candidates, first, floor, 1u, batch);
+            first = on_cylinder ? kernels.collect_cylinder(candidates, first, cylinder, batch, rolling)
+                                : kernels.collect_plane(candidates, first, floor, 1u, batch, rolling);
             REQUIRE(batch.size <= kCapacity);
             REQUIRE_NOTHROW(batch.checkGuards());
+            REQUIRE_NOTHROW(rolling_batch.checkGuards());
             for (std::size_t k = 0; k < batch.size; ++k) batch.sx[k] = batch.sy[k] = batch.sz[k] = 0.0;
+            if (rolling)
+              for (std::size_t k = 0; k < batch.size; ++k) rolling->ax[k] = rolling->ay[k] = rolling->az[k] = 0.0;
             kernels.contact_law(p, dt, dt, batch);
+            if (rolling) kernels.rolling_law(p, dt, batch, *rolling);
             REQUIRE_NOTHROW(batch.checkGuards());
-            kernels.apply_wall_forces(batch, kin.data(), wrench.data(), {}, load);
+            REQUIRE_NOTHROW(rolling_batch.checkGuards());
+            kernels.apply_wall_forces(batch, rolling, kin.data(), wrench.data(), {}, load);
             REQUIRE_NOTHROW(batch.checkGuards());
             collected += batch.size;
             batch.size = 0;
@@ -263,11 +290,12 @@ TEST_CASE("The wall collectors and the wall forces write inside the batch for ev
               continue;
             }
             ++expected_contacts;
-            Vec3 s;
+            Vec3 s, a;
             const reference::PlainForce f = reference::contactLaw(p, dt, c, kin[k].mobility, dt, s);
+            const Vec3 m = p.rolls() ? reference::rollingTorque(p, c, f.normal, spin[k].inv_inertia, dt, a) : Vec3{};
             REQUIRE(wrench[k].contacts == 1);
             REQUIRE(close(wrench[k].force, f.on_i, kRoundOff * norm(f.on_i)));
-            REQUIRE(close(wrench[k].torque, -c.arm_i * cross(c.n, f.tangential), kRoundOff * norm(f.on_i) * 1e-3));
+            REQUIRE(close(wrench[k].torque, m - c.arm_i * cross(c.n, f.tangential), kRoundOff * norm(f.on_i) * 1e-3));
           }
           REQUIRE(collected == expected_contacts);
           REQUIRE(load.contacts == static_cast<int>(expected_contacts));

@@ -70,7 +70,9 @@ inline reference::PlainForce kernelLaw(KernelTarget target, const ContactParams&
 // The reference's law on the same contact.
 inline reference::PlainForce referenceLaw(const ContactParams& p, double dt, double dt_history, const LawInput& in,
                                           Vec3& s) {
-  return reference::contactLaw(p, dt, {in.normal, in.overlap, in.velocity}, in.mobility, dt_history, s);
+  reference::PlainContact c;
+  c.n = in.normal, c.overlap = in.overlap, c.velocity = in.velocity;
+  return reference::contactLaw(p, dt, c, in.mobility, dt_history, s);
 }
 
 // A body's state from the loops' packed records, as the reference's contacts take it.

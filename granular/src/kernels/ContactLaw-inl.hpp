@@ -104,6 +104,61 @@ inline void contactLaw(const ContactParams& p, double dt, double dt_history, Con
   for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) contactLawLanes(d, p, dt, dt_history, b, k);
 }
 
+// The rolling resistance of ContactLaw.hpp for lanes [k, k + Lanes(d)) of the batch, after the
+// law (it reads the normal force): the rolling angle advanced and clipped, the torque on i.
+template <class D>
+TRIAX_PHASE void rollingLawLanes(D d, const ContactParams& p, double dt_history, const ContactBatch& b,
+                                RollingBatch& r, std::size_t k) {
+  using V = hn::Vec<D>;
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), tiny = hn::Set(d, 1e-300);
+  const V nx = hn::Load(d, b.nx + k), ny = hn::Load(d, b.ny + k), nz = hn::Load(d, b.nz + k);
+  const V wx = hn::Load(d, r.wx + k), wy = hn::Load(d, r.wy + k), wz = hn::Load(d, r.wz + k);
+  const V wn = dot3<D>(wx, wy, wz, nx, ny, nz);
+  const V wrx = hn::NegMulAdd(wn, nx, wx), wry = hn::NegMulAdd(wn, ny, wy), wrz = hn::NegMulAdd(wn, nz, wz);
+  V ax = hn::Load(d, r.ax + k), ay = hn::Load(d, r.ay + k), az = hn::Load(d, r.az + k);
+  const V an = dot3<D>(ax, ay, az, nx, ny, nz);
+  const V dth = hn::Set(d, dt_history);
+  ax = hn::MulAdd(dth, wrx, hn::NegMulAdd(an, nx, ax));
+  ay = hn::MulAdd(dth, wry, hn::NegMulAdd(an, ny, ay));
+  az = hn::MulAdd(dth, wrz, hn::NegMulAdd(an, nz, az));
+  const V radius = hn::Load(d, r.radius + k);
+  const V stiffness = hn::Mul(hn::Set(d, p.rolling_stiffness * p.kt), hn::Mul(radius, radius));
+  const V limit = hn::Mul(hn::Mul(hn::Set(d, p.rolling_friction), radius), hn::Load(d, b.fn + k));
+  // The spring's torque k_r |theta| against the limit, without dividing by k_r (0 past the contacts).
+  const V spring2 = hn::Mul(hn::Mul(stiffness, stiffness), dot3<D>(ax, ay, az, ax, ay, az));
+  const auto slide_a = hn::Gt(spring2, hn::Mul(limit, limit));
+  if (!hn::AllFalse(d, slide_a)) {
+    const V a_scale = hn::IfThenElse(slide_a, hn::Div(limit, hn::Sqrt(hn::Max(spring2, tiny))), one);
+    ax = hn::Mul(ax, a_scale), ay = hn::Mul(ay, a_scale), az = hn::Mul(az, a_scale);
+  }
+  // C_r = 2 eta_r sqrt(3.5 k_r / (1/I_i + 1/I_j)); none where neither side turns.
+  const V inv_inertia = hn::Load(d, r.inv_inertia + k);
+  const auto turns = hn::Gt(inv_inertia, zero);
+  const V dashpot = hn::IfThenElseZero(
+      turns, hn::Mul(hn::Set(d, 2.0 * p.rolling_damping),
+                     hn::Sqrt(hn::Div(hn::Mul(hn::Set(d, 3.5), stiffness), hn::IfThenElse(turns, inv_inertia, one)))));
+  V mx = hn::NegMulSub(stiffness, ax, hn::Mul(dashpot, wrx));  // -k_r theta - C_r w_r
+  V my = hn::NegMulSub(stiffness, ay, hn::Mul(dashpot, wry));
+  V mz = hn::NegMulSub(stiffness, az, hn::Mul(dashpot, wrz));
+  const V m2 = dot3<D>(mx, my, mz, mx, my, mz);
+  const auto slide_m = hn::Gt(m2, hn::Mul(limit, limit));
+  if (!hn::AllFalse(d, slide_m)) {
+    const V m_scale = hn::IfThenElse(slide_m, hn::Div(limit, hn::Sqrt(hn::Max(m2, tiny))), one);
+    mx = hn::Mul(mx, m_scale), my = hn::Mul(my, m_scale), mz = hn::Mul(mz, m_scale);
+  }
+  hn::Store(ax, d, r.ax + k), hn::Store(ay, d, r.ay + k), hn::Store(az, d, r.az + k);
+  hn::Store(mx, d, r.mx + k), hn::Store(my, d, r.my + k), hn::Store(mz, d, r.mz + k);
+}
+
+// The rolling resistance of every contact of the batch, after contactLaw (which left the normal
+// force of the lanes past the last contact at zero): its inputs past the last contact zeroed first.
+inline void rollingLaw(const ContactParams& p, double dt_history, const ContactBatch& b, RollingBatch& r) {
+  const hn::ScalableTag<double> d;
+  for (RollingBatch::Array<double>* in : {&r.wx, &r.wy, &r.wz, &r.radius, &r.inv_inertia, &r.ax, &r.ay, &r.az})
+    hn::StoreU(hn::Zero(d), d, in->slot + b.size);
+  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) rollingLawLanes(d, p, dt_history, b, r, k);
+}
+
 }  // namespace triax::detail::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 

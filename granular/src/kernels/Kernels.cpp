@@ -21,8 +21,8 @@ HWY_BEFORE_NAMESPACE();
 namespace triax::detail::HWY_NAMESPACE {
 
 KernelSet makeKernelSet(KernelTarget target) {
-  return {target,    hwy::TargetName(HWY_TARGET), pairForces,      pairOverlaps,   integrate,
-          contactLaw, collectPlane,               collectCylinder, applyWallForces};
+  return {target,     hwy::TargetName(HWY_TARGET), pairForces,      pairOverlaps,   integrate,
+          contactLaw, rollingLaw,                  collectPlane,    collectCylinder, applyWallForces};
 }
 
 }  // namespace triax::detail::HWY_NAMESPACE

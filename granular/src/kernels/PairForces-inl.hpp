@@ -53,9 +53,11 @@ HWY_INLINE V distance(D d, V d2) {
 }
 
 // Entries [e, e + Lanes(d)): their geometry; the touching pairs appended to the batch with their
-// tangential displacements; the others' displacements zeroed.
-template <class D>
-TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std::size_t e, ContactBatch& b) {
+// tangential displacements (and, kRolling, to the rolling batch with their rolling angles, spins,
+// rolling radii and inertias); the others' displacements (and angles) zeroed.
+template <bool kRolling, class D>
+TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std::size_t e, ContactBatch& b,
+                              RollingBatch* rb) {
   using V = hn::Vec<D>;
   constexpr std::size_t kLanes = hn::MaxLanes(D());
   const std::size_t lanes = hn::Lanes(d);
@@ -69,13 +71,20 @@ TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std
   hn::StoreU(hn::IfThenElseZero(touch, sx), d, r.sx + e);
   hn::StoreU(hn::IfThenElseZero(touch, sy), d, r.sy + e);
   hn::StoreU(hn::IfThenElseZero(touch, sz), d, r.sz + e);
+  V ax, ay, az;
+  if constexpr (kRolling) {
+    ax = hn::LoadU(d, r.rx + e), ay = hn::LoadU(d, r.ry + e), az = hn::LoadU(d, r.rz + e);
+    hn::StoreU(hn::IfThenElseZero(touch, ax), d, r.rx + e);
+    hn::StoreU(hn::IfThenElseZero(touch, ay), d, r.ry + e);
+    hn::StoreU(hn::IfThenElseZero(touch, az), d, r.rz + e);
+  }
   if (hn::AllFalse(d, touch)) return;
 
-  V vxi, vyi, vzi, mi, vxj, vyj, vzj, mj, wxi, wyi, wzi, wxj, wyj, wzj, unused;
+  V vxi, vyi, vzi, mi, vxj, vyj, vzj, mj, wxi, wyi, wzi, wxj, wyj, wzj, inv_inertia_i, inv_inertia_j;
   loadFields4(d, kin, 8, 4, ii, vxi, vyi, vzi, mi);
   loadFields4(d, kin, 8, 4, jj, vxj, vyj, vzj, mj);
-  loadFields4(d, spin, 4, 0, ii, wxi, wyi, wzi, unused);
-  loadFields4(d, spin, 4, 0, jj, wxj, wyj, wzj, unused);
+  loadFields4(d, spin, 4, 0, ii, wxi, wyi, wzi, inv_inertia_i);
+  loadFields4(d, spin, 4, 0, jj, wxj, wyj, wzj, inv_inertia_j);
   const V dist = distance(d, d2);
   const V inv_dist = hn::Div(hn::Set(d, 1.0), dist);
   const V nx = hn::Mul(dx, inv_dist), ny = hn::Mul(dy, inv_dist), nz = hn::Mul(dz, inv_dist);
@@ -97,6 +106,13 @@ TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std
   packLanes(d, pack, b.vx + k, vx), packLanes(d, pack, b.vy + k, vy), packLanes(d, pack, b.vz + k, vz);
   packLanes(d, pack, b.sx + k, sx), packLanes(d, pack, b.sy + k, sy), packLanes(d, pack, b.sz + k, sz);
   packLanes(d, pack, b.lever_i + k, lever_i), packLanes(d, pack, b.lever_j + k, lever_j);
+  if constexpr (kRolling) {
+    packLanes(d, pack, rb->ax + k, ax), packLanes(d, pack, rb->ay + k, ay), packLanes(d, pack, rb->az + k, az);
+    packLanes(d, pack, rb->wx + k, hn::Sub(wxi, wxj)), packLanes(d, pack, rb->wy + k, hn::Sub(wyi, wyj));
+    packLanes(d, pack, rb->wz + k, hn::Sub(wzi, wzj));
+    packLanes(d, pack, rb->radius + k, hn::Div(hn::Mul(ri, rj), reach));
+    packLanes(d, pack, rb->inv_inertia + k, hn::Add(inv_inertia_i, inv_inertia_j));
+  }
   std::uint8_t bits[(kLanes + 7) / 8] = {};
   hn::StoreMaskBits(d, touch, bits);
   std::size_t m = k;
@@ -119,9 +135,10 @@ HWY_INLINE void addWrenchRecord(double* to, const double* record) {
     hn::StoreU(hn::Add(hn::LoadU(d, to + f), hn::Load(d, record + f)), d, to + f);
 }
 
-// The forces of the batch's pairs [k, k + Lanes(d)) on their bodies.
-template <class D>
-TRIAX_PHASE void applyPairForces(D d, const ContactBatch& b, std::size_t k, Wrench* wrench) {
+// The forces of the batch's pairs [k, k + Lanes(d)) on their bodies (kRolling: with the rolling
+// torques, +M on i and -M on j).
+template <bool kRolling, class D>
+TRIAX_PHASE void applyPairForces(D d, const ContactBatch& b, const RollingBatch* rb, std::size_t k, Wrench* wrench) {
   using V = hn::Vec<D>;
   constexpr std::size_t kLanes = hn::MaxLanes(D());
   const std::size_t lanes = std::min(hn::Lanes(d), b.size - k);
@@ -133,31 +150,45 @@ TRIAX_PHASE void applyPairForces(D d, const ContactBatch& b, std::size_t k, Wren
   cross3(nx, ny, nz, ftx, fty, ftz, qx, qy, qz);
   const V li = hn::Neg(hn::Load(d, b.lever_i + k)), lj = hn::Neg(hn::Load(d, b.lever_j + k));
   const V one = hn::Set(d, 1.0), zero = hn::Zero(d);
+  V tix = hn::Mul(li, qx), tiy = hn::Mul(li, qy), tiz = hn::Mul(li, qz);
+  V tjx = hn::Mul(lj, qx), tjy = hn::Mul(lj, qy), tjz = hn::Mul(lj, qz);
+  if constexpr (kRolling) {
+    const V mx = hn::Load(d, rb->mx + k), my = hn::Load(d, rb->my + k), mz = hn::Load(d, rb->mz + k);
+    tix = hn::Add(tix, mx), tiy = hn::Add(tiy, my), tiz = hn::Add(tiz, mz);
+    tjx = hn::Sub(tjx, mx), tjy = hn::Sub(tjy, my), tjz = hn::Sub(tjz, mz);
+  }
   HWY_ALIGN double on_i[kLanes][8], on_j[kLanes][8];
-  storeConsecutive4(d, &on_i[0][0], 8, 0, 0, fx, fy, fz, hn::Mul(li, qx));
-  storeConsecutive4(d, &on_i[0][0], 8, 4, 0, hn::Mul(li, qy), hn::Mul(li, qz), one, zero);
-  storeConsecutive4(d, &on_j[0][0], 8, 0, 0, hn::Neg(fx), hn::Neg(fy), hn::Neg(fz), hn::Mul(lj, qx));
-  storeConsecutive4(d, &on_j[0][0], 8, 4, 0, hn::Mul(lj, qy), hn::Mul(lj, qz), one, zero);
+  storeConsecutive4(d, &on_i[0][0], 8, 0, 0, fx, fy, fz, tix);
+  storeConsecutive4(d, &on_i[0][0], 8, 4, 0, tiy, tiz, one, zero);
+  storeConsecutive4(d, &on_j[0][0], 8, 0, 0, hn::Neg(fx), hn::Neg(fy), hn::Neg(fz), tjx);
+  storeConsecutive4(d, &on_j[0][0], 8, 4, 0, tjy, tjz, one, zero);
   for (std::size_t l = 0; l < lanes; ++l) {
     addWrenchRecord(&wrench[b.body[k + l]].force.x, on_i[l]);
     addWrenchRecord(&wrench[b.partner[k + l]].force.x, on_j[l]);
   }
 }
 
-// The batch's law and forces; the new displacements back to their entries.
-inline void flushPairs(const PairContext& c, const PairRange& r, ContactBatch& b) {
+// The batch's law and forces; the new displacements (and rolling angles) back to their entries.
+template <bool kRolling>
+void flushPairs(const PairContext& c, const PairRange& r, ContactBatch& b, RollingBatch* rb) {
   contactLaw(c.law, c.dt, c.dt_history, b);
+  if constexpr (kRolling) rollingLaw(c.law, c.dt_history, b, *rb);
   const hn::ScalableTag<double> d;
-  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) applyPairForces(d, b, k, c.wrench);
+  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) applyPairForces<kRolling>(d, b, rb, k, c.wrench);
   for (std::size_t k = 0; k < b.size; ++k) {
     const std::uint32_t e = b.entry[k];
     r.sx[e] = b.sx[k], r.sy[e] = b.sy[k], r.sz[e] = b.sz[k];
+    if constexpr (kRolling) r.rx[e] = rb->ax[k], r.ry[e] = rb->ay[k], r.rz[e] = rb->az[k];
   }
   b.checkGuards();  // the bounds tests' layout only: a no-op in the engine's
+  if constexpr (kRolling) rb->checkGuards();
   b.size = 0;
 }
 
-inline void pairForces(const PairContext& c, const PairRange& r) {
+// The contact loop with (kRolling) or without rolling resistance; the rolling batch is only
+// touched with it.
+template <bool kRolling>
+void pairForcesOf(const PairContext& c, const PairRange& r, RollingBatch* rolling) {
   const hn::ScalableTag<double> d;
   const hn::CappedTag<double, 1> d1;  // the entries after the last whole vector
   const std::size_t lanes = hn::Lanes(d);
@@ -171,11 +202,17 @@ inline void pairForces(const PairContext& c, const PairRange& r) {
           const std::uint32_t p = r.partner[e + 4 * lanes + l];
           hwy::Prefetch(&c.kin[p]), hwy::Prefetch(&c.spin[p]), hwy::Prefetch(&c.wrench[p]);
         }
-      collectPairs(d, c, r, e, batch);
+      collectPairs<kRolling>(d, c, r, e, batch, rolling);
     }
-    for (; e < r.end && e + lanes > r.end && batch.hasRoomFor(1); ++e) collectPairs(d1, c, r, e, batch);
-    flushPairs(c, r, batch);
+    for (; e < r.end && e + lanes > r.end && batch.hasRoomFor(1); ++e) collectPairs<kRolling>(d1, c, r, e, batch, rolling);
+    flushPairs<kRolling>(c, r, batch, rolling);
   }
+}
+
+inline void pairForces(const PairContext& c, const PairRange& r) {
+  if (!c.law.rolls()) return pairForcesOf<false>(c, r, nullptr);
+  RollingBatch rolling;
+  pairForcesOf<true>(c, r, &rolling);
 }
 
 // Entries [e, e + Lanes(d)): each pair's overlap [m], 0 where it does not touch.

@@ -23,10 +23,12 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // Candidates [first, first + Lanes(d)) and the wall's geometry: touch(body state..., n, overlap)
 // gives the touching lanes, the unit normal towards the body and the overlap [m]; what the wall
-// adds to the contact point's velocity comes from wall_velocity(contact point, n).
+// adds to the contact point's velocity comes from wall_velocity(contact point, n), its spin from
+// wallSpin. Where `rolling` is given, the contacts' spins relative to the wall, rolling radii and
+// inverse inertias go to it (their rolling angles are left to the caller).
 template <class D, class Touch>
 HWY_INLINE void collectWallLanes(D d, const WallCandidates& c, std::size_t first, std::uint32_t bit,
-                                 ContactBatch& b, const Touch& touch) {
+                                 ContactBatch& b, RollingBatch* rolling, const Touch& touch) {
   using V = hn::Vec<D>;
   constexpr std::size_t kLanes = hn::MaxLanes(D());
   const std::size_t lanes = hn::Lanes(d);
@@ -39,13 +41,13 @@ HWY_INLINE void collectWallLanes(D d, const WallCandidates& c, std::size_t first
     any = any || screened[l] != 0.0;
   }
   if (!any) return;
-  V x, y, z, radius, vx, vy, vz, mobility, wx, wy, wz, unused;
+  V x, y, z, radius, vx, vy, vz, mobility, wx, wy, wz, inv_inertia;
   loadFields4(d, &c.kin[0].x, 8, 0, idx, x, y, z, radius);
   V nx, ny, nz, overlap, ux, uy, uz;  // u: the wall's velocity at the contact point
   const auto hit = hn::And(hn::Gt(hn::Load(d, screened), hn::Zero(d)), touch(x, y, z, radius, nx, ny, nz, overlap));
   if (hn::AllFalse(d, hit)) return;
   loadFields4(d, &c.kin[0].x, 8, 4, idx, vx, vy, vz, mobility);
-  loadFields4(d, &c.spin[0].wx, 4, 0, idx, wx, wy, wz, unused);
+  loadFields4(d, &c.spin[0].wx, 4, 0, idx, wx, wy, wz, inv_inertia);
   const V lever = hn::NegMulAdd(hn::Set(d, 0.5), overlap, radius);
   touch.wallVelocity(hn::NegMulAdd(lever, nx, x), hn::NegMulAdd(lever, ny, y), hn::NegMulAdd(lever, nz, z), ux, uy, uz);
   // The contact point's velocity v - lever (w x n), relative to the wall's.
@@ -59,6 +61,13 @@ HWY_INLINE void collectWallLanes(D d, const WallCandidates& c, std::size_t first
   packLanes(d, pack, b.overlap + k, overlap), packLanes(d, pack, b.mobility + k, mobility);
   packLanes(d, pack, b.vx + k, rvx), packLanes(d, pack, b.vy + k, rvy), packLanes(d, pack, b.vz + k, rvz);
   packLanes(d, pack, b.lever_i + k, lever);
+  if (rolling) {
+    V ox, oy, oz;
+    touch.wallSpin(ox, oy, oz);
+    packLanes(d, pack, rolling->wx + k, hn::Sub(wx, ox)), packLanes(d, pack, rolling->wy + k, hn::Sub(wy, oy));
+    packLanes(d, pack, rolling->wz + k, hn::Sub(wz, oz));
+    packLanes(d, pack, rolling->radius + k, radius), packLanes(d, pack, rolling->inv_inertia + k, inv_inertia);
+  }
   std::uint8_t bits[(kLanes + 7) / 8] = {};
   hn::StoreMaskBits(d, hit, bits);
   std::size_t m = k;
@@ -72,13 +81,14 @@ HWY_INLINE void collectWallLanes(D d, const WallCandidates& c, std::size_t first
 // The candidates from `first` on while the batch has room for a vector more.
 template <class MakeTouch>
 HWY_INLINE std::size_t collectWall(const WallCandidates& c, std::size_t first, std::uint32_t bit, ContactBatch& b,
-                                   const MakeTouch& make_touch) {
+                                   RollingBatch* rolling, const MakeTouch& make_touch) {
   const hn::ScalableTag<double> d;
   const hn::CappedTag<double, 1> d1;
   const std::size_t lanes = hn::Lanes(d);
-  for (; first + lanes <= c.count && b.hasRoomFor(lanes); first += lanes) collectWallLanes(d, c, first, bit, b, make_touch(d));
+  for (; first + lanes <= c.count && b.hasRoomFor(lanes); first += lanes)
+    collectWallLanes(d, c, first, bit, b, rolling, make_touch(d));
   for (; first < c.count && first + lanes > c.count && b.hasRoomFor(lanes); ++first)
-    collectWallLanes(d1, c, first, bit, b, make_touch(d1));
+    collectWallLanes(d1, c, first, bit, b, rolling, make_touch(d1));
   return first;
 }
 
@@ -103,6 +113,9 @@ struct PlaneTouch {
     ux = hn::Add(hn::Set(d, w.velocity.x), cx), uy = hn::Add(hn::Set(d, w.velocity.y), cy),
     uz = hn::Add(hn::Set(d, w.velocity.z), cz);
   }
+  void wallSpin(V& ox, V& oy, V& oz) const {
+    ox = hn::Set(d, w.angular_velocity.x), oy = hn::Set(d, w.angular_velocity.y), oz = hn::Set(d, w.angular_velocity.z);
+  }
 };
 
 // The cylinder (at rest): overlap rho + r - R where positive, rho the distance from the axis;
@@ -125,21 +138,23 @@ struct CylinderTouch {
     return hn::And(hn::Gt(overlap, hn::Zero(d)), hn::Gt(rho, hn::Zero(d)));
   }
   void wallVelocity(V, V, V, V& ux, V& uy, V& uz) const { ux = uy = uz = hn::Zero(d); }
+  void wallSpin(V& ox, V& oy, V& oz) const { ox = oy = oz = hn::Zero(d); }
 };
 
 inline std::size_t collectPlane(const WallCandidates& c, std::size_t first, const PlaneWall& wall, std::uint32_t bit,
-                                ContactBatch& b) {
-  return collectWall(c, first, bit, b, [&](auto d) { return PlaneTouch<decltype(d)>{d, wall}; });
+                                ContactBatch& b, RollingBatch* rolling) {
+  return collectWall(c, first, bit, b, rolling, [&](auto d) { return PlaneTouch<decltype(d)>{d, wall}; });
 }
 
 inline std::size_t collectCylinder(const WallCandidates& c, std::size_t first, const CylinderWall& wall,
-                                   ContactBatch& b) {
-  return collectWall(c, first, kCylinderBit, b, [&](auto d) { return CylinderTouch<decltype(d)>{d, wall}; });
+                                   ContactBatch& b, RollingBatch* rolling) {
+  return collectWall(c, first, kCylinderBit, b, rolling, [&](auto d) { return CylinderTouch<decltype(d)>{d, wall}; });
 }
 
-// Each contact's force and torque into its body's wrench and out of the wall's load, in batch order.
-inline void applyWallForces(const ContactBatch& b, const KinematicRecord* kin, Wrench* wrench, const Vec3& reference,
-                            WallLoad& load) {
+// Each contact's force and torque (with its rolling torque M where `rolling` is given: M on the
+// body, -M on the wall) into its body's wrench and out of the wall's load, in batch order.
+inline void applyWallForces(const ContactBatch& b, const RollingBatch* rolling, const KinematicRecord* kin,
+                            Wrench* wrench, const Vec3& reference, WallLoad& load) {
   const hn::ScalableTag<double> d;
   using V = hn::Vec<decltype(d)>;
   constexpr std::size_t kLanes = hn::MaxLanes(decltype(d)());
@@ -163,9 +178,15 @@ inline void applyWallForces(const ContactBatch& b, const KinematicRecord* kin, W
     cross3(hn::Sub(hn::NegMulAdd(lever, nx, x), hn::Set(d, reference.x)),
            hn::Sub(hn::NegMulAdd(lever, ny, y), hn::Set(d, reference.y)),
            hn::Sub(hn::NegMulAdd(lever, nz, z), hn::Set(d, reference.z)), fx, fy, fz, lx, ly, lz);
+    V tx = hn::Mul(minus_lever, qx), ty = hn::Mul(minus_lever, qy), tz = hn::Mul(minus_lever, qz);
+    if (rolling) {
+      const V mx = hn::Load(d, rolling->mx + k), my = hn::Load(d, rolling->my + k), mz = hn::Load(d, rolling->mz + k);
+      tx = hn::Add(tx, mx), ty = hn::Add(ty, my), tz = hn::Add(tz, mz);
+      lx = hn::Add(lx, mx), ly = hn::Add(ly, my), lz = hn::Add(lz, mz);  // the load is taken off below
+    }
     HWY_ALIGN double on_body[kLanes][8], on_wall[kLanes][8];
-    storeConsecutive4(d, &on_body[0][0], 8, 0, 0, fx, fy, fz, hn::Mul(minus_lever, qx));
-    storeConsecutive4(d, &on_body[0][0], 8, 4, 0, hn::Mul(minus_lever, qy), hn::Mul(minus_lever, qz), one, zero);
+    storeConsecutive4(d, &on_body[0][0], 8, 0, 0, fx, fy, fz, tx);
+    storeConsecutive4(d, &on_body[0][0], 8, 4, 0, ty, tz, one, zero);
     storeConsecutive4(d, &on_wall[0][0], 8, 0, 0, fx, fy, fz, lx);
     storeConsecutive4(d, &on_wall[0][0], 8, 4, 0, ly, lz, zero, zero);
     for (std::size_t l = 0; l < lanes; ++l) {

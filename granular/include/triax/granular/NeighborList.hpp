@@ -17,7 +17,8 @@
 // the partners of body i are partners[offsets[i] .. offsets[i+1]), all j > i, ascending, and
 // owners[e] = i repeats the row of each entry so a loop can run over entries alone.
 // history_x/y/z[e] is the tangential displacement of i relative to j for entry e [m], one
-// array per component so a vector loop loads eight entries at once. The candidates have the
+// array per component so a vector loop loads eight entries at once; rolling_x/y/z[e] the
+// rolling angle of i relative to j [rad] (ContactLaw.hpp; zeros without rolling resistance). The candidates have the
 // same row form (without owners or histories).
 //
 // Ordering. A build re-sorts the bodies into cell order, z slowest, then by id inside a cell,
@@ -42,10 +43,20 @@
 
 namespace triax {
 
-// One live tangential history, in the id frame: s of body id_a relative to id_b, id_a < id_b.
+// A contact's histories, of one body relative to the other: the tangential displacement [m] and
+// the rolling angle [rad]. Seen from the other body, both change sign; a zero angle stays +0
+// (0 - a), as the list holds it where no law rolls (the tangential law rewrites every zero).
+struct ContactHistory {
+  Vec3 displacement, rolling;
+  ContactHistory operator-() const { return {-displacement, Vec3{} - rolling}; }
+  bool operator==(const ContactHistory&) const = default;
+};
+
+// One live contact's histories, in the id frame: of body id_a relative to id_b, id_a < id_b.
 struct PairHistory {
   std::int64_t id_a = 0, id_b = 0;
   Vec3 displacement;
+  Vec3 rolling;
 };
 
 // Histories keyed by the ids of their pair, for a list made on bodies that came from elsewhere
@@ -53,15 +64,15 @@ struct PairHistory {
 class PairHistoryTable {
  public:
   void insert(const PairHistory& h);  // in the id frame; a pair given twice keeps the last
-  // s of body id_a relative to id_b (either order of the ids), zero where none is held.
-  Vec3 find(std::int64_t id_a, std::int64_t id_b) const;
+  // The histories of body id_a relative to id_b (either order of the ids), zero where none are held.
+  ContactHistory find(std::int64_t id_a, std::int64_t id_b) const;
   std::size_t size() const { return map_.size(); }
 
  private:
   struct KeyHash {
     std::size_t operator()(const std::pair<std::int64_t, std::int64_t>& k) const;
   };
-  std::unordered_map<std::pair<std::int64_t, std::int64_t>, Vec3, KeyHash> map_;
+  std::unordered_map<std::pair<std::int64_t, std::int64_t>, ContactHistory, KeyHash> map_;
 };
 
 // Where a rank's build (NeighborList::buildWindow) finds its pairs' histories: a pair that the
@@ -120,6 +131,7 @@ struct StateFields<ListBodyRows> {
 struct NeighborListState {
   std::vector<std::uint32_t> offsets, partners, owners, slab_begin;
   std::vector<double> history_x, history_y, history_z;
+  std::vector<double> rolling_x, rolling_y, rolling_z;
   std::vector<std::uint32_t> candidate_offsets, candidate_partners;
   ListBodyRows body_rows;
   bool operator==(const NeighborListState&) const = default;
@@ -131,9 +143,14 @@ class NeighborList {
   std::vector<std::uint32_t> partners;  // storage index of j, ascending per row
   std::vector<std::uint32_t> owners;    // storage index of i, per entry
   std::vector<double> history_x, history_y, history_z;  // per entry [m]
+  std::vector<double> rolling_x, rolling_y, rolling_z;  // per entry [rad]
 
   Vec3 history(std::size_t e) const { return {history_x[e], history_y[e], history_z[e]}; }
   void setHistory(std::size_t e, const Vec3& s) { history_x[e] = s.x; history_y[e] = s.y; history_z[e] = s.z; }
+  Vec3 rolling(std::size_t e) const { return {rolling_x[e], rolling_y[e], rolling_z[e]}; }
+  void setRolling(std::size_t e, const Vec3& a) { rolling_x[e] = a.x; rolling_y[e] = a.y; rolling_z[e] = a.z; }
+  ContactHistory histories(std::size_t e) const { return {history(e), rolling(e)}; }
+  void setHistories(std::size_t e, const ContactHistory& h) { setHistory(e, h.displacement), setRolling(e, h.rolling); }
   std::size_t entryCount() const { return partners.size(); }
   // Entries of the bodies of slab k.
   std::size_t slabEntryBegin(std::size_t k) const { return offsets[slab_begin_[k]]; }
@@ -208,7 +225,7 @@ class NeighborList {
 
   struct Rows {  // a contact list's arrays, kept to reuse their memory
     std::vector<std::uint32_t> offsets, partners;
-    std::vector<double> x, y, z;
+    std::vector<double> x, y, z, rx, ry, rz;
   };
   Rows previous_;
   std::vector<std::uint32_t> kept_partners_;  // scratch of makeContactList

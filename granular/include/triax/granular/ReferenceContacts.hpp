@@ -19,13 +19,16 @@ struct Side {
 };
 
 // One contact as the law sees it: the unit normal towards body i, the overlap, the velocity of i
-// relative to the other side at the contact point, and each side's lever arm (the contact point
-// in the middle of the overlap; 0 for a wall).
+// relative to the other side at the contact point, each side's lever arm (the contact point in
+// the middle of the overlap; 0 for a wall), the spin of i relative to the other side, and the
+// contact's rolling radius R*.
 struct PlainContact {
   Vec3 n;
   double overlap = 0.0;  // [m]
   Vec3 velocity;         // [m/s]
   double arm_i = 0.0, arm_j = 0.0;  // [m]
+  Vec3 spin;                        // [rad/s]
+  double rolling_radius = 0.0;      // [m]
 };
 
 struct PlainForce {
@@ -44,6 +47,14 @@ bool cylinderContact(const Side& i, const CylinderWall& w, PlainContact& c);
 // g_t' = g_t / (1 + dt g_t M) and M the contact's mobility [1/kg].
 PlainForce contactLaw(const ContactParams& p, double dt, const PlainContact& c, double mobility, double dt_history,
                       Vec3& s);
+
+// Rolling resistance (Ai et al. 2011): theta kept in the tangent plane and advanced by the
+// tangential part of the relative spin times dt_history, clipped to mu_r R* F_n / k_r with
+// k_r = beta k_t R*^2; returns the torque on i, M = -k_r theta - C_r w_r capped at mu_r R* F_n,
+// C_r = 2 eta_r sqrt(3.5 k_r / inv_inertia), inv_inertia = 1/I_i + 1/I_j [1/(kg m^2)] (no
+// dashpot where it is 0).
+Vec3 rollingTorque(const ContactParams& p, const PlainContact& c, double normal_force, double inv_inertia,
+                   double dt_history, Vec3& theta);
 
 // How fast a tangential force at the surface of a body changes its contact point's velocity,
 // 1/m + r^2/I, for the scheme of the dashpot (contacts: the body's count at the last pass).

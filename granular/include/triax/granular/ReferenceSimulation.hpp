@@ -23,6 +23,8 @@ class ReferenceSimulation {
   const std::vector<std::pair<std::int64_t, std::int64_t>>& touchingPairs() const { return touching_; }
   // Tangential displacement of the lower id relative to the higher one.
   const std::map<std::pair<std::int64_t, std::int64_t>, Vec3>& pairHistories() const { return pair_history_; }
+  // Rolling angle of the lower id relative to the higher one [rad] (none without rolling resistance).
+  const std::map<std::pair<std::int64_t, std::int64_t>, Vec3>& pairRollingAngles() const { return pair_rolling_; }
   // Load the grains put on plane k: force, and torque about its point.
   const WallLoad& planeLoad(std::size_t k) const { return plane_loads_.at(k); }
 
@@ -36,6 +38,8 @@ class ReferenceSimulation {
   std::vector<WallLoad> plane_loads_;
   std::map<std::pair<std::int64_t, std::int64_t>, Vec3> pair_history_;
   std::map<std::pair<std::size_t, std::int64_t>, Vec3> wall_history_;
+  std::map<std::pair<std::int64_t, std::int64_t>, Vec3> pair_rolling_;
+  std::map<std::pair<std::size_t, std::int64_t>, Vec3> wall_rolling_;
   std::vector<std::pair<std::int64_t, std::int64_t>> touching_;
 };
 

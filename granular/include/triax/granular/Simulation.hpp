@@ -213,8 +213,8 @@ class Simulation {
   void attachMembrane(Membrane membrane, std::vector<int> carried_by);
   void addWallForces(std::size_t block, double dt_history, WallLoad* plane_loads, WallLoad& cylinder_load);
   std::vector<double> pairOverlaps(std::size_t begin, std::size_t end) const;
-  void applyWallContacts(detail::ContactBatch& batch, detail::WallContact* contacts, const ContactParams& law,
-                         const Vec3& reference, WallLoad& load, double dt_history);
+  void applyWallContacts(detail::ContactBatch& batch, detail::RollingBatch* rolling, detail::WallContact* contacts,
+                         const ContactParams& law, const Vec3& reference, WallLoad& load, double dt_history);
   // Steps 2-4 of a step in one pass (BodyContactPass.cpp); integrate false: the forces only.
   void bodyContactPass(bool integrate, double dt_history);
   void sumWallLoads(std::span<const WallLoad> block_loads);  // the job's blocks' wall loads, in block order

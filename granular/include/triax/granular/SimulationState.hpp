@@ -42,6 +42,9 @@ struct StateFields<NeighborListState> {
                       StateField{"history_x", &L::history_x},
                       StateField{"history_y", &L::history_y},
                       StateField{"history_z", &L::history_z},
+                      StateField{"rolling_x", &L::rolling_x},
+                      StateField{"rolling_y", &L::rolling_y},
+                      StateField{"rolling_z", &L::rolling_z},
                       StateField{"candidate_offsets", &L::candidate_offsets},
                       StateField{"candidate_partners", &L::candidate_partners},
                       StateField{"", &L::body_rows}};  // its columns at this level

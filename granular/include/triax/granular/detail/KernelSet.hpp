@@ -32,17 +32,21 @@ struct KernelSet {
   IntegrationSweep (*integrate)(BodyStore& b, std::size_t begin, std::size_t end, const SweepContext& c);
   // The law over every contact of the batch.
   void (*contact_law)(const ContactParams& law, double dt, double dt_history, ContactBatch& batch);
+  // After the law: the rolling resistance over every contact of the batch (ContactLaw.hpp).
+  void (*rolling_law)(const ContactParams& law, double dt_history, const ContactBatch& batch, RollingBatch& rolling);
   // Appends to the batch the contacts of the plane (screen bit `bit`) or the cylinder with the
   // candidates from `first` on, in order, while the batch has room for a vector more; returns
-  // the first candidate not looked at. The tangential displacements are left to the caller.
+  // the first candidate not looked at; where `rolling` is given, their spins, rolling radii and
+  // inertias to it. The tangential displacements and rolling angles are left to the caller.
   std::size_t (*collect_plane)(const WallCandidates& c, std::size_t first, const PlaneWall& wall, std::uint32_t bit,
-                               ContactBatch& batch);
+                               ContactBatch& batch, RollingBatch* rolling);
   std::size_t (*collect_cylinder)(const WallCandidates& c, std::size_t first, const CylinderWall& wall,
-                                  ContactBatch& batch);
-  // After the law: each contact's force, torque and count into its body's wrench, and its force
-  // and torque about `reference` out of the wall's load, in batch order.
-  void (*apply_wall_forces)(const ContactBatch& batch, const KinematicRecord* kin, Wrench* wrench,
-                            const Vec3& reference, WallLoad& load);
+                                  ContactBatch& batch, RollingBatch* rolling);
+  // After the law: each contact's force, torque (with its rolling torque, where `rolling` is
+  // given) and count into its body's wrench, and its force and torque about `reference` out of
+  // the wall's load, in batch order.
+  void (*apply_wall_forces)(const ContactBatch& batch, const RollingBatch* rolling, const KinematicRecord* kin,
+                            Wrench* wrench, const Vec3& reference, WallLoad& load);
 };
 
 // The set compiled for `target`, which must be one of supportedKernelTargets() (Auto: the best).

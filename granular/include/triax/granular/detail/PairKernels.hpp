@@ -29,6 +29,11 @@ struct PairRange {
   double* sy;
   double* sz;
   std::size_t begin, end;        // entries [begin, end)
+  // Rolling angle of i relative to j, per entry [rad]: read and written where the law rolls
+  // (ContactParams::rolls), not touched (may be null) where it does not.
+  double* rx = nullptr;
+  double* ry = nullptr;
+  double* rz = nullptr;
 };
 
 struct PairContext {

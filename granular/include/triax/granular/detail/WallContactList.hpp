@@ -19,6 +19,7 @@ struct WallContact {
   Vec3 s;              // tangential displacement of the body relative to the wall [m]
   std::uint32_t body;  // storage index
   std::uint32_t wall;  // plane index; the cylinder is the plane count
+  Vec3 rolling;        // rolling angle of the body relative to the wall [rad]
 };
 
 class WallContactList {
@@ -32,13 +33,13 @@ class WallContactList {
   std::vector<WallContact>& next(std::size_t b) { return next_[b]; }
   void commit(std::size_t b) { last_[b].swap(next_[b]); }
 
-  // The displacement of the body's contact with the wall, or zero where it had none.
-  Vec3 history(std::size_t body, std::size_t wall) const;
+  // The displacement and rolling angle of the body's contact with the wall, or zeros where it had none.
+  const WallContact* find(std::size_t body, std::size_t wall) const;
   std::size_t size() const;
 
   // The per-body form (a saved state's, a migrating body's): per plane and for the cylinder a
-  // displacement per body, and per body a bit per wall it touched (bit w: plane w, `cylinder_bit`:
-  // the cylinder).
+  // displacement and a rolling angle per body, and per body a bit per wall it touched (bit w:
+  // plane w, `cylinder_bit`: the cylinder).
   void fromPerBody(const WallRows& rows, std::uint16_t cylinder_bit);
   WallRows toPerBody(std::size_t planes, std::uint16_t cylinder_bit) const;
 

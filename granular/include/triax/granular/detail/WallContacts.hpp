@@ -101,6 +101,34 @@ struct ContactBatch {
 #endif
 };
 
+// A batch's rolling resistance, beside its ContactBatch, lane for lane (kept apart so that a law
+// without rolling resistance runs on the batch it ran on before).
+struct RollingBatch {
+  template <class T>
+  using Array = ContactBatch::Array<T>;
+  // In: the spin of i relative to the other side [rad/s], the rolling radius R* [m], the sum of
+  // the inverse moments of inertia [1/(kg m^2)].
+  Array<double> wx, wy, wz, radius, inv_inertia;
+  // In and out: the rolling angle of i relative to the other side [rad].
+  Array<double> ax, ay, az;
+  // Out: the rolling torque on i [N m].
+  Array<double> mx, my, mz;
+
+#if TRIAX_BATCH_GUARD_SLOTS > 0
+  void checkGuards() const {
+    std::string broken;
+    const auto check = [&](const char* name, bool intact) { broken += intact ? "" : std::string(" ") + name; };
+    check("wx", wx.guardIntact()), check("wy", wy.guardIntact()), check("wz", wz.guardIntact());
+    check("radius", radius.guardIntact()), check("inv_inertia", inv_inertia.guardIntact());
+    check("ax", ax.guardIntact()), check("ay", ay.guardIntact()), check("az", az.guardIntact());
+    check("mx", mx.guardIntact()), check("my", my.guardIntact()), check("mz", mz.guardIntact());
+    if (!broken.empty()) throw std::logic_error("RollingBatch: a store wrote past the arrays" + broken);
+  }
+#else
+  void checkGuards() const {}
+#endif
+};
+
 // The bodies of a block that may touch a wall, in body order, with their screen bits
 // (Integration.hpp's near: bit w plane w, kCylinderBit the cylinder), and their packed records.
 struct WallCandidates {
