@@ -59,17 +59,20 @@ void reportRanks(const Simulation& sim, std::int64_t steps, double seconds) {
   }
 }
 
-void runOnce(const Packing& packing, std::int64_t steps, int threads, KernelTarget kernel, double rolling_friction) {
+void runOnce(const Packing& packing, std::int64_t steps, int threads, KernelTarget kernel, double rolling_friction,
+             double rolling_damping) {
   Model model;
   model.contact.rolling_friction = rolling_friction;
+  model.contact.rolling_damping = rolling_damping;
   PackedSystem sys = makePackedSystem(packing, model, 7500.0, 0.01);
   const std::size_t n = sys.bodies.size();
   // On several ranks rank 0 reports (its own split and lists).
   Simulation sim = startJob(sys.model, sys.bodies, jobLink(), threads, kernel);
   int wall_contacts = sim.cylinderLoad().contacts;
   for (const auto& w : sim.planeLoads()) wall_contacts += w.contacts;
-  char rolling[48] = "";
-  if (rolling_friction > 0.0) std::snprintf(rolling, sizeof rolling, ", rolling friction %g", rolling_friction);
+  char rolling[64] = "";
+  if (rolling_friction > 0.0)
+    std::snprintf(rolling, sizeof rolling, ", rolling friction %g, damping %g", rolling_friction, rolling_damping);
   report("%s, %s loops: %zu grains, step 0: %zu grain-grain contacts, %d grain-wall contacts%s\n",
               ranksAndThreads(threads).c_str(), kernelTargetName(sim.kernel()), n, sim.pairContactCount(),
               wall_contacts, rolling);
@@ -195,7 +198,7 @@ Runner addBenchCommand(CLI::App& app) {
     std::vector<int> threads;
     std::string kernel = "auto";
     bool contact_loop = false;
-    double rolling_friction = 0.0;
+    double rolling_friction = 0.0, rolling_damping = 0.0;
   };
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
@@ -217,13 +220,18 @@ Runner addBenchCommand(CLI::App& app) {
       cmd->add_option("--kernel", o->kernel, kKernelOptionHelp);
   auto* rolling_option = cmd->add_option("--rolling-friction", o->rolling_friction,
                                          "With --packing: the grains' rolling friction mu_r (default 0: none)");
-  return [o, steps_option, warm_up_option, threads_option, kernel_option, rolling_option]() {
+  auto* damping_option = cmd->add_option("--rolling-damping", o->rolling_damping,
+                                         "With --rolling-friction: the rolling dashpot eta_r (default 0: none)");
+  return [o, steps_option, warm_up_option, threads_option, kernel_option, rolling_option, damping_option]() {
     if (o->steps < 1) throw InputError("--steps must be at least 1");
     if (o->warm_up < 0) throw InputError("--warm-up must be zero or positive");
     if (warm_up_option->count() > 0 && o->sample.empty()) throw InputError("--warm-up goes with --sample");
     if (rolling_option->count() > 0 && (o->packing.empty() || o->contact_loop))
       throw InputError("--rolling-friction goes with --packing (the reference workload)");
     if (!(o->rolling_friction >= 0.0)) throw InputError("--rolling-friction must be zero or positive");
+    if (damping_option->count() > 0 && rolling_option->count() == 0)
+      throw InputError("--rolling-damping goes with --rolling-friction");
+    if (!(o->rolling_damping >= 0.0)) throw InputError("--rolling-damping must be zero or positive");
     if (o->contact_loop) {
       if (!o->sample.empty() || o->packing.empty()) throw InputError("--contact-loop needs --packing FILE");
       if (threads_option->count() > 0 || kernel_option->count() > 0)
@@ -243,7 +251,7 @@ Runner addBenchCommand(CLI::App& app) {
     }
     if (o->packing.empty()) throw InputError("give --packing FILE or --sample DIR");
     const Packing packing = readPacking(o->packing);
-    for (int t : threads) runOnce(packing, o->steps, t, kernel, o->rolling_friction);
+    for (int t : threads) runOnce(packing, o->steps, t, kernel, o->rolling_friction, o->rolling_damping);
     return 0;
   };
 }

@@ -75,11 +75,13 @@ Vec3 rollingTorque(const ContactParams& p, const PlainContact& c, double normal_
   theta = theta - dot(theta, c.n) * c.n + dt_history * rolling_spin;
   const double stiffness = p.rolling_stiffness * p.kt * c.rolling_radius * c.rolling_radius;
   const double limit = p.rolling_friction * c.rolling_radius * normal_force;
-  if (stiffness * norm(theta) > limit) theta = (limit / (stiffness * norm(theta))) * theta;
+  if (stiffness * norm(theta) > limit) {  // at the cap: the spring alone
+    theta = (limit / (stiffness * norm(theta))) * theta;
+    return -stiffness * theta;
+  }
   const double dashpot = inv_inertia > 0.0 ? 2.0 * p.rolling_damping * std::sqrt(3.5 * stiffness / inv_inertia) : 0.0;
-  Vec3 torque = -stiffness * theta - dashpot * rolling_spin;
-  if (norm(torque) > limit) torque = (limit / norm(torque)) * torque;
-  return torque;
+  const Vec3 torque = -stiffness * theta - dashpot * rolling_spin;
+  return norm(torque) > limit ? (limit / norm(torque)) * torque : torque;
 }
 
 double mobilityOf(TangentialDamping scheme, double inv_mass, double inv_inertia, double radius, double contacts) {

@@ -150,6 +150,7 @@ TEST_CASE("The engine's forces equal the plain reference loop", "[neighbor]") {
   INFO(kernelName(kernel) << " contact loop, rolling friction " << rolling);
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
   sys.model.contact.rolling_friction = rolling;
+  sys.model.contact.rolling_damping = 0.3;  // the dashpot too
   Simulation fast(sys.model, sys.bodies, 2, kernel);
   ReferenceSimulation plain(sys.model, sys.bodies);
   CHECK(worstWrenchDifference(fast.bodies(), plain.bodies()) <= 1e-13);
@@ -177,6 +178,7 @@ TEST_CASE("Gravity, fixed and non-rotating bodies, a tilted and a turning plane:
   INFO(kernelName(kernel) << " contact loop, rolling friction " << rolling);
   PackedSystem sys = lowerPacking(2.5e-3, 0.05);
   sys.model.contact.rolling_friction = rolling;
+  sys.model.contact.rolling_damping = 0.3;  // the dashpot too
   sys.model.gravity = {0.8, -0.5, -9.81};
   PlaneWall& bottom = sys.model.planes[0];
   REQUIRE(bottom.normal == Vec3{0, 0, 1});

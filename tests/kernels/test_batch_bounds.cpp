@@ -148,6 +148,7 @@ void forEveryChain(std::mt19937_64& rng, const F& f) {
 TEST_CASE("The pair loop writes inside its batch and its range for every count of touching pairs", "[bounds]") {
   ContactParams p;
   p.rolling_friction = GENERATE(0.0, 0.3);
+  p.rolling_damping = 0.3;
   const double dt = 1e-6;
   std::mt19937_64 rng(29);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -222,6 +223,7 @@ TEST_CASE("The overlap loop writes the overlaps of its range and nothing past th
 TEST_CASE("The wall collectors and the wall forces write inside the batch for every count of contacts", "[bounds]") {
   ContactParams p;
   p.rolling_friction = GENERATE(0.0, 0.3);
+  p.rolling_damping = 0.3;
   INFO("rolling friction " << p.rolling_friction);
   const double dt = 1e-6;
   std::mt19937_64 rng(37);

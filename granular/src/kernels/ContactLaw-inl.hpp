@@ -41,22 +41,99 @@ HWY_INLINE V dot3(V ax, V ay, V az, V bx, V by, V bz) {
   return hn::MulAdd(ax, bx, hn::MulAdd(ay, by, hn::Mul(az, bz)));
 }
 
+// Hertz with its dashpot: F_n = max(0, k_n d^1.5 - g_n d^0.5 v_n) [N] (a tiny root where d <= 0).
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V normalForce(D d, const ContactParams& p, V overlap, V vn) {
+  const V root_d = hn::Sqrt(hn::Max(overlap, hn::Set(d, 1e-300)));
+  return hn::Max(hn::Zero(d), hn::Mul(root_d, hn::MulSub(hn::Set(d, p.kn), overlap, hn::Mul(hn::Set(d, p.gamma_n), vn))));
+}
+
+// The rolling law's constants, worked out once per loop (a root among them).
+struct RollingConstants {
+  double stiffness;  // beta k_t: k_r = beta k_t R*^2 [N/m]
+  double friction;   // mu_r
+  double damping;    // 2 eta_r sqrt(3.5 beta k_t): C_r = damping R* / sqrt(1/I_i + 1/I_j)
+  double dt_history;  // [s]
+  RollingConstants(const ContactParams& p, double dt_h)
+      : stiffness(p.rolling_stiffness * p.kt),
+        friction(p.rolling_friction),
+        damping(2.0 * p.rolling_damping * std::sqrt(3.5 * p.rolling_stiffness * p.kt)),
+        dt_history(dt_h) {}
+};
+
+// The rolling resistance of ContactLaw.hpp on lanes: the rolling angle (ax, ay, az) advanced and
+// clipped, the torque on i into (mx, my, mz). In: the unit normal, the spin of i relative to the
+// other side, the rolling radius R* [m], 1/I_i + 1/I_j [1/(kg m^2)] and the normal force [N]; lanes
+// of zeros give zeros. A lane at the cap needs limit / |k_r theta|, one below it the dashpot
+// C_r = 2 eta_r sqrt(3.5 beta k_t) R* / sqrt(1/I_i + 1/I_j): both a number over a root, so one root
+// and one division serve either.
+//
+// Below the cap the dashpot may push the torque past the limit, returned in `limit`: capRollingTorques
+// caps it there (a pass of its own over the batch: the clip is often taken under shear, and a
+// branch in the pair loop's collection slows it more than the pass costs; without a dashpot it
+// is not needed).
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE void rollingTorque(D d, const RollingConstants& law, V nx, V ny, V nz, V wx, V wy, V wz, V radius,
+                              V inv_inertia, V fn, V& ax, V& ay, V& az, V& mx, V& my, V& mz, V& limit) {
+  const V zero = hn::Zero(d), tiny = hn::Set(d, 1e-300);
+  const V wn = dot3<D>(wx, wy, wz, nx, ny, nz);
+  const V wrx = hn::NegMulAdd(wn, nx, wx), wry = hn::NegMulAdd(wn, ny, wy), wrz = hn::NegMulAdd(wn, nz, wz);
+  const V an = dot3<D>(ax, ay, az, nx, ny, nz);
+  const V dth = hn::Set(d, law.dt_history);
+  ax = hn::MulAdd(dth, wrx, hn::NegMulAdd(an, nx, ax));
+  ay = hn::MulAdd(dth, wry, hn::NegMulAdd(an, ny, ay));
+  az = hn::MulAdd(dth, wrz, hn::NegMulAdd(an, nz, az));
+  const V stiffness = hn::Mul(hn::Set(d, law.stiffness), hn::Mul(radius, radius));
+  limit = hn::Mul(hn::Mul(hn::Set(d, law.friction), radius), fn);
+  // The spring's torque k_r |theta| against the limit (0 = 0 where there is no contact: no cap).
+  const V spring2 = hn::Mul(hn::Mul(stiffness, stiffness), dot3<D>(ax, ay, az, ax, ay, az));
+  const auto capped = hn::Gt(spring2, hn::Mul(limit, limit));
+  const V numerator = hn::IfThenElse(capped, limit, hn::Mul(hn::Set(d, law.damping), radius));
+  const V ratio = hn::Div(numerator, hn::Sqrt(hn::Max(hn::IfThenElse(capped, spring2, inv_inertia), tiny)));
+  const V scale = hn::IfThenElse(capped, ratio, hn::Set(d, 1.0));
+  ax = hn::Mul(ax, scale), ay = hn::Mul(ay, scale), az = hn::Mul(az, scale);
+  // No dashpot at the cap, nor where neither side turns.
+  const V dashpot = hn::IfThenElseZero(hn::AndNot(capped, hn::Gt(inv_inertia, zero)), ratio);
+  mx = hn::NegMulSub(stiffness, ax, hn::Mul(dashpot, wrx));  // -k_r theta - C_r w_r
+  my = hn::NegMulSub(stiffness, ay, hn::Mul(dashpot, wry));
+  mz = hn::NegMulSub(stiffness, az, hn::Mul(dashpot, wrz));
+}
+
+// The rolling torques of contacts [0, size) of the batch capped at their limits, |M| <= mu_r R*
+// F_n (where the dashpot pushed them past it). The slots past the last contact are zeroed first.
+inline void capRollingTorques(RollingBatch& r, std::size_t size) {
+  const hn::ScalableTag<double> d;
+  using V = hn::Vec<decltype(d)>;
+  for (RollingBatch::Array<double>* in : {&r.mx, &r.my, &r.mz, &r.limit}) hn::StoreU(hn::Zero(d), d, in->slot + size);
+  for (std::size_t k = 0; k < size; k += hn::Lanes(d)) {
+    V mx = hn::Load(d, r.mx + k), my = hn::Load(d, r.my + k), mz = hn::Load(d, r.mz + k);
+    const V limit = hn::Load(d, r.limit + k), m2 = dot3<decltype(d)>(mx, my, mz, mx, my, mz);
+    const auto over = hn::Gt(m2, hn::Mul(limit, limit));
+    if (hn::AllFalse(d, over)) continue;
+    const V scale = hn::IfThenElse(over, hn::Div(limit, hn::Sqrt(hn::Max(m2, hn::Set(d, 1e-300)))), hn::Set(d, 1.0));
+    hn::Store(hn::Mul(mx, scale), d, r.mx + k), hn::Store(hn::Mul(my, scale), d, r.my + k);
+    hn::Store(hn::Mul(mz, scale), d, r.mz + k);
+  }
+}
+
 // The law for lanes [k, k + Lanes(d)) of the batch, k below its size. Lanes past its size read
 // zeros (contactLaw), are stored in the arrays' room past the last contact (BatchArray) and
-// ignored by the caller.
-template <class D>
+// ignored by the caller. kNormalForceGiven: the batch holds the normal forces already (the pair
+// loop with rolling resistance computes them at collection).
+template <bool kNormalForceGiven = false, class D>
 TRIAX_PHASE void contactLawLanes(D d, const ContactParams& p, double dt, double dt_history, ContactBatch& b,
                                 std::size_t k) {
   static_assert(hn::MaxLanes(D()) <= kMaxLanes, "a batch array has room for a vector of kMaxLanes past its contacts");
   using V = hn::Vec<D>;
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), tiny = hn::Set(d, 1e-300);
+  const V one = hn::Set(d, 1.0), tiny = hn::Set(d, 1e-300);
   const V nx = hn::Load(d, b.nx + k), ny = hn::Load(d, b.ny + k), nz = hn::Load(d, b.nz + k);
   const V vx = hn::Load(d, b.vx + k), vy = hn::Load(d, b.vy + k), vz = hn::Load(d, b.vz + k);
   const V overlap = hn::Load(d, b.overlap + k);
   const V vn = dot3<D>(vx, vy, vz, nx, ny, nz);
   const V vtx = hn::NegMulAdd(vn, nx, vx), vty = hn::NegMulAdd(vn, ny, vy), vtz = hn::NegMulAdd(vn, nz, vz);
-  const V root_d = hn::Sqrt(hn::Max(overlap, tiny));
-  const V fn = hn::Max(zero, hn::Mul(root_d, hn::MulSub(hn::Set(d, p.kn), overlap, hn::Mul(hn::Set(d, p.gamma_n), vn))));
+  V fn;
+  if constexpr (kNormalForceGiven) fn = hn::Load(d, b.fn + k);
+  else fn = normalForce(d, p, overlap, vn);
 
   V sx = hn::Load(d, b.sx + k), sy = hn::Load(d, b.sy + k), sz = hn::Load(d, b.sz + k);
   const V sn = dot3<D>(sx, sy, sz, nx, ny, nz);
@@ -95,59 +172,33 @@ TRIAX_PHASE void contactLawLanes(D d, const ContactParams& p, double dt, double 
 // last contact: a vector of zeros there first, whatever the slots held (a batch's slots start
 // uninitialised, and a flush leaves the last batch's), so those lanes compute finite forces,
 // raise no floating-point exception and send no clip down its branch.
-inline void contactLaw(const ContactParams& p, double dt, double dt_history, ContactBatch& b) {
+template <bool kNormalForceGiven = false>
+void contactLawOf(const ContactParams& p, double dt, double dt_history, ContactBatch& b) {
   const hn::ScalableTag<double> d;
   static_assert(hn::MaxLanes(decltype(d)()) <= kMaxLanes, "a batch array has room for a vector of kMaxLanes past its contacts");
   for (ContactBatch::Array<double>* in : {&b.nx, &b.ny, &b.nz, &b.overlap, &b.vx, &b.vy, &b.vz, &b.mobility, &b.sx,
                                           &b.sy, &b.sz})
     hn::StoreU(hn::Zero(d), d, in->slot + b.size);
-  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) contactLawLanes(d, p, dt, dt_history, b, k);
+  if constexpr (kNormalForceGiven) hn::StoreU(hn::Zero(d), d, b.fn.slot + b.size);
+  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) contactLawLanes<kNormalForceGiven>(d, p, dt, dt_history, b, k);
 }
 
-// The rolling resistance of ContactLaw.hpp for lanes [k, k + Lanes(d)) of the batch, after the
-// law (it reads the normal force): the rolling angle advanced and clipped, the torque on i.
+inline void contactLaw(const ContactParams& p, double dt, double dt_history, ContactBatch& b) {
+  contactLawOf<false>(p, dt, dt_history, b);
+}
+
+// The rolling resistance for lanes [k, k + Lanes(d)) of the batch, after the law (it reads the
+// normal force).
 template <class D>
-TRIAX_PHASE void rollingLawLanes(D d, const ContactParams& p, double dt_history, const ContactBatch& b,
-                                RollingBatch& r, std::size_t k) {
+TRIAX_PHASE void rollingLawLanes(D d, const RollingConstants& law, const ContactBatch& b, RollingBatch& r,
+                                std::size_t k) {
   using V = hn::Vec<D>;
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), tiny = hn::Set(d, 1e-300);
-  const V nx = hn::Load(d, b.nx + k), ny = hn::Load(d, b.ny + k), nz = hn::Load(d, b.nz + k);
-  const V wx = hn::Load(d, r.wx + k), wy = hn::Load(d, r.wy + k), wz = hn::Load(d, r.wz + k);
-  const V wn = dot3<D>(wx, wy, wz, nx, ny, nz);
-  const V wrx = hn::NegMulAdd(wn, nx, wx), wry = hn::NegMulAdd(wn, ny, wy), wrz = hn::NegMulAdd(wn, nz, wz);
-  V ax = hn::Load(d, r.ax + k), ay = hn::Load(d, r.ay + k), az = hn::Load(d, r.az + k);
-  const V an = dot3<D>(ax, ay, az, nx, ny, nz);
-  const V dth = hn::Set(d, dt_history);
-  ax = hn::MulAdd(dth, wrx, hn::NegMulAdd(an, nx, ax));
-  ay = hn::MulAdd(dth, wry, hn::NegMulAdd(an, ny, ay));
-  az = hn::MulAdd(dth, wrz, hn::NegMulAdd(an, nz, az));
-  const V radius = hn::Load(d, r.radius + k);
-  const V stiffness = hn::Mul(hn::Set(d, p.rolling_stiffness * p.kt), hn::Mul(radius, radius));
-  const V limit = hn::Mul(hn::Mul(hn::Set(d, p.rolling_friction), radius), hn::Load(d, b.fn + k));
-  // The spring's torque k_r |theta| against the limit, without dividing by k_r (0 past the contacts).
-  const V spring2 = hn::Mul(hn::Mul(stiffness, stiffness), dot3<D>(ax, ay, az, ax, ay, az));
-  const auto slide_a = hn::Gt(spring2, hn::Mul(limit, limit));
-  if (!hn::AllFalse(d, slide_a)) {
-    const V a_scale = hn::IfThenElse(slide_a, hn::Div(limit, hn::Sqrt(hn::Max(spring2, tiny))), one);
-    ax = hn::Mul(ax, a_scale), ay = hn::Mul(ay, a_scale), az = hn::Mul(az, a_scale);
-  }
-  // C_r = 2 eta_r sqrt(3.5 k_r / (1/I_i + 1/I_j)); none where neither side turns.
-  const V inv_inertia = hn::Load(d, r.inv_inertia + k);
-  const auto turns = hn::Gt(inv_inertia, zero);
-  const V dashpot = hn::IfThenElseZero(
-      turns, hn::Mul(hn::Set(d, 2.0 * p.rolling_damping),
-                     hn::Sqrt(hn::Div(hn::Mul(hn::Set(d, 3.5), stiffness), hn::IfThenElse(turns, inv_inertia, one)))));
-  V mx = hn::NegMulSub(stiffness, ax, hn::Mul(dashpot, wrx));  // -k_r theta - C_r w_r
-  V my = hn::NegMulSub(stiffness, ay, hn::Mul(dashpot, wry));
-  V mz = hn::NegMulSub(stiffness, az, hn::Mul(dashpot, wrz));
-  const V m2 = dot3<D>(mx, my, mz, mx, my, mz);
-  const auto slide_m = hn::Gt(m2, hn::Mul(limit, limit));
-  if (!hn::AllFalse(d, slide_m)) {
-    const V m_scale = hn::IfThenElse(slide_m, hn::Div(limit, hn::Sqrt(hn::Max(m2, tiny))), one);
-    mx = hn::Mul(mx, m_scale), my = hn::Mul(my, m_scale), mz = hn::Mul(mz, m_scale);
-  }
+  V ax = hn::Load(d, r.ax + k), ay = hn::Load(d, r.ay + k), az = hn::Load(d, r.az + k), mx, my, mz, limit;
+  rollingTorque(d, law, hn::Load(d, b.nx + k), hn::Load(d, b.ny + k), hn::Load(d, b.nz + k),
+                hn::Load(d, r.wx + k), hn::Load(d, r.wy + k), hn::Load(d, r.wz + k), hn::Load(d, r.radius + k),
+                hn::Load(d, r.inv_inertia + k), hn::Load(d, b.fn + k), ax, ay, az, mx, my, mz, limit);
   hn::Store(ax, d, r.ax + k), hn::Store(ay, d, r.ay + k), hn::Store(az, d, r.az + k);
-  hn::Store(mx, d, r.mx + k), hn::Store(my, d, r.my + k), hn::Store(mz, d, r.mz + k);
+  hn::Store(mx, d, r.mx + k), hn::Store(my, d, r.my + k), hn::Store(mz, d, r.mz + k), hn::Store(limit, d, r.limit + k);
 }
 
 // The rolling resistance of every contact of the batch, after contactLaw (which left the normal
@@ -156,7 +207,9 @@ inline void rollingLaw(const ContactParams& p, double dt_history, const ContactB
   const hn::ScalableTag<double> d;
   for (RollingBatch::Array<double>* in : {&r.wx, &r.wy, &r.wz, &r.radius, &r.inv_inertia, &r.ax, &r.ay, &r.az})
     hn::StoreU(hn::Zero(d), d, in->slot + b.size);
-  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) rollingLawLanes(d, p, dt_history, b, r, k);
+  const RollingConstants law(p, dt_history);
+  for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) rollingLawLanes(d, law, b, r, k);
+  if (p.rolling_damping > 0.0) capRollingTorques(r, b.size);
 }
 
 }  // namespace triax::detail::HWY_NAMESPACE

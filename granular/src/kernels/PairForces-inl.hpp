@@ -53,11 +53,13 @@ HWY_INLINE V distance(D d, V d2) {
 }
 
 // Entries [e, e + Lanes(d)): their geometry; the touching pairs appended to the batch with their
-// tangential displacements (and, kRolling, to the rolling batch with their rolling angles, spins,
-// rolling radii and inertias); the others' displacements (and angles) zeroed.
+// tangential displacements; the others' displacements zeroed. kRolling: the rolling resistance
+// here, on the entries' own lanes (it needs no clip of the tangential law): their rolling angles
+// advanced in place (zeroed where the pair does not touch) and the touching pairs' rolling
+// torques appended to the rolling batch.
 template <bool kRolling, class D>
 TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std::size_t e, ContactBatch& b,
-                              RollingBatch* rb) {
+                              RollingBatch* rb, const RollingConstants& rolling) {
   using V = hn::Vec<D>;
   constexpr std::size_t kLanes = hn::MaxLanes(D());
   const std::size_t lanes = hn::Lanes(d);
@@ -71,14 +73,11 @@ TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std
   hn::StoreU(hn::IfThenElseZero(touch, sx), d, r.sx + e);
   hn::StoreU(hn::IfThenElseZero(touch, sy), d, r.sy + e);
   hn::StoreU(hn::IfThenElseZero(touch, sz), d, r.sz + e);
-  V ax, ay, az;
-  if constexpr (kRolling) {
-    ax = hn::LoadU(d, r.rx + e), ay = hn::LoadU(d, r.ry + e), az = hn::LoadU(d, r.rz + e);
-    hn::StoreU(hn::IfThenElseZero(touch, ax), d, r.rx + e);
-    hn::StoreU(hn::IfThenElseZero(touch, ay), d, r.ry + e);
-    hn::StoreU(hn::IfThenElseZero(touch, az), d, r.rz + e);
+  if (hn::AllFalse(d, touch)) {
+    if constexpr (kRolling)
+      for (double* a : {r.rx, r.ry, r.rz}) hn::StoreU(hn::Zero(d), d, a + e);
+    return;
   }
-  if (hn::AllFalse(d, touch)) return;
 
   V vxi, vyi, vzi, mi, vxj, vyj, vzj, mj, wxi, wyi, wzi, wxj, wyj, wzj, inv_inertia_i, inv_inertia_j;
   loadFields4(d, kin, 8, 4, ii, vxi, vyi, vzi, mi);
@@ -86,7 +85,14 @@ TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std
   loadFields4(d, spin, 4, 0, ii, wxi, wyi, wzi, inv_inertia_i);
   loadFields4(d, spin, 4, 0, jj, wxj, wyj, wzj, inv_inertia_j);
   const V dist = distance(d, d2);
-  const V inv_dist = hn::Div(hn::Set(d, 1.0), dist);
+  // With rolling resistance 1/reach too (R* = r_i r_j / reach): one division for both.
+  V inv_dist, inv_reach;
+  if constexpr (kRolling) {
+    const V inv_product = hn::Div(hn::Set(d, 1.0), hn::Mul(dist, reach));
+    inv_dist = hn::Mul(reach, inv_product), inv_reach = hn::Mul(dist, inv_product);
+  } else {
+    inv_dist = hn::Div(hn::Set(d, 1.0), dist);
+  }
   const V nx = hn::Mul(dx, inv_dist), ny = hn::Mul(dy, inv_dist), nz = hn::Mul(dz, inv_dist);
   const V overlap = hn::Sub(reach, dist);
   const V half = hn::Set(d, 0.5);
@@ -107,11 +113,17 @@ TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std
   packLanes(d, pack, b.sx + k, sx), packLanes(d, pack, b.sy + k, sy), packLanes(d, pack, b.sz + k, sz);
   packLanes(d, pack, b.lever_i + k, lever_i), packLanes(d, pack, b.lever_j + k, lever_j);
   if constexpr (kRolling) {
-    packLanes(d, pack, rb->ax + k, ax), packLanes(d, pack, rb->ay + k, ay), packLanes(d, pack, rb->az + k, az);
-    packLanes(d, pack, rb->wx + k, hn::Sub(wxi, wxj)), packLanes(d, pack, rb->wy + k, hn::Sub(wyi, wyj));
-    packLanes(d, pack, rb->wz + k, hn::Sub(wzi, wzj));
-    packLanes(d, pack, rb->radius + k, hn::Div(hn::Mul(ri, rj), reach));
-    packLanes(d, pack, rb->inv_inertia + k, hn::Add(inv_inertia_i, inv_inertia_j));
+    const V fn = normalForce(d, c.law, overlap, dot3<D>(vx, vy, vz, nx, ny, nz));
+    packLanes(d, pack, b.fn + k, fn);  // for the law (contactLawOf<true>)
+    V ax = hn::LoadU(d, r.rx + e), ay = hn::LoadU(d, r.ry + e), az = hn::LoadU(d, r.rz + e), mx, my, mz, limit;
+    rollingTorque(d, rolling, nx, ny, nz, hn::Sub(wxi, wxj), hn::Sub(wyi, wyj), hn::Sub(wzi, wzj),
+                  hn::Mul(hn::Mul(ri, rj), inv_reach), hn::Add(inv_inertia_i, inv_inertia_j), fn, ax, ay, az, mx, my,
+                  mz, limit);
+    hn::StoreU(hn::IfThenElseZero(touch, ax), d, r.rx + e);
+    hn::StoreU(hn::IfThenElseZero(touch, ay), d, r.ry + e);
+    hn::StoreU(hn::IfThenElseZero(touch, az), d, r.rz + e);
+    packLanes(d, pack, rb->mx + k, mx), packLanes(d, pack, rb->my + k, my), packLanes(d, pack, rb->mz + k, mz);
+    if (c.law.rolling_damping > 0.0) packLanes(d, pack, rb->limit + k, limit);
   }
   std::uint8_t bits[(kLanes + 7) / 8] = {};
   hn::StoreMaskBits(d, touch, bits);
@@ -168,17 +180,18 @@ TRIAX_PHASE void applyPairForces(D d, const ContactBatch& b, const RollingBatch*
   }
 }
 
-// The batch's law and forces; the new displacements (and rolling angles) back to their entries.
+// The batch's law and forces (kRolling: with the rolling torques collected); the new
+// displacements back to their entries.
 template <bool kRolling>
 void flushPairs(const PairContext& c, const PairRange& r, ContactBatch& b, RollingBatch* rb) {
-  contactLaw(c.law, c.dt, c.dt_history, b);
-  if constexpr (kRolling) rollingLaw(c.law, c.dt_history, b, *rb);
+  contactLawOf<kRolling>(c.law, c.dt, c.dt_history, b);
+  if constexpr (kRolling)
+    if (c.law.rolling_damping > 0.0) capRollingTorques(*rb, b.size);
   const hn::ScalableTag<double> d;
   for (std::size_t k = 0; k < b.size; k += hn::Lanes(d)) applyPairForces<kRolling>(d, b, rb, k, c.wrench);
   for (std::size_t k = 0; k < b.size; ++k) {
     const std::uint32_t e = b.entry[k];
     r.sx[e] = b.sx[k], r.sy[e] = b.sy[k], r.sz[e] = b.sz[k];
-    if constexpr (kRolling) r.rx[e] = rb->ax[k], r.ry[e] = rb->ay[k], r.rz[e] = rb->az[k];
   }
   b.checkGuards();  // the bounds tests' layout only: a no-op in the engine's
   if constexpr (kRolling) rb->checkGuards();
@@ -193,6 +206,7 @@ void pairForcesOf(const PairContext& c, const PairRange& r, RollingBatch* rollin
   const hn::CappedTag<double, 1> d1;  // the entries after the last whole vector
   const std::size_t lanes = hn::Lanes(d);
   ContactBatch batch;
+  const RollingConstants rolling_law(c.law, c.dt_history);
   std::size_t e = r.begin;
   while (e < r.end) {
     for (; e + lanes <= r.end && batch.hasRoomFor(lanes); e += lanes) {
@@ -202,9 +216,10 @@ void pairForcesOf(const PairContext& c, const PairRange& r, RollingBatch* rollin
           const std::uint32_t p = r.partner[e + 4 * lanes + l];
           hwy::Prefetch(&c.kin[p]), hwy::Prefetch(&c.spin[p]), hwy::Prefetch(&c.wrench[p]);
         }
-      collectPairs<kRolling>(d, c, r, e, batch, rolling);
+      collectPairs<kRolling>(d, c, r, e, batch, rolling, rolling_law);
     }
-    for (; e < r.end && e + lanes > r.end && batch.hasRoomFor(1); ++e) collectPairs<kRolling>(d1, c, r, e, batch, rolling);
+    for (; e < r.end && e + lanes > r.end && batch.hasRoomFor(1); ++e)
+      collectPairs<kRolling>(d1, c, r, e, batch, rolling, rolling_law);
     flushPairs<kRolling>(c, r, batch, rolling);
   }
 }

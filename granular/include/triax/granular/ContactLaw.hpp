@@ -20,9 +20,10 @@
 //   w_r = w - (w.n) n                              w: spin of i relative to the other side
 //   theta <- theta - (theta.n) n + w_r dt          rolling angle, kept in the tangent plane
 //   |theta| <= mu_r R* F_n / k_r,  k_r = beta k_t R*^2     R* = R_i R_j / (R_i + R_j); a wall: R_i
-//   M = -k_r theta - C_r w_r,  |M| <= mu_r R* F_n,  C_r = 2 eta_r sqrt(k_r I_r)
-// on i, -M on the other side; I_r = 3.5 / (1/I_i + 1/I_j), the sum of the inverse moments about
-// the contact point (I + m R^2 = 3.5 I for a solid sphere).
+//   M = -k_r theta             where theta was clipped (the spring at its cap mu_r R* F_n),
+//   M = -k_r theta - C_r w_r   else,  C_r = 2 eta_r sqrt(k_r I_r)
+// on i, -M on the other side; I_r = 3.5 / (1/I_i + 1/I_j), from the moments about the contact
+// point (I + m R^2 = 3.5 I for a solid sphere).
 #include <cmath>
 
 #include "triax/granular/Vec3.hpp"
@@ -38,7 +39,7 @@ struct ContactParams {
   // Rolling resistance; none at rolling_friction = 0.
   double rolling_friction = 0.0;   // mu_r [-]: the rolling torque is at most mu_r R* F_n
   double rolling_stiffness = 1.0;  // beta [-]: k_r = beta k_t R*^2 [N m/rad]
-  double rolling_damping = 0.3;    // eta_r [-]: the rolling dashpot's share of critical damping
+  double rolling_damping = 0.0;    // eta_r [-]: the rolling dashpot's share of critical damping
 
   bool rolls() const { return rolling_friction > 0.0; }
 };

@@ -50,9 +50,9 @@ PlainForce contactLaw(const ContactParams& p, double dt, const PlainContact& c, 
 
 // Rolling resistance (Ai et al. 2011): theta kept in the tangent plane and advanced by the
 // tangential part of the relative spin times dt_history, clipped to mu_r R* F_n / k_r with
-// k_r = beta k_t R*^2; returns the torque on i, M = -k_r theta - C_r w_r capped at mu_r R* F_n,
-// C_r = 2 eta_r sqrt(3.5 k_r / inv_inertia), inv_inertia = 1/I_i + 1/I_j [1/(kg m^2)] (no
-// dashpot where it is 0).
+// k_r = beta k_t R*^2; returns the torque on i: -k_r theta where it was clipped, else
+// -k_r theta - C_r w_r with C_r = 2 eta_r sqrt(3.5 k_r / inv_inertia), inv_inertia = 1/I_i + 1/I_j
+// [1/(kg m^2)] (no dashpot where it is 0).
 Vec3 rollingTorque(const ContactParams& p, const PlainContact& c, double normal_force, double inv_inertia,
                    double dt_history, Vec3& theta);
 

@@ -111,8 +111,8 @@ struct RollingBatch {
   Array<double> wx, wy, wz, radius, inv_inertia;
   // In and out: the rolling angle of i relative to the other side [rad].
   Array<double> ax, ay, az;
-  // Out: the rolling torque on i [N m].
-  Array<double> mx, my, mz;
+  // Out: the rolling torque on i [N m], and its limit mu_r R* F_n.
+  Array<double> mx, my, mz, limit;
 
 #if TRIAX_BATCH_GUARD_SLOTS > 0
   void checkGuards() const {
@@ -122,6 +122,7 @@ struct RollingBatch {
     check("radius", radius.guardIntact()), check("inv_inertia", inv_inertia.guardIntact());
     check("ax", ax.guardIntact()), check("ay", ay.guardIntact()), check("az", az.guardIntact());
     check("mx", mx.guardIntact()), check("my", my.guardIntact()), check("mz", mz.guardIntact());
+    check("limit", limit.guardIntact());
     if (!broken.empty()) throw std::logic_error("RollingBatch: a store wrote past the arrays" + broken);
   }
 #else
