@@ -201,6 +201,56 @@ TEST_CASE("The batched law reads zeros past the batch's contacts, whatever its s
     }
 }
 
+TEST_CASE("The batched rolling law reads zeros past the batch's contacts, and is the reference's", "[contact][rolling]") {
+  // As above for the rolling law and its cap (the walls' path): every slot a signalling NaN, 1 to
+  // 9 contacts, some at the cap, some below it with the dashpot over it, one that does not turn.
+  ContactParams p;
+  p.rolling_friction = 0.2;
+  p.rolling_damping = 0.3;
+  const double dt = 1e-6, radius = 4.5e-4, inv_inertia = 4.3e12;
+  const double garbage = std::numeric_limits<double>::signaling_NaN();
+  for (std::size_t size = 1; size <= 9; ++size)
+    for (const KernelTarget kernel : availableKernels()) {
+      INFO(kernelName(kernel) << " loops, " << size << " contacts");
+      detail::ContactBatch b;
+      detail::RollingBatch r;
+      for (detail::ContactBatch::Array<double>* a : {&b.nx, &b.ny, &b.nz, &b.overlap, &b.vx, &b.vy, &b.vz, &b.mobility,
+                                                     &b.sx, &b.sy, &b.sz, &b.fn, &b.ftx, &b.fty, &b.ftz})
+        std::fill(std::begin(a->slot), std::end(a->slot), garbage);
+      for (detail::RollingBatch::Array<double>* a : {&r.wx, &r.wy, &r.wz, &r.radius, &r.inv_inertia, &r.ax, &r.ay, &r.az,
+                                                     &r.mx, &r.my, &r.mz, &r.limit})
+        std::fill(std::begin(a->slot), std::end(a->slot), garbage);
+      std::vector<Vec3> angles;
+      for (std::size_t k = 0; k < size; ++k) {
+        b.nx[k] = 0.0, b.ny[k] = 0.6, b.nz[k] = 0.8, b.overlap[k] = 1e-6 * static_cast<double>(k + 1);
+        b.vx[k] = 0.01, b.vy[k] = -0.02, b.vz[k] = 0.0, b.mobility[k] = 1e4;
+        b.sx[k] = b.sy[k] = b.sz[k] = 0.0;
+        r.wx[k] = 100.0 * static_cast<double>(k), r.wy[k] = 0.4, r.wz[k] = -0.3;  // rad/s: over the cap from k = 1
+        r.radius[k] = radius, r.inv_inertia[k] = k == 4 ? 0.0 : inv_inertia;
+        angles.push_back(k % 3 == 0 ? Vec3{1e-3, 0.0, 0.0} : Vec3{});  // beyond the cap
+        r.ax[k] = angles.back().x, r.ay[k] = angles.back().y, r.az[k] = angles.back().z;
+      }
+      b.size = size;
+      std::feclearexcept(FE_ALL_EXCEPT);
+      detail::kernelSet(kernel).contact_law(p, dt, dt, b);
+      detail::kernelSet(kernel).rolling_law(p, dt, b, r);
+      CHECK(std::fetestexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW) == 0);
+      for (std::size_t k = 0; k < size; ++k) {
+        reference::PlainContact c;
+        c.n = {0.0, 0.6, 0.8}, c.overlap = b.overlap[k], c.velocity = {0.01, -0.02, 0.0};
+        c.spin = {r.wx[k], r.wy[k], r.wz[k]}, c.rolling_radius = radius;
+        Vec3 s{}, theta = angles[k];
+        const ContactForce f = reference::contactLaw(p, dt, c, 1e4, dt, s);
+        const Vec3 m = reference::rollingTorque(p, c, f.normal, r.inv_inertia[k], dt, theta);
+        const double limit = p.rolling_friction * radius * f.normal;
+        INFO("contact " << k);
+        CHECK(norm(Vec3{r.mx[k], r.my[k], r.mz[k]} - m) <= 1e-12 * limit);
+        CHECK(norm(Vec3{r.ax[k], r.ay[k], r.az[k]} - theta) <= 1e-12 * norm(theta) + 1e-30);
+        CHECK(norm(m) <= limit * (1.0 + 1e-12));
+      }
+    }
+}
+
 TEST_CASE("Each kernel runs the loops compiled for its own instruction set", "[contact][kernels]") {
   // Highway's names of the targets behind each of ours (the scalar one is EMU128 or SCALAR).
   const auto expected = [](KernelTarget k) -> std::vector<std::string> {

@@ -94,10 +94,10 @@ TEST_CASE("A sphere rolling on a plane stops at 5/7 mu_r g, and rolls on without
   const double deceleration = mu_r * kG / 1.4, stop = v0 / deceleration;
   const auto steps = [&](double t) { return static_cast<std::int64_t>(std::llround(t / model.dt)); };
   sim.advance(steps(stop / 2));
-  CHECK(sim.bodies().velocity[0].x == Approx(v0 / 2).epsilon(0.02));
+  CHECK(sim.bodies().velocity[0].x == Approx(v0 / 2).epsilon(0.005));
   sim.advance(steps(0.7 * stop));
   CHECK(std::abs(sim.bodies().velocity[0].x) < 0.01 * v0);
-  CHECK(sim.bodies().position[0].x == Approx(v0 * v0 / (2 * deceleration)).epsilon(0.02));
+  CHECK(sim.bodies().position[0].x == Approx(v0 * v0 / (2 * deceleration)).epsilon(0.005));
 
   model.contact.rolling_friction = 0.0;
   Simulation free = sphereOnPlane(model, {0, 0, -kG}, v0);
@@ -123,15 +123,15 @@ TEST_CASE("On an incline a sphere holds below tan(alpha) = mu_r, at the spring's
   const double k_r = p.rolling_stiffness * p.kt * kRadius * kRadius;
   const double angle = m * kG * std::sin(holds) * lever / k_r;
   const Vec3 theta = held.state().walls.plane_rolling[0][0];
-  CHECK(theta.y == Approx(angle).epsilon(0.01));
+  CHECK(theta.y == Approx(angle).epsilon(0.002));
 
   // Rolling: a = 5/7 g (sin alpha - mu_r cos alpha), from rest.
   const double rolls = std::atan(1.5 * mu_r);
   Simulation rolling = sphereOnPlane(model, inclined(rolls), 0.0);
   const double t = 0.01, a = kG * (std::sin(rolls) - mu_r * std::cos(rolls)) / 1.4;
   rolling.advance(static_cast<std::int64_t>(t / model.dt));
-  CHECK(rolling.bodies().position[0].x == Approx(0.5 * a * t * t).epsilon(0.02));
-  CHECK(rolling.bodies().velocity[0].x == Approx(a * t).epsilon(0.02));
+  CHECK(rolling.bodies().position[0].x == Approx(0.5 * a * t * t).epsilon(0.015));
+  CHECK(rolling.bodies().velocity[0].x == Approx(a * t).epsilon(0.01));
 }
 
 TEST_CASE("An undamped sphere rocking on its rolling spring keeps its energy; the rolling dashpot takes it", "[rolling]") {
