@@ -85,9 +85,11 @@ TEST_CASE("A pair twisted about its normal feels no rolling torque", "[rolling]"
 
 TEST_CASE("A sphere rolling on a plane stops at 5/7 mu_r g, and rolls on without rolling resistance", "[rolling]") {
   const double mu_r = GENERATE(0.05, 0.2);
-  INFO("rolling friction " << mu_r);
+  const double damping = GENERATE(0.0, 0.3);  // the dashpot capped with the spring: the same rate
+  INFO("rolling friction " << mu_r << ", rolling damping " << damping);
   Model model;
   model.contact.rolling_friction = mu_r;
+  model.contact.rolling_damping = damping;
   const double v0 = 5e-3;
   Simulation sim = sphereOnPlane(model, {0, 0, -kG}, v0);
   // On a point of contact a lever R below the centre: m a R = -mu_r R F_n - I a / R.
