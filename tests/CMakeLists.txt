@@ -11,7 +11,8 @@ function(triax_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE triax_granular triax_formats Catch2::Catch2WithMain triax_warnings)
   target_compile_definitions(${name} PRIVATE TRIAX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  catch_discover_tests(${name} PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+  # --warn NoTests: a name ctest cannot pass whole (a semicolon splits it) matches no test and fails.
+  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 endfunction()
 
 triax_test_executable(triax_tests_physics
@@ -35,7 +36,7 @@ triax_test_executable(triax_tests_physics
 # The kernels' stores inside their arrays, on a guarded build of the kernels.
 set(TRIAX_CATCH_MAIN Catch2::Catch2WithMain)
 include(kernels/bounds.cmake)
-catch_discover_tests(triax_tests_bounds PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
+catch_discover_tests(triax_tests_bounds EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "${TRIAX_TEST_ENVIRONMENT}")
 
 triax_test_executable(triax_tests_io
   formats/test_config.cpp

@@ -198,7 +198,7 @@ TEST_CASE("Bounded power cells tile what they cover (Monte Carlo over the power 
   INFO("union " << sum << " m^3 against the Monte Carlo " << estimate << "; worst cell " << worst);
 }
 
-TEST_CASE("Hull and hidden grains are boundary grains; bad input is refused", "[analysis]") {
+TEST_CASE("Hull and hidden grains are boundary grains, and bad input is refused", "[analysis]") {
   GrainState s = jitteredGrains(5, 7);
   // A tiny grain next to a big one's centre: its weight hides it from the regular triangulation.
   s.position.push_back(s.position[62] + Vec3{1e-6, 0, 0});

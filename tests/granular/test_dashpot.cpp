@@ -55,7 +55,7 @@ double obliqueRebound(TangentialDamping scheme, double dt) {
 
 }  // namespace
 
-TEST_CASE("The explicit dashpot is unstable at the paper's g_t and dt; the implicit ones are not", "[dashpot]") {
+TEST_CASE("The explicit dashpot is unstable at the paper's g_t and dt, the implicit ones are not", "[dashpot]") {
   CHECK(shearGrowth(TangentialDamping::Explicit, 20) > 100.0);
   CHECK(shearGrowth(TangentialDamping::ImplicitPair, 20) < 0.05);
   CHECK(shearGrowth(TangentialDamping::ImplicitNetwork, 20) < 0.05);

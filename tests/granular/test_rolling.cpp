@@ -136,7 +136,7 @@ TEST_CASE("On an incline a sphere holds below tan(alpha) = mu_r, at the spring's
   CHECK(rolling.bodies().velocity[0].x == Approx(a * t).epsilon(0.01));
 }
 
-TEST_CASE("An undamped sphere rocking on its rolling spring keeps its energy; the rolling dashpot takes it", "[rolling]") {
+TEST_CASE("An undamped sphere rocking on its rolling spring keeps its energy, and the rolling dashpot takes it", "[rolling]") {
   // No damping anywhere and no sliding or capping: the sphere rocks about where it was put, and
   // kinetic + gravitational + elastic energy is conserved. With the rolling dashpot it dies out.
   Model model;

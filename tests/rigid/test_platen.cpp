@@ -56,7 +56,7 @@ TEST_CASE("Tilt under a constant torque: theta = tau t^2 / (2 I)", "[platen]") {
   }
 }
 
-TEST_CASE("The prescribed axial path is followed exactly; the drive carries the applied force", "[platen]") {
+TEST_CASE("The prescribed axial path is followed exactly, and the drive carries the applied force", "[platen]") {
   for (const bool tilt : {true, false}) {
     DYNAMIC_SECTION("tilt " << (tilt ? "on" : "off")) {
       const PlatenSpec spec = paperPlaten(tilt);

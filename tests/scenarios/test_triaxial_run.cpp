@@ -206,7 +206,7 @@ TEST_CASE("A short test run end to end: series, snapshots, XDMF, checkpoint", "[
   CHECK_THROWS_WITH(startRun(sample, params, quietRun(dir), false), Catch::Contains("exists"));
 }
 
-TEST_CASE("Tilt off keeps the platen level; tilt on lets it turn", "[run]") {
+TEST_CASE("Tilt off keeps the platen level, tilt on lets it turn", "[run]") {
   test::TempDir tmp;
   const SampleFolder sample = smallSample();
   for (const bool tilt : {false, true}) {
@@ -372,7 +372,7 @@ TEST_CASE("A stress-controlled test comes to its target without overshoot and ho
   CHECK(std::abs(sigma.back() / params.axial_stress - 1.0) < 1e-3);  // the hold's end
 }
 
-TEST_CASE("A stress-controlled test stopped and resumed ends bit for bit; a target the sample cannot carry stops it",
+TEST_CASE("A stress-controlled test stopped and resumed ends bit for bit, and a target the sample cannot carry stops it",
           "[run][stress-control]") {
   test::TempDir tmp;
   const SampleFolder sample = smallSample();
