@@ -54,9 +54,9 @@ HWY_INLINE V distance(D d, V d2) {
 
 // Entries [e, e + Lanes(d)): their geometry; the touching pairs appended to the batch with their
 // tangential displacements; the others' displacements zeroed. kRolling: the rolling resistance
-// here, on the entries' own lanes (it needs no clip of the tangential law): their rolling angles
-// advanced in place (zeroed where the pair does not touch) and the touching pairs' rolling
-// torques appended to the rolling batch.
+// here, on the entries' own lanes (of the law it needs only the normal force, computed here and
+// handed to the law): their rolling angles advanced in place (zeroed where the pair does not
+// touch) and the touching pairs' rolling torques appended to the rolling batch.
 template <bool kRolling, class D>
 TRIAX_PHASE void collectPairs(D d, const PairContext& c, const PairRange& r, std::size_t e, ContactBatch& b,
                               RollingBatch* rb, const RollingConstants& rolling) {
